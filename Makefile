@@ -1,0 +1,31 @@
+# The two commands of the README. Everything else is CMake.
+BUILD_DIR  ?= build
+BUILD_TYPE ?= Release
+JOBS       ?= $(shell nproc)
+
+# lavapipe and the Vulkan loader want a private runtime folder; without one they print noise.
+export XDG_RUNTIME_DIR ?= $(CURDIR)/$(BUILD_DIR)/xdg-runtime
+
+.PHONY: all setup configure build run test clean
+
+all: build
+
+setup:
+	@./deps/install.sh
+
+configure: setup
+	@cmake -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) > /dev/null
+
+build: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS)
+	@mkdir -p $(XDG_RUNTIME_DIR) && chmod 700 $(XDG_RUNTIME_DIR)
+
+run: build
+	@mkdir -p out
+	./$(BUILD_DIR)/strata render configs/default.toml -o out/default
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+clean:
+	rm -rf $(BUILD_DIR) out

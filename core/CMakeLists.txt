@@ -1,0 +1,34 @@
+# Build facts for run records: regenerated on every build, rewritten only when they change.
+add_custom_target(strata_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
+          -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -DCOMPILER_ID=${CMAKE_CXX_COMPILER_ID} -DCOMPILER_VERSION=${CMAKE_CXX_COMPILER_VERSION}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
+
+add_library(strata_core OBJECT
+  camera.cpp
+  config.cpp
+  image.cpp
+  lattice_generator.cpp
+  mesh.cpp
+  mesh_reader.cpp
+  mesh_source.cpp
+  module_params.cpp
+  optical_model.cpp
+  parallel_for.cpp
+  pipeline.cpp
+  provenance.cpp
+  run_record.cpp
+  scalar_projector.cpp
+  scene.cpp
+  segment_lists.cpp
+  tile_layout.cpp
+  transfer_function.cpp
+  vtk_legacy_reader.cpp
+  vtk_legacy_writer.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
+add_dependencies(strata_core strata_build_info)
+target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
+target_link_libraries(strata_core
+  PUBLIC glm::glm tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE OpenEXR::OpenEXR PkgConfig::STB)

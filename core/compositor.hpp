@@ -1,0 +1,29 @@
+#pragma once
+#include <span>
+
+#include <glm/vec4.hpp>
+#include <nlohmann/json.hpp>
+
+#include "batch.hpp"
+#include "registry.hpp"
+#include "transfer_function.hpp"
+
+namespace strata {
+
+// Integrates each sorted list of a batch back to front with DESIGN.md's optical model, writing one
+// premultiplied RGBA value per list.
+class Compositor {
+ public:
+  static constexpr const char* kind = "compositor";
+  virtual ~Compositor() = default;
+  virtual Residence residence() const = 0;
+  // Called once per frame before the first batch, with the frame's transfer function.
+  virtual void begin_frame(const TransferFunction& tf) = 0;
+  // `rgba` has one entry per list of the batch, in list order.
+  virtual void composite(const Batch& batch, std::span<glm::vec4> rgba) = 0;
+  virtual nlohmann::json report() const { return nlohmann::json::object(); }
+};
+
+using CompositorRegistry = Registry<Compositor>;
+
+}  // namespace strata

@@ -1,0 +1,74 @@
+#pragma once
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "camera.hpp"
+#include "compositor.hpp"
+#include "image.hpp"
+#include "mesh.hpp"
+#include "mesh_reader.hpp"
+#include "projector.hpp"
+#include "scene.hpp"
+#include "sorter.hpp"
+#include "transfer_function.hpp"
+
+namespace strata {
+
+// Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
+struct PhaseTimes {
+  double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0;
+  double total() const { return project + upload + sort + composite + assemble; }
+};
+
+struct FrameStats {
+  std::size_t tets = 0, segments = 0, covered_pixels = 0, longest_list = 0, inversions = 0;
+};
+
+struct FrameResult {
+  Image image;
+  FrameStats stats;
+  PhaseTimes phases;
+  double warmup_seconds = 0.0;
+};
+
+// The single-process pipeline: projector → tiles → sorter → compositor → assembled image.
+class Pipeline {
+ public:
+  explicit Pipeline(const Scene& scene);
+  ~Pipeline();
+
+  // `warmup` untimed frames (the scene's, by default), then one timed frame.
+  FrameResult render();
+  FrameResult render(int warmup);
+
+  // DESIGN.md's run record for a frame this pipeline rendered.
+  nlohmann::json run_record(const FrameResult& frame) const;
+
+  const Scene& scene() const { return scene_; }
+  const Mesh& mesh() const { return mesh_; }
+  const MeshStats& mesh_stats() const { return mesh_stats_; }
+  const Camera& camera() const { return camera_; }
+  const TransferFunction& transfer_function() const { return *tf_; }
+
+ private:
+  FrameResult render_frame();
+
+  Scene scene_;
+  Mesh mesh_;
+  MeshFileInfo mesh_info_;
+  MeshStats mesh_stats_;
+  Camera camera_;
+  std::unique_ptr<TransferFunction> tf_;
+  TileLayout layout_;
+  ModuleInstance<Projector> projector_;
+  ModuleInstance<Sorter> sorter_;
+  ModuleInstance<Compositor> compositor_;
+};
+
+// The transfer function a scene asks for; missing parts take DESIGN.md's defaults: range = the field's
+// min and max over the whole mesh, points = TransferFunction::default_points() with tau scaled as if the
+// mesh's bounding box had the diagonal of the cube [−1, 1]³.
+TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& stats);
+
+}  // namespace strata

@@ -1,0 +1,61 @@
+#pragma once
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+#include <toml++/toml.h>
+
+#include "camera.hpp"
+#include "lattice_generator.hpp"
+#include "transfer_function.hpp"
+
+namespace strata {
+
+struct MeshSource {
+  std::filesystem::path path;  // absolute; empty when generated
+  std::string generate;        // generator name ("lattice"), empty when read from a file
+  std::string scalar;          // array to render; empty: the first
+  LatticeOptions lattice;
+};
+
+struct ModuleChoice {
+  std::string name;
+  toml::table params;  // every key of the module's table but "name"
+  std::string where;   // config location, e.g. "render.sorter"
+};
+
+// A scene file (DESIGN.md "Scene file") with its [render] table, after --set overrides.
+struct Scene {
+  toml::table table;  // the resolved TOML, as written into run records
+  MeshSource mesh;
+  int width = 512, height = 512;
+  glm::dvec3 background{0.0};
+  CameraConfig camera;
+  std::optional<std::array<double, 2>> tf_range;
+  std::optional<std::vector<ControlPoint>> tf_points;
+  ModuleChoice projector, sorter, compositor;
+  int tiles_x = 1, tiles_y = 1;
+  int warmup = 1;
+  uint64_t seed = 1;  // for the tile shuffle and anything else random in a run
+};
+
+// Defaults for a scene without [render]: the fastest exact projector and sorter available, and the
+// default compositor.
+struct RenderDefaults {
+  static constexpr const char* projector = "scalar";
+  static constexpr const char* sorter = "cpu";
+  static constexpr const char* compositor = "reference";
+};
+
+// Reads `file` and applies `overrides` (each "key=value"). A mesh path in the file is relative to the
+// file's folder; one given by --set is relative to the working directory. Throws Error on any unknown
+// key, wrong type or bad value, naming it.
+Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+
+// The same from an in-memory table (tests, generated scenes); `base` anchors relative mesh paths.
+Scene parse_scene(toml::table table, const std::filesystem::path& base);
+
+}  // namespace strata

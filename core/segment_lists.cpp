@@ -1,0 +1,38 @@
+#include "segment_lists.hpp"
+
+#include <algorithm>
+
+#include "error.hpp"
+
+namespace strata {
+
+void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& counts) {
+  if (counts.size() != l.pixel_count()) throw Error("internal: list counts do not match the image size");
+  layout = l;
+  offsets.resize(counts.size() + 1);
+  offsets[0] = 0;
+  for (std::size_t i = 0; i < counts.size(); ++i) offsets[i + 1] = offsets[i] + counts[i];
+  segments.resize(offsets.back());
+}
+
+ListStats list_stats(const SegmentLists& lists) {
+  ListStats s;
+  s.segments = lists.segments.size();
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    const std::size_t n = lists.list_size(i);
+    s.covered_pixels += n > 0;
+    s.longest_list = std::max(s.longest_list, n);
+  }
+  return s;
+}
+
+std::size_t count_inversions(const SegmentLists& lists) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    auto l = lists.list(i);
+    for (std::size_t k = 1; k < l.size(); ++k) n += visibility_before(l[k], l[k - 1]);
+  }
+  return n;
+}
+
+}  // namespace strata

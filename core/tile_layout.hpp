@@ -1,0 +1,53 @@
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace strata {
+
+struct TileRect {
+  int x0, y0, x1, y1;  // pixel bounds, half-open
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  std::size_t pixels() const { return static_cast<std::size_t>(width()) * height(); }
+};
+
+// The paper's nW×nH image tiling (§3) dealt to P compositors: tiles are scanned row by row, and each run
+// of P tiles is given a seeded random permutation of 0..P−1. It also fixes the order in which per-pixel
+// lists are stored: tile by tile (row-major over tiles), row-major inside a tile, so a tile's lists are
+// contiguous. Tile edges are at floor(k·W/nW), so sizes differ by at most one pixel when nW ∤ W.
+class TileLayout {
+ public:
+  TileLayout() = default;
+  // Throws Error when the counts are not in 1..W (1..H).
+  TileLayout(int width, int height, int tiles_x, int tiles_y, int compositors = 1, uint64_t seed = 1);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int tiles_x() const { return tiles_x_; }
+  int tiles_y() const { return tiles_y_; }
+  int tile_count() const { return tiles_x_ * tiles_y_; }
+  int compositors() const { return compositors_; }
+  uint64_t seed() const { return seed_; }
+  std::size_t pixel_count() const { return static_cast<std::size_t>(width_) * height_; }
+
+  TileRect tile(int t) const;
+  int owner(int t) const { return owner_[t]; }
+  std::vector<int> tiles_of(int compositor) const;
+  // Index of tile t's first pixel in list order.
+  std::size_t tile_begin(int t) const { return tile_begin_[t]; }
+  std::size_t tile_end(int t) const { return tile_begin_[t + 1]; }
+  // Position of pixel (x, y) in list order.
+  std::size_t list_index(int x, int y) const;
+  int tile_of(int x, int y) const { return tile_row_[y] * tiles_x_ + tile_col_[x]; }
+
+ private:
+  int width_ = 0, height_ = 0, tiles_x_ = 1, tiles_y_ = 1, compositors_ = 1;
+  uint64_t seed_ = 1;
+  std::vector<int> x_edges_, y_edges_;   // tiles_x + 1, tiles_y + 1 pixel edges
+  std::vector<int> tile_col_, tile_row_;  // per pixel column / row
+  std::vector<int> owner_;
+  std::vector<std::size_t> tile_begin_;  // tile_count + 1
+};
+
+}  // namespace strata

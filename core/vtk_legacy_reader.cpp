@@ -1,0 +1,983 @@
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "error.hpp"
+#include "mesh_reader.hpp"
+
+namespace strata {
+
+namespace {
+
+enum class Kind { signed_int, unsigned_int, real, bit, text };
+
+struct DataType {
+  std::string_view name;
+  Kind kind;
+  std::size_t size;  // bytes per value in BINARY files; 0 where values are not fixed-size
+};
+
+constexpr DataType kDataTypes[] = {
+    {"bit", Kind::bit, 0},
+    {"char", Kind::signed_int, 1},
+    {"signed_char", Kind::signed_int, 1},
+    {"unsigned_char", Kind::unsigned_int, 1},
+    {"short", Kind::signed_int, 2},
+    {"unsigned_short", Kind::unsigned_int, 2},
+    {"int", Kind::signed_int, 4},
+    {"unsigned_int", Kind::unsigned_int, 4},
+    // VTK writes sizeof(long) bytes; 8 is what the LP64 systems that write nearly all such files use.
+    {"long", Kind::signed_int, 8},
+    {"unsigned_long", Kind::unsigned_int, 8},
+    // The legacy writer narrows vtkIdType to int whatever VTK_USE_64BIT_IDS says.
+    {"vtkidtype", Kind::signed_int, 4},
+    {"vtktypeint8", Kind::signed_int, 1},
+    {"vtktypeuint8", Kind::unsigned_int, 1},
+    {"vtktypeint16", Kind::signed_int, 2},
+    {"vtktypeuint16", Kind::unsigned_int, 2},
+    {"vtktypeint32", Kind::signed_int, 4},
+    {"vtktypeuint32", Kind::unsigned_int, 4},
+    {"vtktypeint64", Kind::signed_int, 8},
+    {"vtktypeuint64", Kind::unsigned_int, 8},
+    {"float", Kind::real, 4},
+    {"double", Kind::real, 8},
+    {"vtktypefloat32", Kind::real, 4},
+    {"vtktypefloat64", Kind::real, 8},
+    {"string", Kind::text, 0},
+    {"utf8_string", Kind::text, 0},
+};
+
+constexpr DataType kInt32{"int", Kind::signed_int, 4};
+constexpr DataType kUnsignedChar{"unsigned_char", Kind::unsigned_int, 1};
+constexpr DataType kFloat{"float", Kind::real, 4};
+
+constexpr int kTetra = 10;
+
+std::string_view cell_type_name(std::int64_t type) {
+  switch (type) {
+    case 0:
+      return "VTK_EMPTY_CELL";
+    case 1:
+      return "VTK_VERTEX";
+    case 2:
+      return "VTK_POLY_VERTEX";
+    case 3:
+      return "VTK_LINE";
+    case 4:
+      return "VTK_POLY_LINE";
+    case 5:
+      return "VTK_TRIANGLE";
+    case 6:
+      return "VTK_TRIANGLE_STRIP";
+    case 7:
+      return "VTK_POLYGON";
+    case 8:
+      return "VTK_PIXEL";
+    case 9:
+      return "VTK_QUAD";
+    case 10:
+      return "VTK_TETRA";
+    case 11:
+      return "VTK_VOXEL";
+    case 12:
+      return "VTK_HEXAHEDRON";
+    case 13:
+      return "VTK_WEDGE";
+    case 14:
+      return "VTK_PYRAMID";
+    case 15:
+      return "VTK_PENTAGONAL_PRISM";
+    case 16:
+      return "VTK_HEXAGONAL_PRISM";
+    case 21:
+      return "VTK_QUADRATIC_EDGE";
+    case 22:
+      return "VTK_QUADRATIC_TRIANGLE";
+    case 23:
+      return "VTK_QUADRATIC_QUAD";
+    case 24:
+      return "VTK_QUADRATIC_TETRA";
+    case 25:
+      return "VTK_QUADRATIC_HEXAHEDRON";
+    case 26:
+      return "VTK_QUADRATIC_WEDGE";
+    case 27:
+      return "VTK_QUADRATIC_PYRAMID";
+    case 28:
+      return "VTK_BIQUADRATIC_QUAD";
+    case 29:
+      return "VTK_TRIQUADRATIC_HEXAHEDRON";
+    case 30:
+      return "VTK_QUADRATIC_LINEAR_QUAD";
+    case 31:
+      return "VTK_QUADRATIC_LINEAR_WEDGE";
+    case 32:
+      return "VTK_BIQUADRATIC_QUADRATIC_WEDGE";
+    case 33:
+      return "VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON";
+    case 34:
+      return "VTK_BIQUADRATIC_TRIANGLE";
+    case 35:
+      return "VTK_CUBIC_LINE";
+    case 36:
+      return "VTK_QUADRATIC_POLYGON";
+    case 37:
+      return "VTK_TRIQUADRATIC_PYRAMID";
+    case 41:
+      return "VTK_CONVEX_POINT_SET";
+    case 42:
+      return "VTK_POLYHEDRON";
+    case 68:
+      return "VTK_LAGRANGE_CURVE";
+    case 69:
+      return "VTK_LAGRANGE_TRIANGLE";
+    case 70:
+      return "VTK_LAGRANGE_QUADRILATERAL";
+    case 71:
+      return "VTK_LAGRANGE_TETRAHEDRON";
+    case 72:
+      return "VTK_LAGRANGE_HEXAHEDRON";
+    case 73:
+      return "VTK_LAGRANGE_WEDGE";
+    case 74:
+      return "VTK_LAGRANGE_PYRAMID";
+    case 75:
+      return "VTK_BEZIER_CURVE";
+    case 76:
+      return "VTK_BEZIER_TRIANGLE";
+    case 77:
+      return "VTK_BEZIER_QUADRILATERAL";
+    case 78:
+      return "VTK_BEZIER_TETRAHEDRON";
+    case 79:
+      return "VTK_BEZIER_HEXAHEDRON";
+    case 80:
+      return "VTK_BEZIER_WEDGE";
+    case 81:
+      return "VTK_BEZIER_PYRAMID";
+    default:
+      return {};
+  }
+}
+
+bool is_space(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto ca = static_cast<unsigned char>(a[i]), cb = static_cast<unsigned char>(b[i]);
+    if (std::tolower(ca) != std::tolower(cb)) return false;
+  }
+  return true;
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+// Tokens from a damaged or binary file go into one-line messages, so they are shortened and made printable.
+std::string quote(std::string_view s) {
+  constexpr std::size_t kMax = 40;
+  std::string out = "'";
+  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    out += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
+  }
+  if (s.size() > kMax) out += "...";
+  return out + "'";
+}
+
+// VTK writes names with spaces, '%', '"' and non-ASCII bytes as %XX.
+std::string decode_name(std::string_view s) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%' && i + 2 < s.size() && hex(s[i + 1]) >= 0 && hex(s[i + 2]) >= 0) {
+      out += static_cast<char>(hex(s[i + 1]) * 16 + hex(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+// Plain from_chars rejects a leading '+', which some writers emit.
+std::string_view without_plus(std::string_view tok) {
+  if (tok.size() > 1 && tok.front() == '+') tok.remove_prefix(1);
+  return tok;
+}
+
+template <class T>
+bool parse_real(std::string_view tok, double& out) {
+  tok = without_plus(tok);
+  T value{};
+  const char* end = tok.data() + tok.size();
+  auto [ptr, ec] = std::from_chars(tok.data(), end, value);
+  if (ptr != end) return false;
+  if (ec == std::errc::result_out_of_range) {
+    // Out-of-range literals become infinity or zero, as strtod would make them, so that
+    // validate_mesh reports them as the non-finite values they are rather than as syntax errors.
+    const std::size_t e = tok.find_first_of("eE");
+    const bool tiny = e != std::string_view::npos && e + 1 < tok.size() && tok[e + 1] == '-';
+    const bool negative = tok.front() == '-';
+    out = tiny ? (negative ? -0.0 : 0.0)
+               : (negative ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
+    return true;
+  }
+  if (ec != std::errc()) return false;
+  out = static_cast<double>(value);
+  return true;
+}
+
+bool parse_int(std::string_view tok, std::int64_t& out) {
+  tok = without_plus(tok);
+  const char* end = tok.data() + tok.size();
+  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
+  return ec == std::errc() && ptr == end;
+}
+
+// Narrowing a double beyond float's range is undefined behaviour, not infinity.
+float to_float(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  if (v > kMax) return std::numeric_limits<float>::infinity();
+  if (v < -kMax) return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(v);
+}
+
+std::uint64_t load_be(const char* p, std::size_t n) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < n; ++i) v = (v << 8) | static_cast<unsigned char>(p[i]);
+  return v;
+}
+
+std::int64_t sign_extend(std::uint64_t bits, std::size_t size) {
+  const unsigned shift = static_cast<unsigned>(64 - 8 * size);
+  return static_cast<std::int64_t>(bits << shift) >> shift;
+}
+
+double decode_real(std::uint64_t bits, const DataType& t) {
+  switch (t.kind) {
+    case Kind::real:
+      return t.size == 4 ? static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(bits)))
+                         : std::bit_cast<double>(bits);
+    case Kind::signed_int:
+      return static_cast<double>(sign_extend(bits, t.size));
+    default:
+      return static_cast<double>(bits);
+  }
+}
+
+std::string plural(std::uint64_t n, std::string_view word) {
+  return std::to_string(n) + " " + std::string(word) + (n == 1 ? "" : "s");
+}
+
+struct Line {
+  std::size_t pos = 0;
+  std::vector<std::string_view> tokens;
+};
+
+struct ArrayDesc {
+  std::string name;
+  ScalarLocation location = ScalarLocation::point;
+  std::uint64_t components = 0;
+};
+
+std::string describe(const ArrayDesc& a) {
+  return a.name + " (" + (a.location == ScalarLocation::point ? "point" : "cell") + ", " +
+         plural(a.components, "component") + ")";
+}
+
+// The array picked so far; a later one replaces it only when it ranks strictly higher, so at most one
+// array's values are ever decoded and kept.
+struct Chosen {
+  int rank = 0;
+  ArrayDesc desc;
+  std::vector<float> values;
+};
+
+enum class Section { geometry, point, cell };
+
+class Parser {
+ public:
+  Parser(std::string path, std::string data, const MeshReadOptions& options)
+      : path_(std::move(path)), buf_(std::move(data)), options_(options) {}
+
+  Mesh parse(MeshFileInfo* info);
+
+ private:
+  [[noreturn]] void fail(std::size_t pos, const std::string& what) const {
+    throw Error(path_ + ": " + where(pos) + ": " + what);
+  }
+  [[noreturn]] void fail_file(const std::string& what) const { throw Error(path_ + ": " + what); }
+
+  // Line numbers mean nothing inside raw binary data, so past the header a BINARY file's positions are
+  // byte offsets.
+  std::string where(std::size_t pos) const {
+    if (!binary_ || pos < header_end_) {
+      const auto end = buf_.begin() + static_cast<std::ptrdiff_t>(std::min(pos, buf_.size()));
+      return "line " + std::to_string(1 + std::count(buf_.begin(), end, '\n'));
+    }
+    return "byte offset " + std::to_string(pos);
+  }
+
+  std::size_t remaining() const { return buf_.size() - pos_; }
+  bool at_end() const { return pos_ >= buf_.size(); }
+
+  void skip_space() {
+    while (pos_ < buf_.size() && is_space(buf_[pos_])) ++pos_;
+  }
+
+  std::string_view read_line() {
+    const std::size_t start = pos_;
+    const std::size_t nl = buf_.find('\n', pos_);
+    const std::size_t end = nl == std::string::npos ? buf_.size() : nl;
+    pos_ = nl == std::string::npos ? buf_.size() : nl + 1;
+    std::string_view line(buf_.data() + start, end - start);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return line;
+  }
+
+  static std::vector<std::string_view> split(std::string_view line) {
+    std::vector<std::string_view> tokens;
+    std::size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && is_space(line[i])) ++i;
+      const std::size_t start = i;
+      while (i < line.size() && !is_space(line[i])) ++i;
+      if (i > start) tokens.push_back(line.substr(start, i - start));
+    }
+    return tokens;
+  }
+
+  // The next keyword line, past blank lines and METADATA blocks; nothing at the end of the file.
+  std::optional<Line> next_line() {
+    for (;;) {
+      skip_space();
+      if (at_end()) return std::nullopt;
+      Line line;
+      line.pos = pos_;
+      line.tokens = split(read_line());
+      if (iequals(line.tokens[0], "METADATA")) {
+        skip_metadata();
+        continue;
+      }
+      return line;
+    }
+  }
+
+  Line require_line(std::string_view expected) {
+    std::optional<Line> line = next_line();
+    if (!line) fail(pos_, "unexpected end of file, expected " + std::string(expected) + " (truncated file)");
+    return *line;
+  }
+
+  // VTK ends a METADATA block with a blank line; component names are skipped by count first because an
+  // unnamed component is written as an empty line.
+  void skip_metadata() {
+    std::string_view line = at_end() ? std::string_view{} : read_line();
+    if (iequals(trim(line), "COMPONENT_NAMES")) {
+      for (std::uint64_t i = 0; i < last_components_ && !at_end(); ++i) read_line();
+      line = at_end() ? std::string_view{} : read_line();
+    }
+    while (!trim(line).empty() && !at_end()) line = read_line();
+  }
+
+  // The next line, consumed, when its first word is `keyword`; otherwise nothing is consumed, which lets
+  // BINARY data that follows a keyword line directly be told from an optional keyword line.
+  std::optional<Line> take_if(std::string_view keyword) {
+    std::size_t p = pos_;
+    while (p < buf_.size() && is_space(buf_[p])) ++p;
+    if (buf_.size() - p < keyword.size() || !iequals(std::string_view(buf_).substr(p, keyword.size()), keyword))
+      return std::nullopt;
+    if (p + keyword.size() < buf_.size() && !is_space(buf_[p + keyword.size()])) return std::nullopt;
+    pos_ = p;
+    Line line;
+    line.pos = p;
+    line.tokens = split(read_line());
+    return line;
+  }
+
+  void expect_tokens(const Line& line, std::size_t min, std::size_t max, std::string_view usage) const {
+    if (line.tokens.size() < min || line.tokens.size() > max)
+      fail(line.pos, "malformed " + std::string(line.tokens[0]) + " line, expected '" + std::string(usage) + "'");
+  }
+
+  std::uint64_t parse_count(const Line& line, std::size_t index, std::string_view what) const {
+    const std::string_view tok = line.tokens[index];
+    if (!tok.empty() && tok.front() == '-')
+      fail(line.pos, std::string(line.tokens[0]) + ": negative " + std::string(what) + " " + quote(tok));
+    std::uint64_t n = 0;
+    const std::string_view digits = without_plus(tok);
+    const char* end = digits.data() + digits.size();
+    auto [ptr, ec] = std::from_chars(digits.data(), end, n);
+    if (ec == std::errc::result_out_of_range)
+      fail(line.pos, std::string(line.tokens[0]) + ": " + std::string(what) + " " + quote(tok) + " is too large");
+    if (ec != std::errc() || ptr != end)
+      fail(line.pos, std::string(line.tokens[0]) + ": expected a " + std::string(what) + ", found " + quote(tok));
+    return n;
+  }
+
+  const DataType& data_type(const Line& line, std::size_t index) const {
+    for (const DataType& t : kDataTypes)
+      if (iequals(t.name, line.tokens[index])) return t;
+    fail(line.pos, std::string(line.tokens[0]) + ": unknown data type " + quote(line.tokens[index]));
+  }
+
+  const DataType& integer_type(const Line& line, std::size_t index) const {
+    const DataType& t = data_type(line, index);
+    if (t.kind != Kind::signed_int && t.kind != Kind::unsigned_int)
+      fail(line.pos,
+           std::string(line.tokens[0]) + ": data type " + quote(line.tokens[index]) + " is not an integer type");
+    return t;
+  }
+
+  std::uint64_t product(std::uint64_t a, std::uint64_t b, std::size_t at, std::string_view label) const {
+    std::uint64_t r = 0;
+    if (__builtin_mul_overflow(a, b, &r))
+      fail(at, std::string(label) + ": " + std::to_string(a) + " x " + std::to_string(b) + " values is too large");
+    return r;
+  }
+
+  // Refuses a claim the file cannot back before anything is allocated for it: BINARY values have a
+  // known size, ASCII ones take at least a digit and a separator each.
+  void require_values(const DataType& t, std::uint64_t count, std::string_view label, std::size_t claim_pos) const {
+    const std::size_t left = remaining();
+    if (binary_) {
+      const bool fits = t.kind == Kind::bit ? count / 8 + (count % 8 != 0) <= left : count <= left / t.size;
+      if (!fits)
+        fail(pos_, std::string(label) + " declares " + std::to_string(count) + " values of " +
+                       (t.kind == Kind::bit ? std::string("1 bit") : plural(t.size, "byte")) + ", but only " +
+                       plural(left, "byte") + " remain (truncated file)");
+    } else if (count > (static_cast<std::uint64_t>(left) + 1) / 2) {
+      fail(claim_pos, std::string(label) + " declares " + std::to_string(count) + " values, but only " +
+                          plural(left, "byte") + " remain (truncated file)");
+    }
+  }
+
+  std::string_view next_token(std::string_view label, std::uint64_t i, std::uint64_t count, std::size_t& at) {
+    skip_space();
+    if (at_end())
+      fail(pos_, "unexpected end of file: " + std::string(label) + " has only " + std::to_string(i) + " of " +
+                     std::to_string(count) + " values (truncated file)");
+    at = pos_;
+    while (pos_ < buf_.size() && !is_space(buf_[pos_])) ++pos_;
+    return std::string_view(buf_.data() + at, pos_ - at);
+  }
+
+  // Calls sink(i, value) for each of `count` values; the caller has checked the count with require_values.
+  template <class Sink>
+  void read_reals(const DataType& t, std::uint64_t count, std::string_view label, Sink&& sink) {
+    if (!binary_) {
+      const bool single = t.kind == Kind::real && t.size == 4;
+      for (std::uint64_t i = 0; i < count; ++i) {
+        std::size_t at = 0;
+        const std::string_view tok = next_token(label, i, count, at);
+        double v = 0.0;
+        if (!(single ? parse_real<float>(tok, v) : parse_real<double>(tok, v)))
+          fail(at, std::string(label) + " value " + std::to_string(i) + ": " + quote(tok) + " is not a number");
+        sink(i, v);
+      }
+      return;
+    }
+    const char* p = buf_.data() + pos_;
+    if (t.kind == Kind::bit) {
+      for (std::uint64_t i = 0; i < count; ++i)
+        sink(i, static_cast<double>((static_cast<unsigned char>(p[i / 8]) >> (7 - i % 8)) & 1u));
+      pos_ += count / 8 + (count % 8 != 0);
+      return;
+    }
+    for (std::uint64_t i = 0; i < count; ++i) sink(i, decode_real(load_be(p + i * t.size, t.size), t));
+    pos_ += count * t.size;
+  }
+
+  // Calls sink(i, value, position) for integer data, so that checks can name the offending value.
+  template <class Sink>
+  void read_ints(const DataType& t, std::uint64_t count, std::string_view label, Sink&& sink) {
+    if (!binary_) {
+      for (std::uint64_t i = 0; i < count; ++i) {
+        std::size_t at = 0;
+        const std::string_view tok = next_token(label, i, count, at);
+        std::int64_t v = 0;
+        if (!parse_int(tok, v))
+          fail(at, std::string(label) + " value " + std::to_string(i) + ": " + quote(tok) + " is not an integer");
+        sink(i, v, at);
+      }
+      return;
+    }
+    const std::size_t start = pos_;
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const std::size_t at = start + i * t.size;
+      const std::uint64_t bits = load_be(buf_.data() + at, t.size);
+      if (t.kind == Kind::unsigned_int && bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+        fail(at, std::string(label) + " value " + std::to_string(i) + " is out of range");
+      sink(i, t.kind == Kind::signed_int ? sign_extend(bits, t.size) : static_cast<std::int64_t>(bits), at);
+    }
+    pos_ = start + count * t.size;
+  }
+
+  void skip_values(const DataType& t, std::uint64_t count, std::string_view label) {
+    if (binary_) {
+      pos_ += t.kind == Kind::bit ? count / 8 + (count % 8 != 0) : count * t.size;
+      return;
+    }
+    for (std::uint64_t i = 0; i < count; ++i) {
+      std::size_t at = 0;
+      next_token(label, i, count, at);
+    }
+  }
+
+  // String arrays cannot be rendered but must be stepped over: one line per value in ASCII, a
+  // length-prefixed run of bytes in BINARY (the top two bits of the first byte give the prefix size).
+  void skip_strings(std::uint64_t count, std::string_view label, std::size_t claim_pos) {
+    if (count > remaining())
+      fail(claim_pos, std::string(label) + " declares " + std::to_string(count) + " strings, but only " +
+                          plural(remaining(), "byte") + " remain (truncated file)");
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const auto truncated = [&] {
+        fail(pos_, "unexpected end of file: " + std::string(label) + " has only " + std::to_string(i) + " of " +
+                       std::to_string(count) + " strings (truncated file)");
+      };
+      if (at_end()) truncated();
+      if (!binary_) {
+        read_line();
+        continue;
+      }
+      const unsigned tag = static_cast<unsigned char>(buf_[pos_]) >> 6;
+      const std::size_t prefix = tag == 3 ? 1 : tag == 2 ? 2 : tag == 1 ? 4 : 8;
+      if (remaining() < prefix) truncated();
+      const std::uint64_t length = load_be(buf_.data() + pos_, prefix) & (~std::uint64_t{0} >> 2 >> (64 - 8 * prefix));
+      pos_ += prefix;
+      if (length > remaining()) truncated();
+      pos_ += length;
+    }
+  }
+
+  int rank(const std::string& name, ScalarLocation location) const {
+    if (!options_.scalar.empty() && name != options_.scalar) return 0;
+    return location == ScalarLocation::point ? 2 : 1;
+  }
+
+  std::uint64_t section_size() const { return section_ == Section::point ? positions_.size() : cell_count_; }
+  ScalarLocation section_location() const {
+    return section_ == Section::point ? ScalarLocation::point : ScalarLocation::cell;
+  }
+
+  // A point or cell array the renderer may pick: decoded (to its magnitude if it has several components)
+  // only when it beats the one chosen so far.
+  void data_array(std::string name, const DataType& t, std::uint64_t components, std::string_view label,
+                  std::size_t claim_pos) {
+    const std::uint64_t tuples = section_size();
+    const std::uint64_t count = product(tuples, components, claim_pos, label);
+    last_components_ = components;
+    if (t.kind == Kind::text) {
+      skip_strings(count, label, claim_pos);
+      notes_.push_back("string array '" + name + "' ignored");
+      return;
+    }
+    require_values(t, count, label, claim_pos);
+    ArrayDesc desc{std::move(name), section_location(), components};
+    arrays_.push_back(desc);
+    const int r = rank(desc.name, desc.location);
+    if (r <= chosen_.rank) {
+      skip_values(t, count, label);
+      return;
+    }
+    std::vector<float> values(tuples);
+    if (components == 1) {
+      read_reals(t, count, label, [&](std::uint64_t i, double v) { values[i] = to_float(v); });
+    } else {
+      std::vector<double> sum(tuples, 0.0);
+      read_reals(t, count, label, [&](std::uint64_t i, double v) { sum[i / components] += v * v; });
+      for (std::uint64_t i = 0; i < tuples; ++i) values[i] = to_float(std::sqrt(sum[i]));
+    }
+    chosen_ = Chosen{r, std::move(desc), std::move(values)};
+  }
+
+  // An attribute the renderer never uses (normals, tensors, ids...), stepped over in either encoding.
+  void ignored_array(const Line& line, const DataType& t, std::uint64_t count, std::string_view label) {
+    if (t.kind == Kind::text) {
+      skip_strings(count, label, line.pos);
+      return;
+    }
+    require_values(t, count, label, line.pos);
+    skip_values(t, count, label);
+  }
+
+  void parse_header();
+  void parse_points(const Line& line);
+  void parse_cells(const Line& line);
+  void parse_cell_types(const Line& line);
+  void parse_field(const Line& line);
+  bool parse_attribute(const Line& line);
+  void require_section(const Line& line) const {
+    if (section_ == Section::geometry) fail(line.pos, std::string(line.tokens[0]) + " outside POINT_DATA or CELL_DATA");
+  }
+
+  const std::string path_;
+  const std::string buf_;
+  const MeshReadOptions& options_;
+  std::size_t pos_ = 0;
+  std::size_t header_end_ = 0;
+  bool binary_ = false;
+  std::string version_;
+
+  std::uint64_t last_components_ = 1;
+  bool have_points_ = false, have_cells_ = false, have_types_ = false;
+  bool have_point_data_ = false, have_cell_data_ = false;
+  Section section_ = Section::geometry;
+  std::vector<glm::vec3> positions_;
+  std::uint64_t cell_count_ = 0;
+  std::vector<std::uint64_t> offsets_;  // cell i uses connectivity_[offsets_[i], offsets_[i + 1])
+  std::vector<std::uint32_t> connectivity_;
+  std::vector<glm::uvec4> tets_;
+
+  std::vector<ArrayDesc> arrays_;
+  std::vector<std::string> notes_;
+  Chosen chosen_;
+};
+
+void Parser::parse_header() {
+  constexpr std::string_view kMagic = "# vtk DataFile Version";
+  const std::string_view first = read_line();
+  if (first.size() < kMagic.size() || !iequals(first.substr(0, kMagic.size()), kMagic))
+    fail(0, "not a VTK legacy file: the first line must start with '# vtk DataFile Version'");
+  version_ = std::string(trim(first.substr(kMagic.size())));
+  if (version_.empty()) fail(0, "the header names no version");
+  if (at_end()) fail(pos_, "unexpected end of file after the first line (truncated file)");
+  read_line();
+  if (at_end()) fail(pos_, "unexpected end of file, expected ASCII or BINARY (truncated file)");
+  const std::size_t encoding_pos = pos_;
+  const std::string_view encoding = trim(read_line());
+  if (iequals(encoding, "BINARY"))
+    binary_ = true;
+  else if (!iequals(encoding, "ASCII"))
+    fail(encoding_pos, "expected ASCII or BINARY, found " + quote(encoding));
+  header_end_ = pos_;
+}
+
+void Parser::parse_points(const Line& line) {
+  expect_tokens(line, 3, 3, "POINTS n type");
+  if (have_points_) fail(line.pos, "a second POINTS section");
+  const std::uint64_t n = parse_count(line, 1, "point count");
+  const DataType& t = data_type(line, 2);
+  if (t.kind == Kind::text || t.kind == Kind::bit)
+    fail(line.pos, "POINTS: data type " + quote(line.tokens[2]) + " cannot hold coordinates");
+  const std::uint64_t count = product(n, 3, line.pos, "POINTS");
+  require_values(t, count, "POINTS", line.pos);
+  if (n > std::numeric_limits<std::uint32_t>::max())
+    fail(line.pos, "POINTS: " + std::to_string(n) + " points is more than 32-bit indices can address");
+  positions_.resize(n);
+  read_reals(t, count, "POINTS", [&](std::uint64_t i, double v) { positions_[i / 3][i % 3] = to_float(v); });
+  have_points_ = true;
+  last_components_ = 3;
+}
+
+void Parser::parse_cells(const Line& line) {
+  expect_tokens(line, 3, 3, "CELLS n size");
+  if (have_cells_) fail(line.pos, "a second CELLS section");
+  const std::uint64_t first = parse_count(line, 1, "cell count");
+  const std::uint64_t second = parse_count(line, 2, "size");
+  const auto check_index = [&](std::string_view label, std::uint64_t i, std::int64_t v, std::size_t at) {
+    if (v < 0 || static_cast<std::uint64_t>(v) > std::numeric_limits<std::uint32_t>::max())
+      fail(at, std::string(label) + " value " + std::to_string(i) + ": " + std::to_string(v) +
+                   " is not a valid point index");
+  };
+
+  if (std::optional<Line> offsets_line = take_if("OFFSETS")) {
+    // VTK 5.1 layout: CELLS n_offsets n_connectivity, then the two arrays.
+    expect_tokens(*offsets_line, 2, 2, "OFFSETS type");
+    const DataType& ot = integer_type(*offsets_line, 1);
+    const std::uint64_t n_offsets = first, n_connectivity = second;
+    if (n_offsets == 0 && n_connectivity != 0)
+      fail(line.pos, "CELLS declares no offsets but " + std::to_string(n_connectivity) + " connectivity entries");
+    require_values(ot, n_offsets, "OFFSETS", offsets_line->pos);
+    offsets_.resize(n_offsets);
+    std::size_t last_at = offsets_line->pos;
+    read_ints(ot, n_offsets, "OFFSETS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
+      const std::string what = "OFFSETS value " + std::to_string(i) + " (" + std::to_string(v) + ")";
+      if (i == 0 && v != 0) fail(at, what + ": the first offset must be 0");
+      if (v < 0 || static_cast<std::uint64_t>(v) > n_connectivity)
+        fail(at, what + " is out of range: CONNECTIVITY has " + std::to_string(n_connectivity) + " entries");
+      if (i > 0 && static_cast<std::uint64_t>(v) < offsets_[i - 1])
+        fail(at, what + " is less than the previous offset " + std::to_string(offsets_[i - 1]));
+      offsets_[i] = static_cast<std::uint64_t>(v);
+      last_at = at;
+    });
+    if (n_offsets > 0 && offsets_.back() != n_connectivity)
+      fail(last_at, "the last offset (" + std::to_string(offsets_.back()) + ") must equal the " +
+                        std::to_string(n_connectivity) + " CONNECTIVITY entries declared by CELLS");
+    cell_count_ = n_offsets == 0 ? 0 : n_offsets - 1;
+    last_components_ = 1;
+    const Line conn_line = require_line("CONNECTIVITY");
+    if (!iequals(conn_line.tokens[0], "CONNECTIVITY"))
+      fail(conn_line.pos, "expected CONNECTIVITY after OFFSETS, found " + quote(conn_line.tokens[0]));
+    expect_tokens(conn_line, 2, 2, "CONNECTIVITY type");
+    const DataType& ct = integer_type(conn_line, 1);
+    require_values(ct, n_connectivity, "CONNECTIVITY", conn_line.pos);
+    connectivity_.resize(n_connectivity);
+    read_ints(ct, n_connectivity, "CONNECTIVITY", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
+      check_index("CONNECTIVITY", i, v, at);
+      connectivity_[i] = static_cast<std::uint32_t>(v);
+    });
+    if (offsets_.empty()) offsets_.push_back(0);
+  } else {
+    // Classic layout: CELLS n size, each cell its point count followed by its indices, always 32-bit.
+    const std::uint64_t n = first, size = second;
+    if (n > size)
+      fail(line.pos, "CELLS declares " + std::to_string(n) + " cells in only " + std::to_string(size) + " entries");
+    require_values(kInt32, size, "CELLS", line.pos);
+    offsets_.assign(n + 1, 0);
+    connectivity_.reserve(size - n);
+    std::uint64_t cell = 0, left_in_cell = 0;
+    read_ints(kInt32, size, "CELLS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
+      if (left_in_cell == 0) {
+        if (cell == n)
+          fail(at, "CELLS has entries left after its " + plural(n, "cell") + " (the size " + std::to_string(size) +
+                       " does not match the cells)");
+        if (v < 0 || static_cast<std::uint64_t>(v) > size - i - 1)
+          fail(at, "cell " + std::to_string(cell) + " declares " + std::to_string(v) +
+                       " points, more than the CELLS entries left");
+        offsets_[cell] = connectivity_.size();
+        left_in_cell = static_cast<std::uint64_t>(v);
+        ++cell;
+        return;
+      }
+      check_index("CELLS", i, v, at);
+      connectivity_.push_back(static_cast<std::uint32_t>(v));
+      --left_in_cell;
+    });
+    if (cell != n || left_in_cell != 0)
+      fail(line.pos, "CELLS declares " + plural(n, "cell") + " in " + std::to_string(size) + " entries, but the " +
+                         "entries hold " + std::to_string(cell) + (left_in_cell ? " (the last incomplete)" : ""));
+    offsets_[n] = connectivity_.size();
+    cell_count_ = n;
+    last_components_ = 1;
+  }
+  have_cells_ = true;
+}
+
+void Parser::parse_cell_types(const Line& line) {
+  expect_tokens(line, 2, 2, "CELL_TYPES n");
+  if (!have_cells_) fail(line.pos, "CELL_TYPES before CELLS");
+  if (have_types_) fail(line.pos, "a second CELL_TYPES section");
+  const std::uint64_t n = parse_count(line, 1, "cell count");
+  if (n != cell_count_)
+    fail(line.pos, "CELL_TYPES declares " + plural(n, "cell") + ", but CELLS has " + std::to_string(cell_count_));
+  require_values(kInt32, n, "CELL_TYPES", line.pos);
+  tets_.resize(n);
+  read_ints(kInt32, n, "CELL_TYPES", [&](std::uint64_t i, std::int64_t type, std::size_t at) {
+    if (type != kTetra) {
+      const std::string_view name = cell_type_name(type);
+      fail(at, "cell " + std::to_string(i) + " has type " + std::to_string(type) +
+                   (name.empty() ? std::string() : " (" + std::string(name) + ")") +
+                   "; only tetrahedra (type 10, VTK_TETRA) are supported");
+    }
+    const std::uint64_t begin = offsets_[i], points = offsets_[i + 1] - begin;
+    if (points != 4)
+      fail(at, "cell " + std::to_string(i) + " is a tetrahedron (type 10) with " + plural(points, "point") +
+                   " instead of 4");
+    const std::uint32_t* c = connectivity_.data() + begin;
+    tets_[i] = glm::uvec4(c[0], c[1], c[2], c[3]);
+  });
+  have_types_ = true;
+  last_components_ = 1;
+  std::vector<std::uint64_t>().swap(offsets_);
+  std::vector<std::uint32_t>().swap(connectivity_);
+}
+
+void Parser::parse_field(const Line& line) {
+  expect_tokens(line, 3, 3, "FIELD name n");
+  const std::uint64_t n = parse_count(line, 2, "array count");
+  const bool attributes = section_ != Section::geometry;
+  for (std::uint64_t k = 0; k < n; ++k) {
+    const Line array = require_line("FIELD array " + std::to_string(k + 1) + " of " + std::to_string(n));
+    if (array.tokens.size() == 1 && iequals(array.tokens[0], "NULL_ARRAY")) continue;
+    expect_tokens(array, 4, 4, "name components tuples type");
+    const std::string name = decode_name(array.tokens[0]);
+    const std::uint64_t components = parse_count(array, 1, "component count");
+    const std::uint64_t tuples = parse_count(array, 2, "tuple count");
+    const DataType& t = data_type(array, 3);
+    const std::string label = "FIELD array '" + name + "'";
+    if (components == 0) fail(array.pos, label + " has no components");
+    if (!attributes) {
+      // Dataset-level field data (times, cycle numbers) is neither per point nor per cell.
+      last_components_ = components;
+      ignored_array(array, t, product(tuples, components, array.pos, label), label);
+      continue;
+    }
+    if (tuples != section_size())
+      fail(array.pos, label + " has " + std::to_string(tuples) + " tuples, but " +
+                          (section_ == Section::point ? "POINT_DATA" : "CELL_DATA") + " has " +
+                          std::to_string(section_size()));
+    data_array(name, t, components, label, array.pos);
+  }
+}
+
+bool Parser::parse_attribute(const Line& line) {
+  const std::string_view key = line.tokens[0];
+  const auto attribute = [&](std::size_t type_index, std::uint64_t components, std::string_view label) {
+    require_section(line);
+    const DataType& t = data_type(line, type_index);
+    last_components_ = components;
+    ignored_array(line, t, product(section_size(), components, line.pos, label), label);
+    notes_.push_back(std::string(label) + " '" + decode_name(line.tokens[1]) + "' ignored");
+  };
+  if (iequals(key, "SCALARS")) {
+    require_section(line);
+    expect_tokens(line, 3, 4, "SCALARS name type [components]");
+    const std::uint64_t components = line.tokens.size() == 4 ? parse_count(line, 3, "component count") : 1;
+    if (components == 0) fail(line.pos, "SCALARS with no components");
+    const DataType& t = data_type(line, 2);
+    if (std::optional<Line> table = take_if("LOOKUP_TABLE")) expect_tokens(*table, 2, 2, "LOOKUP_TABLE name");
+    const std::string name = decode_name(line.tokens[1]);
+    data_array(name, t, components, "SCALARS '" + name + "'", line.pos);
+  } else if (iequals(key, "VECTORS")) {
+    require_section(line);
+    expect_tokens(line, 3, 3, "VECTORS name type");
+    const std::string name = decode_name(line.tokens[1]);
+    data_array(name, data_type(line, 2), 3, "VECTORS '" + name + "'", line.pos);
+  } else if (iequals(key, "NORMALS")) {
+    expect_tokens(line, 3, 3, "NORMALS name type");
+    attribute(2, 3, "NORMALS");
+  } else if (iequals(key, "TENSORS")) {
+    expect_tokens(line, 3, 3, "TENSORS name type");
+    attribute(2, 9, "TENSORS");
+  } else if (iequals(key, "TENSORS6")) {
+    expect_tokens(line, 3, 3, "TENSORS6 name type");
+    attribute(2, 6, "TENSORS6");
+  } else if (iequals(key, "TEXTURE_COORDINATES")) {
+    expect_tokens(line, 4, 4, "TEXTURE_COORDINATES name dim type");
+    const std::uint64_t dim = parse_count(line, 2, "dimension");
+    attribute(3, dim, "TEXTURE_COORDINATES");
+  } else if (iequals(key, "GLOBAL_IDS") || iequals(key, "PEDIGREE_IDS") || iequals(key, "EDGE_FLAGS") ||
+             iequals(key, "RATIONAL_WEIGHTS")) {
+    expect_tokens(line, 3, 3, std::string(key) + " name type");
+    attribute(2, 1, key);
+  } else if (iequals(key, "HIGHERORDERDEGREES")) {
+    expect_tokens(line, 3, 3, "HIGHERORDERDEGREES name type");
+    attribute(2, 3, "HIGHERORDERDEGREES");
+  } else if (iequals(key, "COLOR_SCALARS")) {
+    require_section(line);
+    expect_tokens(line, 3, 3, "COLOR_SCALARS name components");
+    const std::uint64_t components = parse_count(line, 2, "component count");
+    const std::uint64_t count = product(section_size(), components, line.pos, "COLOR_SCALARS");
+    // Colours are bytes in BINARY files but fractions in ASCII ones.
+    ignored_array(line, binary_ ? kUnsignedChar : kFloat, count, "COLOR_SCALARS");
+    notes_.push_back("COLOR_SCALARS '" + decode_name(line.tokens[1]) + "' ignored");
+  } else if (iequals(key, "LOOKUP_TABLE")) {
+    expect_tokens(line, 3, 3, "LOOKUP_TABLE name size");
+    const std::uint64_t count = product(parse_count(line, 2, "size"), 4, line.pos, "LOOKUP_TABLE");
+    ignored_array(line, binary_ ? kUnsignedChar : kFloat, count, "LOOKUP_TABLE");
+  } else {
+    return false;
+  }
+  return true;
+}
+
+Mesh Parser::parse(MeshFileInfo* info) {
+  parse_header();
+  const Line dataset = require_line("DATASET UNSTRUCTURED_GRID");
+  if (!iequals(dataset.tokens[0], "DATASET")) fail(dataset.pos, "expected DATASET, found " + quote(dataset.tokens[0]));
+  expect_tokens(dataset, 2, 2, "DATASET UNSTRUCTURED_GRID");
+  if (!iequals(dataset.tokens[1], "UNSTRUCTURED_GRID"))
+    fail(dataset.pos, "DATASET " + quote(dataset.tokens[1]) + " is not supported (only UNSTRUCTURED_GRID)");
+
+  while (std::optional<Line> line = next_line()) {
+    const std::string_view key = line->tokens[0];
+    if (iequals(key, "POINTS")) {
+      parse_points(*line);
+      section_ = Section::geometry;
+    } else if (iequals(key, "CELLS")) {
+      parse_cells(*line);
+      section_ = Section::geometry;
+    } else if (iequals(key, "CELL_TYPES")) {
+      parse_cell_types(*line);
+      section_ = Section::geometry;
+    } else if (iequals(key, "POINT_DATA") || iequals(key, "CELL_DATA")) {
+      const bool point = iequals(key, "POINT_DATA");
+      expect_tokens(*line, 2, 2, std::string(key) + " n");
+      if (point ? have_point_data_ : have_cell_data_) fail(line->pos, "a second " + std::string(key) + " section");
+      if (point ? !have_points_ : !have_types_)
+        fail(line->pos, std::string(key) + " before " + (point ? "POINTS" : "CELLS and CELL_TYPES"));
+      const std::uint64_t n = parse_count(*line, 1, "count");
+      const std::uint64_t expected = point ? positions_.size() : cell_count_;
+      if (n != expected)
+        fail(line->pos, std::string(key) + " " + std::to_string(n) + " does not match the " +
+                            plural(expected, point ? "point" : "cell"));
+      (point ? have_point_data_ : have_cell_data_) = true;
+      section_ = point ? Section::point : Section::cell;
+    } else if (iequals(key, "FIELD")) {
+      parse_field(*line);
+    } else if (!parse_attribute(*line)) {
+      fail(line->pos, "unknown keyword " + quote(key));
+    }
+  }
+
+  if (!have_points_) fail(pos_, "no POINTS section (truncated file?)");
+  if (!have_cells_) fail(pos_, "no CELLS section (truncated file?)");
+  if (!have_types_) fail(pos_, "no CELL_TYPES section (truncated file?)");
+
+  std::vector<std::string> available;
+  for (const ArrayDesc& a : arrays_) available.push_back(describe(a));
+  if (chosen_.rank == 0) {
+    std::string list;
+    for (const std::string& a : available) list += (list.empty() ? "" : ", ") + a;
+    if (options_.scalar.empty()) fail_file("no point or cell data array to render (the file has none)");
+    fail_file("no point or cell array named '" + options_.scalar +
+              "' (available: " + (list.empty() ? std::string("none") : list) + ")");
+  }
+  if (chosen_.desc.components > 1)
+    notes_.push_back("array '" + chosen_.desc.name + "' has " + std::to_string(chosen_.desc.components) +
+                     " components; rendered as its magnitude");
+
+  Mesh mesh;
+  mesh.positions = std::move(positions_);
+  mesh.tets = std::move(tets_);
+  mesh.scalars = std::move(chosen_.values);
+  mesh.scalar_location = chosen_.desc.location;
+  mesh.scalar_name = chosen_.desc.name;
+  if (info) {
+    info->format = "VTK legacy " + version_ + (binary_ ? " BINARY" : " ASCII");
+    info->arrays = std::move(available);
+    info->notes.insert(info->notes.end(), notes_.begin(), notes_.end());
+  }
+  return mesh;
+}
+
+std::string read_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw Error(path.string() + ": cannot open file");
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw Error(path.string() + ": cannot determine the file size");
+  std::string data(static_cast<std::size_t>(size), '\0');
+  in.seekg(0);
+  if (!in.read(data.data(), size)) throw Error(path.string() + ": read error");
+  return data;
+}
+
+}  // namespace
+
+Mesh read_vtk_legacy(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info) {
+  Parser parser(path.string(), read_file(path), options);
+  return parser.parse(info);
+}
+
+}  // namespace strata

@@ -1,0 +1,49 @@
+// The lists sorted natively on the CPU, one std::sort per list in visibility order, lists spread over
+// threads. The honest baseline for a machine without a GPU.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+
+#include "parallel_for.hpp"
+#include "sorter.hpp"
+
+namespace strata {
+namespace {
+
+class CpuSorter final : public Sorter {
+ public:
+  explicit CpuSorter(const ModuleParams& p) : threads_(static_cast<int>(p.integer("threads"))) {}
+
+  Residence residence() const override { return Residence::host; }
+  void begin_frame() override { seconds_ = 0.0, lists_ = 0; }
+
+  void sort(Batch& batch) override {
+    const auto start = std::chrono::steady_clock::now();
+    SegmentLists& lists = *batch.lists;
+    // Grains of lists rather than single lists: most lists are short, and per-task overhead would dominate.
+    parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) {
+        auto l = lists.list(i);
+        std::sort(l.begin(), l.end(), visibility_before);
+      }
+    });
+    lists_ += batch.list_count();
+    seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  nlohmann::json report() const override { return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}}; }
+
+ private:
+  int threads_;
+  double seconds_ = 0.0;
+  std::size_t lists_ = 0;
+};
+
+[[maybe_unused]] const bool registered = SorterRegistry::instance().add(
+    {"cpu",
+     "std::sort of each list on the CPU, lists spread over threads (exact)",
+     {{"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0}},
+     [](const ModuleEnv& env) { return std::make_unique<CpuSorter>(env.params); }});
+
+}  // namespace
+}  // namespace strata

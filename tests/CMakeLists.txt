@@ -1,0 +1,30 @@
+include(GoogleTest)
+
+add_executable(strata_tests
+  test_config.cpp
+  test_lattice.cpp
+  test_optical_model.cpp
+  test_pipeline.cpp
+  test_projector.cpp
+  test_tile_layout.cpp
+  test_vtk_legacy.cpp)
+target_link_libraries(strata_tests PRIVATE strata_core strata_modules GTest::gtest GTest::gtest_main)
+target_compile_definitions(strata_tests PRIVATE
+  STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
+
+# The command line itself: exit status and one-line errors.
+add_test(NAME cli.render_default COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml
+         -o ${CMAKE_BINARY_DIR}/test-out/default --set image.width=64 --set image.height=64)
+add_test(NAME cli.info_elbow COMMAND strata info ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk)
+set_tests_properties(cli.info_elbow PROPERTIES PASS_REGULAR_EXPRESSION "tetrahedra: 8161\n")
+add_test(NAME cli.list COMMAND strata list)
+set_tests_properties(cli.list PROPERTIES PASS_REGULAR_EXPRESSION "sorters.*cpu \\(default\\).*threads")
+add_test(NAME cli.bad_key COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3)
+set_tests_properties(cli.bad_key PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.bad_key_message COMMAND sh -c "$<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3 2>&1 | grep -q \"^strata: error: unknown key 'widht' in \\[image\\]\"")
+add_test(NAME cli.missing_mesh COMMAND sh -c "$<TARGET_FILE:strata> info /nonexistent.vtk 2>&1; test $? -ne 0")
+set_tests_properties(cli.missing_mesh PROPERTIES PASS_REGULAR_EXPRESSION "nonexistent.vtk: no such mesh file")
+set_tests_properties(cli.render_default cli.info_elbow cli.list cli.bad_key cli.bad_key_message cli.missing_mesh
+                     PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "tile_layout.hpp"
+
+namespace strata {
+namespace {
+
+TEST(TileLayout, EveryRunOfPTilesIsAPermutation) {
+  for (int p : {1, 2, 3, 5}) {
+    const TileLayout l(100, 70, 7, 4, p, 42);
+    std::vector<int> per(p, 0);
+    for (int start = 0; start < l.tile_count(); start += p) {
+      std::set<int> seen;
+      for (int k = start; k < std::min(start + p, l.tile_count()); ++k) {
+        ASSERT_GE(l.owner(k), 0);
+        ASSERT_LT(l.owner(k), p);
+        seen.insert(l.owner(k));
+        ++per[l.owner(k)];
+      }
+      EXPECT_EQ(seen.size(), static_cast<std::size_t>(std::min(p, l.tile_count() - start)));
+    }
+    // Every tile owned by exactly one compositor.
+    std::size_t total = 0;
+    for (int c = 0; c < p; ++c) total += l.tiles_of(c).size();
+    EXPECT_EQ(total, static_cast<std::size_t>(l.tile_count()));
+  }
+}
+
+TEST(TileLayout, SameSeedSameLayoutOtherSeedOther) {
+  const TileLayout a(64, 64, 8, 8, 4, 9), b(64, 64, 8, 8, 4, 9), c(64, 64, 8, 8, 4, 10);
+  bool differs = false;
+  for (int t = 0; t < a.tile_count(); ++t) {
+    EXPECT_EQ(a.owner(t), b.owner(t));
+    differs |= a.owner(t) != c.owner(t);
+  }
+  EXPECT_TRUE(differs);
+}
+
+TEST(TileLayout, ListOrderIsABijectionWithContiguousTiles) {
+  const TileLayout l(37, 23, 5, 3);
+  std::vector<int> hit(l.pixel_count(), 0);
+  for (int y = 0; y < l.height(); ++y)
+    for (int x = 0; x < l.width(); ++x) {
+      const std::size_t k = l.list_index(x, y);
+      ASSERT_LT(k, l.pixel_count());
+      ++hit[k];
+      const int t = l.tile_of(x, y);
+      EXPECT_GE(k, l.tile_begin(t));
+      EXPECT_LT(k, l.tile_end(t));
+      const TileRect r = l.tile(t);
+      EXPECT_TRUE(x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1);
+    }
+  for (int h : hit) EXPECT_EQ(h, 1);
+  // Sizes differ by at most one pixel when the counts do not divide the image.
+  for (int t = 0; t < l.tile_count(); ++t) {
+    EXPECT_TRUE(l.tile(t).width() == 7 || l.tile(t).width() == 8);
+    EXPECT_TRUE(l.tile(t).height() == 7 || l.tile(t).height() == 8);
+  }
+}
+
+TEST(TileLayout, RefusesBadCounts) {
+  EXPECT_THROW(TileLayout(10, 10, 0, 1), std::exception);
+  EXPECT_THROW(TileLayout(10, 10, 11, 1), std::exception);
+  EXPECT_THROW(TileLayout(10, 10, 2, 2, 0), std::exception);
+}
+
+}  // namespace
+}  // namespace strata
