@@ -20,14 +20,43 @@ find_package(CLI11 REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(GTest REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(Vulkan REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+# Compiles GLSL compute shaders to SPIR-V headers (uint32_t NAME_spv[]) for `target` to include.
+# strata_shader(target source.comp [NAME name] [DEFINES A B])
+function(strata_shader target source)
+  cmake_parse_arguments(arg "" "NAME" "DEFINES" ${ARGN})
+  get_filename_component(stem ${source} NAME_WE)
+  if(NOT arg_NAME)
+    set(arg_NAME ${stem})
+  endif()
+  set(out_dir ${PROJECT_BINARY_DIR}/shaders)
+  set(out ${out_dir}/${arg_NAME}.spv.h)
+  set(defines)
+  foreach(d ${arg_DEFINES})
+    list(APPEND defines -D${d})
+  endforeach()
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
+    COMMAND ${GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 ${defines} -I${PROJECT_SOURCE_DIR}/core
+            -I${CMAKE_CURRENT_SOURCE_DIR} --vn ${arg_NAME}_spv --depfile ${out}.d -o ${out}
+            ${CMAKE_CURRENT_SOURCE_DIR}/${source}
+    DEPENDS ${source}
+    DEPFILE ${out}.d
+    COMMENT "glslang ${source} -> ${arg_NAME}.spv.h"
+    VERBATIM)
+  target_sources(${target} PRIVATE ${out})
+  target_include_directories(${target} PRIVATE ${out_dir})
+endfunction()
 
 enable_testing()
 
 add_subdirectory(core)
-# Sorters and compositors register themselves from static initialisers, so both libraries are object
-# libraries: an archive would let the linker drop the very files that nobody names.
-add_library(strata_modules OBJECT)
-target_link_libraries(strata_modules PUBLIC strata_core)
+# Sorters and compositors register themselves from static initialisers, so they are object libraries
+# (an archive would let the linker drop the very files nobody names); strata_modules carries their
+# objects to every executable that links it.
+add_library(strata_modules INTERFACE)
 add_subdirectory(sorters)
 add_subdirectory(compositors)
 add_subdirectory(tests)

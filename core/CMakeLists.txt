@@ -6,8 +6,11 @@ add_custom_target(strata_build_info
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 
 add_library(strata_core OBJECT
+  batch.cpp
   camera.cpp
+  compute_kernel.cpp
   config.cpp
+  device_lists.cpp
   image.cpp
   lattice_generator.cpp
   mesh.cpp
@@ -23,12 +26,15 @@ add_library(strata_core OBJECT
   scene.cpp
   segment_lists.cpp
   tile_layout.cpp
+  timestamp_queries.cpp
   transfer_function.cpp
   vtk_legacy_reader.cpp
   vtk_legacy_writer.cpp
+  vulkan_buffer.cpp
+  vulkan_context.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core
-  PUBLIC glm::glm tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC glm::glm Vulkan::Vulkan tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE OpenEXR::OpenEXR PkgConfig::STB)

@@ -3,23 +3,28 @@
 #include <cstdint>
 #include <span>
 
-#include <glm/vec4.hpp>
-
 #include "segment_lists.hpp"
 
 namespace strata {
 
-// A run of whole tiles processed together by the sorter and compositor: their lists are one contiguous
-// range of the frame's lists. Batches are sized from what the scene produced so that each fits the
-// device's limits.
+class DeviceLists;
+
+// A run of consecutive tile rows processed together by the sorter and compositor — whole tiles where
+// they fit — whose lists are one contiguous range of the frame's lists. The pipeline sizes batches
+// from what the scene produced so that each fits the device's limits.
 struct Batch {
   SegmentLists* lists = nullptr;
-  int tile_begin = 0, tile_end = 0;
+  std::span<const TileRow> rows;
   std::size_t list_begin = 0, list_end = 0;
   uint64_t segment_begin = 0, segment_end = 0;
+  DeviceLists* device = nullptr;  // the same lists on the device, when a module works there
 
   std::size_t list_count() const { return list_end - list_begin; }
   uint64_t segment_count() const { return segment_end - segment_begin; }
 };
+
+// Splits the frame's rows into batches of at most `max_segments` segments: whole tiles while they fit,
+// a tile's rows on their own when the tile alone is too big. Throws Error when one row is too big.
+std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments);
 
 }  // namespace strata

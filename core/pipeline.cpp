@@ -6,9 +6,11 @@
 #include <glm/geometric.hpp>
 
 #include "config.hpp"
+#include "device_lists.hpp"
 #include "error.hpp"
 #include "mesh_source.hpp"
 #include "provenance.hpp"
+#include "vulkan_context.hpp"
 
 namespace strata {
 
@@ -30,15 +32,23 @@ TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& st
   return TransferFunction(points, lo, hi);
 }
 
-Pipeline::Pipeline(const Scene& scene) : scene_(scene) {
+Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
+  const bool needs_vulkan = ProjectorRegistry::instance().find(scene_.projector.name).needs_vulkan ||
+                            SorterRegistry::instance().find(scene_.sorter.name).needs_vulkan ||
+                            CompositorRegistry::instance().find(scene_.compositor.name).needs_vulkan;
+  if (needs_vulkan && !vulkan_) {
+    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation});
+    vulkan_ = own_vulkan_.get();
+  }
   mesh_ = load_mesh(scene_.mesh, &mesh_info_);
   mesh_stats_ = compute_stats(mesh_);
   camera_ = make_camera(scene_.camera, scene_.width, scene_.height, mesh_stats_);
   tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, mesh_stats_));
   layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, 1, scene_.seed);
-  projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, nullptr);
-  sorter_ = create_module<Sorter>(scene_.sorter.name, scene_.sorter.params, scene_.sorter.where, nullptr);
-  compositor_ = create_module<Compositor>(scene_.compositor.name, scene_.compositor.params, scene_.compositor.where, nullptr);
+  projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, vulkan_);
+  sorter_ = create_module<Sorter>(scene_.sorter.name, scene_.sorter.params, scene_.sorter.where, vulkan_);
+  compositor_ = create_module<Compositor>(scene_.compositor.name, scene_.compositor.params, scene_.compositor.where, vulkan_);
+  if (vulkan_) device_lists_ = std::make_unique<DeviceLists>(*vulkan_);
 }
 
 Pipeline::~Pipeline() = default;
@@ -66,20 +76,39 @@ FrameResult Pipeline::render_frame() {
   r.stats.covered_pixels = ls.covered_pixels;
   r.stats.longest_list = ls.longest_list;
 
-  // Host modules take the whole frame as one batch; device modules will split it to fit their limits.
-  Batch batch{&lists, 0, layout_.tile_count(), 0, lists.list_count(), 0, lists.segments.size()};
+  const bool sort_on_device = sorter_->residence() == Residence::device;
+  const bool composite_on_device = compositor_->residence() == Residence::device;
+  const uint64_t max_segments =
+      (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
+  std::vector<Batch> batches = plan_batches(lists, max_segments);
+  r.batches = batches.size();
   std::vector<glm::vec4> rgba(lists.list_count(), glm::vec4(0.0f));
+  auto timed = [](double& phase, auto&& work) {
+    const auto t0 = Clock::now();
+    work();
+    phase += seconds_since(t0);
+  };
 
   sorter_->begin_frame();
-  t = Clock::now();
-  sorter_->sort(batch);
-  r.phases.sort = seconds_since(t);
-  r.stats.inversions = count_inversions(lists);
-
   compositor_->begin_frame(*tf_);
-  t = Clock::now();
-  compositor_->composite(batch, rgba);
-  r.phases.composite = seconds_since(t);
+  for (Batch& batch : batches) {
+    batch.device = device_lists_.get();
+    if (sort_on_device) {
+      timed(r.phases.upload, [&] { device_lists_->upload(batch); });
+      timed(r.phases.sort, [&] { sorter_->sort(batch); });
+      // The host lists get the sorted order back: a host compositor needs it, and inversions are
+      // counted there (that copy, for the statistics alone, is left out of the phases).
+      if (composite_on_device) device_lists_->download(batch);
+      else timed(r.phases.upload, [&] { device_lists_->download(batch); });
+    } else {
+      timed(r.phases.sort, [&] { sorter_->sort(batch); });
+      if (composite_on_device) timed(r.phases.upload, [&] { device_lists_->upload(batch); });
+    }
+    timed(r.phases.composite, [&] {
+      compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
+    });
+  }
+  r.stats.inversions = count_inversions(lists);
 
   t = Clock::now();
   r.image = Image(layout_.width(), layout_.height());
@@ -127,8 +156,9 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
                    {"height", camera_.world_height},
                    {"width", camera_.world_width}};
   rec["transfer_function"] = {{"range", {tf_->range_min(), tf_->range_max()}}};
+  rec["tiles"] = {{"layout", {layout_.tiles_x(), layout_.tiles_y()}}, {"batches", f.batches}};
   nlohmann::json prov = provenance();
-  prov["vulkan_device"] = nullptr;
+  prov["vulkan_device"] = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
   prov["seeds"] = {{"render", scene_.seed}, {"mesh", scene_.mesh.generate.empty() ? 0 : scene_.mesh.lattice.seed}};
   rec["provenance"] = prov;
   return rec;

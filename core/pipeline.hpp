@@ -30,12 +30,18 @@ struct FrameResult {
   FrameStats stats;
   PhaseTimes phases;
   double warmup_seconds = 0.0;
+  std::size_t batches = 0;
 };
 
-// The single-process pipeline: projector → tiles → sorter → compositor → assembled image.
+class DeviceLists;
+class VulkanContext;
+
+// The single-process pipeline: projector → tiles → sorter → compositor → assembled image. Lists move
+// between host and device as the sorter's and compositor's residence asks, batch by batch.
 class Pipeline {
  public:
-  explicit Pipeline(const Scene& scene);
+  // `vulkan`: a context to share (tests share one); otherwise one is made when a module needs it.
+  explicit Pipeline(const Scene& scene, VulkanContext* vulkan = nullptr);
   ~Pipeline();
 
   // `warmup` untimed frames (the scene's, by default), then one timed frame.
@@ -50,11 +56,17 @@ class Pipeline {
   const MeshStats& mesh_stats() const { return mesh_stats_; }
   const Camera& camera() const { return camera_; }
   const TransferFunction& transfer_function() const { return *tf_; }
+  const TileLayout& layout() const { return layout_; }
+  // The Vulkan context in use, or null when every module runs on the host.
+  VulkanContext* vulkan() const { return vulkan_; }
 
  private:
   FrameResult render_frame();
 
   Scene scene_;
+  std::unique_ptr<VulkanContext> own_vulkan_;
+  VulkanContext* vulkan_ = nullptr;
+  std::unique_ptr<DeviceLists> device_lists_;
   Mesh mesh_;
   MeshFileInfo mesh_info_;
   MeshStats mesh_stats_;

@@ -149,7 +149,7 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* n = tf.get("points")) s.tf_points = control_points(*n);
 
   const toml::table& render = table_of(table, "render");
-  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed"});
+  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation"});
   s.projector = module_choice(render, "projector", RenderDefaults::projector);
   s.sorter = module_choice(render, "sorter", RenderDefaults::sorter);
   s.compositor = module_choice(render, "compositor", RenderDefaults::compositor);
@@ -166,6 +166,18 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     if (s.warmup < 0 || s.warmup > 100) throw Error("render.warmup must lie in 0..100");
   }
   if (const toml::node* n = render.get("seed")) s.seed = static_cast<uint64_t>(integer(*n, "render.seed"));
+  if (const toml::node* n = render.get("device")) {
+    if (auto i = n->value_exact<int64_t>()) s.device = std::to_string(*i);
+    else s.device = text(*n, "render.device");
+  }
+#ifndef NDEBUG
+  s.validation = true;
+#endif
+  if (const toml::node* n = render.get("validation")) {
+    auto b = n->value_exact<bool>();
+    if (!b) throw Error("render.validation must be true or false");
+    s.validation = *b;
+  }
 
   s.table = std::move(table);
   if (!s.mesh.path.empty()) s.table["mesh"].as_table()->insert_or_assign("path", s.mesh.path.string());

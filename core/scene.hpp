@@ -40,6 +40,8 @@ struct Scene {
   int tiles_x = 1, tiles_y = 1;
   int warmup = 1;
   uint64_t seed = 1;  // for the tile shuffle and anything else random in a run
+  std::string device = "auto";  // Vulkan device: "auto", an index, or part of its name
+  bool validation = false;      // the Vulkan validation layer (on in debug builds and tests)
 };
 
 // Defaults for a scene without [render]: the fastest exact projector and sorter available, and the

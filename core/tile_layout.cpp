@@ -33,6 +33,14 @@ TileLayout::TileLayout(int width, int height, int tiles_x, int tiles_y, int comp
   tile_begin_.resize(n + 1);
   tile_begin_[0] = 0;
   for (int t = 0; t < n; ++t) tile_begin_[t + 1] = tile_begin_[t] + tile(t).pixels();
+  tile_first_row_.resize(n + 1);
+  for (int t = 0; t < n; ++t) {
+    tile_first_row_[t] = rows_.size();
+    const TileRect r = tile(t);
+    for (int y = r.y0; y < r.y1; ++y)
+      rows_.push_back({t, y, tile_begin_[t] + static_cast<std::size_t>(y - r.y0) * r.width(), r.width()});
+  }
+  tile_first_row_[n] = rows_.size();
 
   // std::shuffle's algorithm is unspecified across standard libraries; a hand-written Fisher–Yates on
   // mt19937_64 (whose output is specified) makes the same seed give the same layout everywhere.
@@ -59,6 +67,13 @@ std::vector<int> TileLayout::tiles_of(int compositor) const {
   for (int t = 0; t < tile_count(); ++t)
     if (owner_[t] == compositor) out.push_back(t);
   return out;
+}
+
+std::pair<int, int> TileLayout::pixel_of(std::size_t list) const {
+  const int t = static_cast<int>(std::upper_bound(tile_begin_.begin(), tile_begin_.end(), list) - tile_begin_.begin()) - 1;
+  const TileRect r = tile(t);
+  const std::size_t local = list - tile_begin_[t];
+  return {r.x0 + static_cast<int>(local % r.width()), r.y0 + static_cast<int>(local / r.width())};
 }
 
 std::size_t TileLayout::list_index(int x, int y) const {

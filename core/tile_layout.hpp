@@ -1,6 +1,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace strata {
@@ -10,6 +11,13 @@ struct TileRect {
   int width() const { return x1 - x0; }
   int height() const { return y1 - y0; }
   std::size_t pixels() const { return static_cast<std::size_t>(width()) * height(); }
+};
+
+// One scanline of one tile: the unit the paper's bitonic sort works on (§4.3).
+struct TileRow {
+  int tile, y;
+  std::size_t list_begin;  // first list of the row, in list order
+  int width;
 };
 
 // The paper's nW×nH image tiling (§3) dealt to P compositors: tiles are scanned row by row, and each run
@@ -40,6 +48,12 @@ class TileLayout {
   // Position of pixel (x, y) in list order.
   std::size_t list_index(int x, int y) const;
   int tile_of(int x, int y) const { return tile_row_[y] * tiles_x_ + tile_col_[x]; }
+  // Pixel (x, y) of the list at position `list` in list order.
+  std::pair<int, int> pixel_of(std::size_t list) const;
+  // Every tile row, in list order (tile by tile, top to bottom).
+  const std::vector<TileRow>& rows() const { return rows_; }
+  // Index in rows() of tile t's first row.
+  std::size_t tile_first_row(int t) const { return tile_first_row_[t]; }
 
  private:
   int width_ = 0, height_ = 0, tiles_x_ = 1, tiles_y_ = 1, compositors_ = 1;
@@ -48,6 +62,8 @@ class TileLayout {
   std::vector<int> tile_col_, tile_row_;  // per pixel column / row
   std::vector<int> owner_;
   std::vector<std::size_t> tile_begin_;  // tile_count + 1
+  std::vector<TileRow> rows_;
+  std::vector<std::size_t> tile_first_row_;  // tile_count + 1
 };
 
 }  // namespace strata

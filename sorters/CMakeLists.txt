@@ -1,3 +1,12 @@
-# One line per sorter; each file registers itself by name.
-target_sources(strata_modules PRIVATE
+# One line per sorter (plus its shaders); each file registers itself by name.
+add_library(strata_sorters OBJECT
+  bitonic_sorter.cpp
   cpu_sorter.cpp)
+
+strata_shader(strata_sorters bitonic_fill.comp)
+strata_shader(strata_sorters bitonic_step.comp)
+strata_shader(strata_sorters bitonic_compact.comp)
+
+target_link_libraries(strata_sorters PUBLIC strata_core)
+target_sources(strata_modules INTERFACE $<TARGET_OBJECTS:strata_sorters>)
+target_link_libraries(strata_modules INTERFACE strata_sorters)

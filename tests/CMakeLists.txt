@@ -1,6 +1,7 @@
 include(GoogleTest)
 
 add_executable(strata_tests
+  test_bitonic.cpp
   test_config.cpp
   test_lattice.cpp
   test_optical_model.cpp

@@ -96,7 +96,7 @@ TEST(ReferenceCompositor, OneCellWithConstantTransferFunction) {
   TransferFunction tf({{0.0, c[0], c[1], c[2], tau}}, 0.0, 3.0);
   auto comp = create_module<Compositor>("reference", toml::table{}, "test", nullptr);
   comp->begin_frame(tf);
-  Batch batch{&lists, 0, 4, 0, lists.list_count(), 0, lists.segments.size()};
+  Batch batch = plan_batches(lists, UINT64_MAX).at(0);
   std::vector<glm::vec4> rgba(lists.list_count());
   comp->composite(batch, rgba);
   std::array<glm::dvec3, 4> v;

@@ -1,0 +1,96 @@
+// The paper's Ns-sample compositor on Vulkan: midpoint samples of each segment, transfer function from a
+// 1-D table, fp32 or fp16 accumulation.
+#include <chrono>
+#include <cstring>
+
+#include "compositor.hpp"
+#include "compute_kernel.hpp"
+#include "device_lists.hpp"
+#include "error.hpp"
+#include "timestamp_queries.hpp"
+#include "vulkan_buffer.hpp"
+#include "vulkan_context.hpp"
+
+#include "sampled_composite.spv.h"
+#include "sampled_composite_fp16.spv.h"
+
+namespace strata {
+namespace {
+
+struct Push {
+  uint32_t list_count, samples, table_size;
+  float range_min, range_scale;
+};
+
+class SampledCompositor final : public Compositor {
+ public:
+  SampledCompositor(const ModuleParams& p, VulkanContext& ctx)
+      : ctx_(ctx),
+        samples_(static_cast<uint32_t>(p.integer("samples"))),
+        table_size_(static_cast<uint32_t>(p.integer("table_size"))),
+        fp16_(p.text("precision") == "fp16"),
+        kernel_(ctx, fp16_ ? std::span<const uint32_t>(sampled_composite_fp16_spv) : std::span<const uint32_t>(sampled_composite_spv),
+                4, sizeof(Push), "sampled_composite"),
+        timer_(ctx, 2),
+        table_(ctx, table_size_ * sizeof(glm::vec4), "transfer function table") {
+    if (fp16_ && !ctx.float16())
+      throw Error("render.compositor (sampled): precision = \"fp16\" needs shaderFloat16 and 16-bit storage, which "
+                  "this Vulkan device lacks");
+  }
+
+  Residence residence() const override { return Residence::device; }
+
+  void begin_frame(const TransferFunction& tf) override {
+    auto* t = table_.as<glm::vec4>();
+    for (uint32_t i = 0; i < table_size_; ++i) {
+      const TransferSample x = tf.at(static_cast<double>(i) / (table_size_ - 1));
+      t[i] = glm::vec4(x.r, x.g, x.b, x.tau);
+    }
+    range_min_ = static_cast<float>(tf.range_min());
+    const double span = tf.range_max() - tf.range_min();
+    range_scale_ = span == 0.0 ? 0.0f : static_cast<float>(1.0 / span);
+    device_seconds_ = 0.0;
+  }
+
+  void composite(const Batch& batch, std::span<glm::vec4> rgba) override {
+    const DeviceLists& dev = *batch.device;
+    ensure_capacity(ctx_, out_, rgba.size() * sizeof(glm::vec4), "composited colour buffer");
+    const Push push{dev.list_count(), samples_, table_size_, range_min_, range_scale_};
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_}, &push, dev.list_count());
+      compute_barrier(cmd);
+      timer_.write(cmd, 1);
+    });
+    device_seconds_ += timer_.seconds(0, 1);
+    std::memcpy(rgba.data(), out_.data(), rgba.size_bytes());
+  }
+
+  nlohmann::json report() const override {
+    return {{"samples", samples_}, {"table_size", table_size_}, {"precision", fp16_ ? "fp16" : "fp32"},
+            {"device_seconds", device_seconds_}};
+  }
+
+ private:
+  VulkanContext& ctx_;
+  uint32_t samples_, table_size_;
+  bool fp16_;
+  ComputeKernel kernel_;
+  TimestampQueries timer_;
+  Buffer table_, out_;
+  float range_min_ = 0.0f, range_scale_ = 0.0f;
+  double device_seconds_ = 0.0;
+};
+
+[[maybe_unused]] const bool registered = CompositorRegistry::instance().add(
+    {"sampled",
+     "the paper's compositor on Vulkan: Ns midpoint samples per segment, transfer function from a 1-D table",
+     {{"samples", int64_t{8}, "Ns: samples per segment", {}, 1.0, 4096.0},
+      {"table_size", int64_t{1024}, "entries of the transfer-function table over [0, 1]", {}, 2.0, double(1 << 20)},
+      {"precision", std::string("fp32"), "accumulation precision (fp16: the paper's 16-bit framebuffer)", {"fp32", "fp16"}}},
+     [](const ModuleEnv& env) { return std::make_unique<SampledCompositor>(env.params, *env.vulkan); },
+     true});
+
+}  // namespace
+}  // namespace strata

@@ -1,0 +1,51 @@
+#include "batch.hpp"
+
+#include <string>
+
+#include "error.hpp"
+
+namespace strata {
+
+std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments) {
+  const TileLayout& layout = lists.layout;
+  const auto& rows = layout.rows();
+  std::vector<Batch> out;
+  std::size_t first = 0;  // first row of the batch being gathered
+  auto segments_of = [&](std::size_t r0, std::size_t r1) {
+    const std::size_t a = rows[r0].list_begin;
+    const std::size_t b = r1 < rows.size() ? rows[r1].list_begin : lists.list_count();
+    return lists.offsets[b] - lists.offsets[a];
+  };
+  auto flush = [&](std::size_t end) {
+    if (end == first) return;
+    Batch b;
+    b.lists = &lists;
+    b.rows = std::span<const TileRow>(rows.data() + first, end - first);
+    b.list_begin = rows[first].list_begin;
+    b.list_end = end < rows.size() ? rows[end].list_begin : lists.list_count();
+    b.segment_begin = lists.offsets[b.list_begin];
+    b.segment_end = lists.offsets[b.list_end];
+    out.push_back(b);
+    first = end;
+  };
+  for (int t = 0; t < layout.tile_count(); ++t) {
+    const std::size_t r0 = layout.tile_first_row(t), r1 = layout.tile_first_row(t + 1);
+    if (segments_of(first, r1) <= max_segments) continue;
+    flush(r0);
+    if (segments_of(r0, r1) <= max_segments) continue;
+    // The tile alone is too big: its rows, gathered as many as fit.
+    for (std::size_t r = r0; r < r1; ++r) {
+      if (segments_of(r, r + 1) > max_segments) {
+        const auto [x, y] = layout.pixel_of(rows[r].list_begin);
+        throw Error("tile " + std::to_string(t) + " row y=" + std::to_string(y) + " holds " +
+                    std::to_string(segments_of(r, r + 1)) + " segments, more than one batch can hold (" +
+                    std::to_string(max_segments) + "); use more tiles (render.tiles)");
+      }
+      if (segments_of(first, r + 1) > max_segments) flush(r);
+    }
+  }
+  flush(rows.size());
+  return out;
+}
+
+}  // namespace strata

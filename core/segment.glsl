@@ -1,0 +1,37 @@
+// GLSL twin of core/segment.hpp, included by every shader that touches ray segments.
+#ifndef STRATA_SEGMENT_GLSL
+#define STRATA_SEGMENT_GLSL
+
+struct Segment {
+  float z_back;
+  float len;
+  float s_front;
+  float s_back;
+};
+
+// Buffers hold segments as vec4 (z_back, len, s_front, s_back): copying a block member struct into a local
+// one makes glslang emit stores that the SPIR-V validator rejects.
+Segment unpack_segment(vec4 v) { return Segment(v.x, v.y, v.z, v.w); }
+vec4 pack_segment(Segment s) { return vec4(s.z_back, s.len, s.s_front, s.s_back); }
+
+// Padding for fixed-size sorting buffers: depth −∞ sorts after every real segment, length 0 adds nothing.
+Segment null_segment() { return Segment(uintBitsToFloat(0xff800000u), 0.0, 0.0, 0.0); }
+
+// DESIGN.md's visibility order, exactly as visibility_before() in segment.hpp.
+bool visibility_before(Segment a, Segment b) {
+  if (a.z_back != b.z_back) return a.z_back > b.z_back;
+  if (a.len != b.len) return a.len > b.len;
+  if (a.s_front != b.s_front) return a.s_front < b.s_front;
+  return a.s_back < b.s_back;
+}
+
+// Every strata compute shader's local size (ComputeKernel::kLocalSize). A constant rather than
+// gl_WorkGroupSize, which reads (1, 1, 1) in code included before the shader declares its size.
+#define STRATA_LOCAL_SIZE 64
+
+// Linear invocation index over the 2-D workgroup grid ComputeKernel::dispatch() uses.
+uint invocation_index() {
+  return (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * STRATA_LOCAL_SIZE + gl_LocalInvocationID.x;
+}
+
+#endif

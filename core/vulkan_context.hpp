@@ -1,0 +1,81 @@
+#pragma once
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <vulkan/vulkan.h>
+
+namespace strata {
+
+// Throws Error naming `what` when a Vulkan call fails.
+void vk_check(VkResult result, const char* what);
+
+// The one Vulkan instance and device of a run: device selection, one compute queue, the validation
+// layer with a debug-utils messenger, and a command pool. Everything else Vulkan is created from it and
+// owned by the object that uses it (Buffer, ComputeKernel, TimestampQueries).
+class VulkanContext {
+ public:
+  struct Options {
+    // "auto": the first discrete GPU, else integrated, else any (lavapipe); otherwise a device index
+    // ("0", "1", ...) or a case-insensitive part of the device name ("llvmpipe", "h100").
+    std::string device = "auto";
+    bool validation = false;
+  };
+
+  explicit VulkanContext(const Options& options);
+  ~VulkanContext();
+  VulkanContext(const VulkanContext&) = delete;
+  VulkanContext& operator=(const VulkanContext&) = delete;
+
+  VkDevice device() const { return device_; }
+  VkPhysicalDevice physical_device() const { return physical_; }
+  VkQueue queue() const { return queue_; }
+  const VkPhysicalDeviceProperties& properties() const { return properties_; }
+  const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
+  double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
+  bool float16() const { return float16_; }
+  bool validation() const { return validation_; }
+  PFN_vkCmdPushDescriptorSetKHR push_descriptor_set() const { return push_descriptor_set_; }
+
+  // Memory type for buffers the host writes and reads directly; device-local where the device has it.
+  uint32_t host_visible_memory_type(uint32_t allowed_types) const;
+
+  // Records commands into a fresh command buffer, submits it and waits for it to finish.
+  void run(const std::function<void(VkCommandBuffer)>& record) const;
+
+  // Validation messages seen by this context (tests require zero) and the last few of them.
+  std::size_t validation_messages() const { return messages_.load(); }
+  std::vector<std::string> last_messages() const;
+
+  // Device name, type, driver and API version for run records.
+  nlohmann::json describe() const;
+  // Every Vulkan device the loader sees, for `strata info --devices` and error messages.
+  static std::vector<std::string> list_devices();
+
+ private:
+  void release();
+  static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                   VkDebugUtilsMessageTypeFlagsEXT types,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT* data, void* self);
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceProperties properties_{};
+  VkPhysicalDeviceMemoryProperties memory_{};
+  VkPhysicalDeviceDriverProperties driver_{};
+  PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
+  bool float16_ = false;
+  bool validation_ = false;
+  std::atomic<std::size_t> messages_{0};
+  mutable std::vector<std::string> recent_;
+};
+
+}  // namespace strata

@@ -1,0 +1,33 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Copies the sorted lists back over the batch's compact lists. A row's lists end in the buffer its pass
+// count leaves them in; a truncated list's dropped tail becomes nulls, which contribute nothing.
+#include "segment.glsl"
+
+layout(local_size_x = STRATA_LOCAL_SIZE) in;
+layout(std430, binding = 0) readonly buffer SortA { vec4 sort_a[]; };
+layout(std430, binding = 1) readonly buffer SortB { vec4 sort_b[]; };
+#include "bitonic_rows.glsl"
+layout(std430, binding = 3) readonly buffer Offsets { uint offsets[]; };
+layout(std430, binding = 4) writeonly buffer Segments { vec4 segments[]; };
+
+layout(push_constant) uniform Push {
+  uint total;
+  uint row_count;
+};
+
+void main() {
+  const uint e = invocation_index();
+  if (e >= total) return;
+  const SortRow r = rows[row_of(e, row_count)];
+  const uint size = 1u << r.log_size;
+  const uint local = e - r.base;
+  const uint list = r.list_begin + (local >> r.log_size);
+  const uint k = local & (size - 1u);
+  const uint first = offsets[list];
+  const uint count = offsets[list + 1] - first;
+  if (k >= count) return;
+  const uint passes = r.log_size * (r.log_size + 1u) / 2u;
+  segments[first + k] = (passes & 1u) != 0u ? sort_b[e] : sort_a[e];
+  for (uint t = k + size; t < count; t += size) segments[first + t] = pack_segment(null_segment());
+}

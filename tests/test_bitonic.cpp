@@ -1,0 +1,135 @@
+// The paper's bitonic sort against std::sort in DESIGN.md's visibility order: bit-identical lists.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "device_lists.hpp"
+#include "error.hpp"
+#include "pipeline.hpp"
+#include "sorter.hpp"
+#include "vulkan_fixture.hpp"
+
+namespace strata {
+namespace {
+
+using testing_support::vulkan;
+
+// Lists of the given lengths over a W×H image cut in tiles, filled with random segments drawn from few
+// distinct values so that many keys tie, and some lists made of one value repeated.
+SegmentLists make_lists(int w, int h, int tx, int ty, const std::vector<uint32_t>& lengths, uint32_t seed) {
+  TileLayout layout(w, h, tx, ty);
+  std::vector<uint32_t> counts(layout.pixel_count());
+  for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = lengths[i % lengths.size()];
+  SegmentLists lists;
+  lists.allocate(layout, counts);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> few(0, 6);
+  std::uniform_real_distribution<float> any(-5.0f, 5.0f);
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    auto l = lists.list(i);
+    const int mode = static_cast<int>(i % 3);
+    for (auto& s : l) {
+      if (mode == 0) s = {any(rng), std::abs(any(rng)), any(rng), any(rng)};
+      else if (mode == 1) s = {0.5f * few(rng), 0.25f * few(rng), float(few(rng)), float(few(rng))};
+      else s = {1.0f, 2.0f, 3.0f, 4.0f};
+    }
+  }
+  return lists;
+}
+
+void sort_on_device(Sorter& sorter, SegmentLists& lists) {
+  DeviceLists dev(vulkan());
+  sorter.begin_frame();
+  for (Batch& b : plan_batches(lists, DeviceLists::max_segments(vulkan()))) {
+    b.device = &dev;
+    dev.upload(b);
+    sorter.sort(b);
+    dev.download(b);
+  }
+}
+
+ModuleInstance<Sorter> bitonic(const std::string& extra = "") {
+  return create_module<Sorter>("bitonic", toml::parse(extra), "test", &vulkan());
+}
+
+class Bitonic : public testing_support::VulkanTest {};
+
+TEST_F(Bitonic, BitIdenticalToStdSort) {
+  const std::vector<uint32_t> lengths = {0, 1, 2, 3, 5, 63, 64, 65, 1000, 4096, 7, 31, 32, 33, 127, 128, 129, 255, 256, 257, 0, 17};
+  SegmentLists lists = make_lists(23, 6, 3, 2, lengths, 1);
+  SegmentLists expected = lists;
+  for (std::size_t i = 0; i < expected.list_count(); ++i) {
+    auto l = expected.list(i);
+    std::sort(l.begin(), l.end(), visibility_before);
+  }
+  auto sorter = bitonic();
+  sort_on_device(*sorter.impl, lists);
+  ASSERT_EQ(lists.segments.size(), expected.segments.size());
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    auto a = lists.list(i), b = expected.list(i);
+    ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << "list " << i << " of length " << a.size();
+  }
+  EXPECT_EQ(count_inversions(lists), 0u);
+  EXPECT_GT(sorter->report()["passes"].get<int>(), 60);  // log2(4096) = 12 phases: 78 passes
+}
+
+TEST_F(Bitonic, RandomLengthsAcrossManyTiles) {
+  std::mt19937 rng(3);
+  std::vector<uint32_t> lengths(97);
+  for (auto& n : lengths) n = std::uniform_int_distribution<uint32_t>(0, 300)(rng);
+  SegmentLists lists = make_lists(64, 48, 8, 6, lengths, 2);
+  SegmentLists expected = lists;
+  for (std::size_t i = 0; i < expected.list_count(); ++i) {
+    auto l = expected.list(i);
+    std::sort(l.begin(), l.end(), visibility_before);
+  }
+  auto sorter = bitonic();
+  sort_on_device(*sorter.impl, lists);
+  EXPECT_EQ(std::memcmp(lists.segments.data(), expected.segments.data(), lists.segments.size() * sizeof(Segment)), 0);
+}
+
+TEST_F(Bitonic, OverflowIsAClearErrorByDefault) {
+  SegmentLists lists = make_lists(8, 4, 2, 1, {3, 40, 2}, 4);
+  auto sorter = bitonic("max_list = 32");
+  try {
+    sort_on_device(*sorter.impl, lists);
+    FAIL() << "a list longer than max_list must stop the run";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), testing::HasSubstr("holds 40 segments, more than max_list = 32"));
+    EXPECT_THAT(e.what(), testing::HasSubstr("pixel (1, 0) in tile 0"));
+  }
+}
+
+TEST_F(Bitonic, TruncateKeepsTheFirstSegmentsAndReportsTheRest) {
+  SegmentLists lists = make_lists(8, 4, 2, 1, {3, 40, 2}, 5);
+  const SegmentLists original = lists;
+  auto sorter = bitonic("max_list = 32\non_overflow = \"truncate\"");
+  sort_on_device(*sorter.impl, lists);
+  std::size_t long_lists = 0;
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    auto got = lists.list(i);
+    auto in = original.list(i);
+    std::vector<Segment> want(in.begin(), in.begin() + std::min<std::size_t>(in.size(), 32));
+    std::sort(want.begin(), want.end(), visibility_before);
+    ASSERT_EQ(std::memcmp(got.data(), want.data(), want.size() * sizeof(Segment)), 0) << "list " << i;
+    if (in.size() > 32) {
+      ++long_lists;
+      for (std::size_t k = 32; k < got.size(); ++k) {
+        EXPECT_EQ(got[k].length, 0.0f);  // dropped: a null that adds nothing
+        EXPECT_EQ(got[k].z_back, -INFINITY);
+      }
+    }
+  }
+  const auto r = sorter->report();
+  EXPECT_EQ(r["overflow_lists"].get<std::size_t>(), long_lists);
+  EXPECT_EQ(r["dropped_segments"].get<std::size_t>(), long_lists * 8);
+}
+
+TEST_F(Bitonic, RefusesAMaxListThatIsNotAPowerOfTwo) {
+  EXPECT_THROW(bitonic("max_list = 1000"), Error);
+}
+
+}  // namespace
+}  // namespace strata
