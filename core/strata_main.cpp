@@ -13,6 +13,7 @@
 #include "run_record.hpp"
 #include "scene.hpp"
 #include "sorter.hpp"
+#include "vulkan_context.hpp"
 
 namespace {
 
@@ -26,7 +27,8 @@ void print_phases(const FrameResult& f) {
               f.stats.covered_pixels, f.stats.longest_list, f.stats.inversions);
 }
 
-int cmd_render(const std::string& scene_file, std::string prefix, const std::vector<std::string>& sets) {
+int cmd_render(const std::string& scene_file, std::string prefix, std::vector<std::string> sets, const std::string& device) {
+  if (!device.empty()) sets.push_back("render.device=\"" + device + "\"");
   Scene scene = load_scene(scene_file, sets);
   if (prefix.empty()) prefix = "out/" + std::filesystem::path(scene_file).stem().string();
   Pipeline pipeline(scene);
@@ -98,13 +100,15 @@ int main(int argc, char** argv) {
   CLI::App app{"strata: a testbed for depth-sorting and compositing methods in tetrahedral volume rendering"};
   app.require_subcommand(1);
 
-  std::string scene_file, prefix;
+  std::string scene_file, prefix, device;
   std::vector<std::string> sets;
   auto* render = app.add_subcommand("render", "render a scene; writes PREFIX.exr, PREFIX.png and PREFIX.json");
   render->add_option("scene", scene_file, "scene file (TOML)")->required();
   render->add_option("-o,--output", prefix, "output prefix (default: out/<scene name>)");
   render->add_option("--set", sets, "override a scene key, e.g. --set image.width=1024 --set render.sorter.name=cpu")
       ->type_name("KEY=VALUE");
+  render->add_option("--device", device, "Vulkan device: auto (a discrete GPU first), an index, or part of its name")
+      ->type_name("DEVICE");
 
   std::string image_a, image_b;
   auto* compare = app.add_subcommand("compare", "accuracy figures of B against A (the truth) as JSON");
@@ -117,13 +121,19 @@ int main(int argc, char** argv) {
   info->add_option("--scalar", scalar, "array to report (default: the first)");
 
   auto* list = app.add_subcommand("list", "every registered module with its parameters and defaults");
+  auto* devices = app.add_subcommand("devices", "the Vulkan devices this machine offers");
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (render->parsed()) return cmd_render(scene_file, prefix, sets);
+    if (render->parsed()) return cmd_render(scene_file, prefix, sets, device);
     if (compare->parsed()) return cmd_compare(image_a, image_b);
     if (info->parsed()) return cmd_info(mesh_file, scalar);
     if (list->parsed()) return cmd_list();
+    if (devices->parsed()) {
+      const auto all = VulkanContext::list_devices();
+      for (std::size_t i = 0; i < all.size(); ++i) std::printf("%zu: %s\n", i, all[i].c_str());
+      return 0;
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "strata: error: %s\n", e.what());
     return 1;
