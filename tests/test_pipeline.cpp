@@ -6,6 +6,7 @@
 #include "image.hpp"
 #include "pipeline.hpp"
 #include "run_record.hpp"
+#include "vulkan_fixture.hpp"
 
 namespace strata {
 namespace {
@@ -13,9 +14,11 @@ namespace {
 const std::filesystem::path kSource = STRATA_SOURCE_DIR;
 const std::filesystem::path kData = STRATA_TEST_DATA_DIR;
 
-TEST(Pipeline, DefaultSceneRendersAndWritesItsRunRecord) {
+class VulkanPipeline : public testing_support::VulkanTest {};
+
+TEST_F(VulkanPipeline, DefaultSceneRendersThroughVulkanAndWritesItsRunRecord) {
   const Scene scene = load_scene(kSource / "configs/default.toml", {"image.width=96", "image.height=80"});
-  Pipeline pipeline(scene);
+  Pipeline pipeline(scene, &testing_support::vulkan());
   const FrameResult f = pipeline.render();
   ASSERT_EQ(f.image.width, 96);
   ASSERT_EQ(f.image.height, 80);
@@ -41,8 +44,14 @@ TEST(Pipeline, DefaultSceneRendersAndWritesItsRunRecord) {
   for (const char* k : {"project", "upload", "sort", "composite", "assemble"}) EXPECT_TRUE(rec["phases"].contains(k)) << k;
   EXPECT_EQ(rec["phases"].size(), 5u);
   for (const char* k : {"tets", "segments", "covered_pixels", "longest_list", "inversions"}) EXPECT_TRUE(rec["stats"].contains(k));
-  EXPECT_EQ(rec["modules"]["sorter"]["name"], "cpu");
-  EXPECT_TRUE(rec["modules"]["sorter"]["params"].contains("threads"));
+  EXPECT_EQ(rec["modules"]["sorter"]["name"], "bitonic");
+  EXPECT_EQ(rec["modules"]["sorter"]["params"]["on_overflow"], "error");  // defaults are written too
+  EXPECT_EQ(rec["modules"]["compositor"]["name"], "sampled");
+  EXPECT_GT(rec["bitonic"]["passes"].get<int>(), 0);
+  EXPECT_GT(rec["bitonic"]["device_seconds"].get<double>(), 0.0);
+  EXPECT_GT(rec["sampled"]["device_seconds"].get<double>(), 0.0);
+  EXPECT_GT(rec["phases"]["sort"].get<double>(), 0.0);
+  EXPECT_FALSE(rec["provenance"]["vulkan_device"].is_null());
   EXPECT_EQ(rec["scene"]["image"]["width"], 96);
   std::filesystem::remove_all(dir);
 }
