@@ -1,5 +1,6 @@
 #include "pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -78,8 +79,8 @@ FrameResult Pipeline::render_frame() {
 
   const bool sort_on_device = sorter_->residence() == Residence::device;
   const bool composite_on_device = compositor_->residence() == Residence::device;
-  const uint64_t max_segments =
-      (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
+  uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
+  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
   std::vector<Batch> batches = plan_batches(lists, max_segments);
   r.batches = batches.size();
   std::vector<glm::vec4> rgba(lists.list_count(), glm::vec4(0.0f));

@@ -149,7 +149,7 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* n = tf.get("points")) s.tf_points = control_points(*n);
 
   const toml::table& render = table_of(table, "render");
-  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation"});
+  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation", "batch_segments"});
   s.projector = module_choice(render, "projector", RenderDefaults::projector);
   s.sorter = module_choice(render, "sorter", RenderDefaults::sorter);
   s.compositor = module_choice(render, "compositor", RenderDefaults::compositor);
@@ -169,6 +169,11 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* n = render.get("device")) {
     if (auto i = n->value_exact<int64_t>()) s.device = std::to_string(*i);
     else s.device = text(*n, "render.device");
+  }
+  if (const toml::node* n = render.get("batch_segments")) {
+    const int64_t v = integer(*n, "render.batch_segments");
+    if (v < 0) throw Error("render.batch_segments must be >= 0 (0: as many as the device can bind)");
+    s.batch_segments = static_cast<uint64_t>(v);
   }
 #ifndef NDEBUG
   s.validation = true;

@@ -136,6 +136,15 @@ TEST_F(Sampled, TruncatedListsGiveAnImageAndTheDroppedCounts) {
   EXPECT_GT(compare_images(full, img).max_abs, 1e-3);
 }
 
+TEST_F(Sampled, SmallBatchesGiveTheSameImageAsOne) {
+  FrameResult one, many;
+  const Image a = render(kGradientScene, {"render.sorter=bitonic", "render.compositor=sampled"}, &one);
+  const Image b = render(kGradientScene, {"render.sorter=bitonic", "render.compositor=sampled", "render.batch_segments=3000"}, &many);
+  EXPECT_EQ(one.batches, 1u);
+  EXPECT_GT(many.batches, 3u);
+  EXPECT_EQ(compare_images(a, b).max_abs, 0.0);
+}
+
 TEST_F(Sampled, BitonicAndCpuSortersGiveTheSameImage) {
   const Image a = render(kGradientScene, {"render.sorter=bitonic", "render.compositor=sampled"});
   const Image b = render(kGradientScene, {"render.sorter=cpu", "render.compositor=sampled"});

@@ -68,3 +68,39 @@ TEST(TileLayout, RefusesBadCounts) {
 
 }  // namespace
 }  // namespace strata
+
+#include "batch.hpp"
+#include "error.hpp"
+
+namespace strata {
+namespace {
+
+TEST(Batches, CoverEveryRowOnceWithinTheLimit) {
+  const TileLayout layout(30, 20, 3, 2);
+  std::vector<uint32_t> counts(layout.pixel_count());
+  for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = static_cast<uint32_t>((i * 7) % 13);
+  SegmentLists lists;
+  lists.allocate(layout, counts);
+  for (uint64_t limit : {uint64_t{200}, uint64_t{1000}, uint64_t{5000}, UINT64_MAX}) {
+    const auto batches = plan_batches(lists, limit);
+    std::size_t next_list = 0, rows = 0;
+    for (const Batch& b : batches) {
+      EXPECT_EQ(b.list_begin, next_list);
+      EXPECT_LE(b.segment_count(), limit);
+      EXPECT_EQ(b.segment_begin, lists.offsets[b.list_begin]);
+      EXPECT_EQ(b.segment_end, lists.offsets[b.list_end]);
+      next_list = b.list_end;
+      rows += b.rows.size();
+    }
+    EXPECT_EQ(next_list, lists.list_count());
+    EXPECT_EQ(rows, layout.rows().size());
+    if (limit == UINT64_MAX) {
+      EXPECT_EQ(batches.size(), 1u);
+    }
+  }
+  // One tile row of 10 lists holds up to 120 segments: a limit below that cannot be met.
+  EXPECT_THROW(plan_batches(lists, 50), Error);
+}
+
+}  // namespace
+}  // namespace strata
