@@ -1,4 +1,6 @@
 #pragma once
+#include <cstdint>
+
 #include <nlohmann/json.hpp>
 
 #include "batch.hpp"
@@ -13,6 +15,10 @@ class Sorter {
   static constexpr const char* kind = "sorter";
   virtual ~Sorter() = default;
   virtual Residence residence() const = 0;
+  // Whether every list comes out in exact visibility order (a k-buffer or quantised keys need not).
+  virtual bool exact() const = 0;
+  // The longest list it handles; a longer one is its documented failure (an error or a reported drop).
+  virtual std::size_t max_list() const { return SIZE_MAX; }
   // Called once per frame before the first batch; clears the per-frame report.
   virtual void begin_frame() {}
   virtual void sort(Batch& batch) = 0;

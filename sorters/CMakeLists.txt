@@ -1,5 +1,6 @@
 # One line per sorter (plus its shaders); each file registers itself by name.
 add_library(strata_sorters OBJECT
+  bitonic_network.cpp
   bitonic_sorter.cpp
   cpu_sorter.cpp)
 

@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Copies the sorted lists back over the batch's compact lists. A row's lists end in the buffer its pass
-// count leaves them in; a truncated list's dropped tail becomes nulls, which contribute nothing.
+// Copies the sorted lists (or windows) back over the batch's compact lists. An entry's lists end in the
+// buffer its pass count leaves them in; with drop_tail, what lies beyond a list's window becomes nulls,
+// which contribute nothing (bitonic's on_overflow = "truncate").
 #include "segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
@@ -14,6 +15,7 @@ layout(std430, binding = 4) writeonly buffer Segments { vec4 segments[]; };
 layout(push_constant) uniform Push {
   uint total;
   uint row_count;
+  uint drop_tail;
 };
 
 void main() {
@@ -26,8 +28,10 @@ void main() {
   const uint k = local & (size - 1u);
   const uint first = offsets[list];
   const uint count = offsets[list + 1] - first;
-  if (k >= count) return;
+  const uint pos = r.chunk_offset + k;
+  if (pos >= count) return;
   const uint passes = r.log_size * (r.log_size + 1u) / 2u;
-  segments[first + k] = (passes & 1u) != 0u ? sort_b[e] : sort_a[e];
-  for (uint t = k + size; t < count; t += size) segments[first + t] = pack_segment(null_segment());
+  segments[first + pos] = (passes & 1u) != 0u ? sort_b[e] : sort_a[e];
+  if (drop_tail != 0u)
+    for (uint t = pos + size; t < count; t += size) segments[first + t] = pack_segment(null_segment());
 }

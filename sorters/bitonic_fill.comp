@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Copies each list of the batch into its power-of-two slot of the sorting buffer, padded with nulls; a
-// list longer than the slot (only under on_overflow = "truncate") keeps its first segments.
+// Copies each list (or window of a list) into its power-of-two slot of the sorting buffer, padded with
+// nulls; a list longer than its slot keeps the segments of its window.
 #include "segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
@@ -24,5 +24,6 @@ void main() {
   const uint k = local & ((1u << r.log_size) - 1u);
   const uint first = offsets[list];
   const uint count = offsets[list + 1] - first;
-  sorting[e] = k < count ? segments[first + k] : pack_segment(null_segment());
+  const uint pos = r.chunk_offset + k;
+  sorting[e] = pos < count ? segments[first + pos] : pack_segment(null_segment());
 }

@@ -15,6 +15,7 @@ class CpuSorter final : public Sorter {
   explicit CpuSorter(const ModuleParams& p) : threads_(static_cast<int>(p.integer("threads"))) {}
 
   Residence residence() const override { return Residence::host; }
+  bool exact() const override { return true; }
   void begin_frame() override { seconds_ = 0.0, lists_ = 0; }
 
   void sort(Batch& batch) override {
