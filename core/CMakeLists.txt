@@ -8,6 +8,7 @@ add_custom_target(strata_build_info
 add_library(strata_core OBJECT
   batch.cpp
   camera.cpp
+  cell_order.cpp
   compute_kernel.cpp
   config.cpp
   device_lists.cpp

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <string>
 
+#include "cell_order.hpp"
 #include "coverage.hpp"
 #include "error.hpp"
 #include "projector.hpp"
@@ -19,23 +20,30 @@ struct Fragment {
 
 class ScalarProjector final : public Projector {
  public:
+  explicit ScalarProjector(const ModuleParams& p) : order_(parse_cell_order(p.text("order"))) {}
+
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
     std::vector<uint32_t> counts(layout.pixel_count(), 0);
-    for_each_segment(mesh, camera, layout, [&](std::size_t list, const Segment&) { ++counts[list]; });
+    for_each_segment(mesh, camera, layout, order, [&](std::size_t list, const Segment&) { ++counts[list]; });
     SegmentLists lists;
     lists.allocate(layout, counts);
     std::vector<uint64_t> cursor(lists.offsets.begin(), lists.offsets.end() - 1);
-    for_each_segment(mesh, camera, layout,
+    for_each_segment(mesh, camera, layout, order,
                      [&](std::size_t list, const Segment& seg) { lists.segments[cursor[list]++] = seg; });
     return lists;
   }
 
+  nlohmann::json report() const override { return {{"order", to_string(order_)}, {"threads", 1}}; }
+
  private:
   template <class Emit>
-  static void for_each_segment(const Mesh& mesh, const Camera& camera, const TileLayout& layout, Emit&& emit) {
+  static void for_each_segment(const Mesh& mesh, const Camera& camera, const TileLayout& layout,
+                               const std::vector<uint32_t>& order, Emit&& emit) {
     static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
     const bool point_data = mesh.scalar_location == ScalarLocation::point;
-    for (std::size_t c = 0; c < mesh.tets.size(); ++c) {
+    for (std::size_t n = 0; n < mesh.tets.size(); ++n) {
+      const std::size_t c = order.empty() ? n : order[n];
       const glm::uvec4 t = mesh.tets[c];
       std::array<glm::dvec3, 4> p;  // screen x, y (pixels) and depth
       std::array<SnappedPoint, 4> q;
@@ -124,13 +132,16 @@ class ScalarProjector final : public Projector {
       }
     }
   }
+
+  CellOrder order_;
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"scalar",
      "reference projector: plain C++, one cell at a time, exact top-left coverage of pixel centres",
-     {},
-     [](const ModuleEnv&) { return std::make_unique<ScalarProjector>(); }});
+     {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
+       {"incoming", "centroid"}}},
+     [](const ModuleEnv& env) { return std::make_unique<ScalarProjector>(env.params); }});
 
 }  // namespace
 }  // namespace strata

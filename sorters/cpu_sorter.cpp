@@ -1,9 +1,8 @@
-// The lists sorted natively on the CPU, one std::sort per list in visibility order, lists spread over
-// threads. The honest baseline for a machine without a GPU.
-#include <algorithm>
-#include <atomic>
+// The lists sorted natively on the CPU (insertion sort for short lists, std::sort beyond), lists spread
+// over threads: the honest baseline for a machine without a GPU.
 #include <chrono>
 
+#include "cpu_list_sort.hpp"
 #include "parallel_for.hpp"
 #include "sorter.hpp"
 
@@ -12,7 +11,8 @@ namespace {
 
 class CpuSorter final : public Sorter {
  public:
-  explicit CpuSorter(const ModuleParams& p) : threads_(static_cast<int>(p.integer("threads"))) {}
+  explicit CpuSorter(const ModuleParams& p)
+      : threads_(static_cast<int>(p.integer("threads"))), insertion_(static_cast<std::size_t>(p.integer("insertion_limit"))) {}
 
   Residence residence() const override { return Residence::host; }
   bool exact() const override { return true; }
@@ -23,27 +23,29 @@ class CpuSorter final : public Sorter {
     SegmentLists& lists = *batch.lists;
     // Grains of lists rather than single lists: most lists are short, and per-task overhead would dominate.
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) {
-        auto l = lists.list(i);
-        std::sort(l.begin(), l.end(), visibility_before);
-      }
+      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), insertion_);
     });
     lists_ += batch.list_count();
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
-  nlohmann::json report() const override { return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}}; }
+  nlohmann::json report() const override {
+    return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}, {"passes", 1}, {"dispatches", 0},
+            {"device_seconds", 0.0}};
+  }
 
  private:
   int threads_;
+  std::size_t insertion_;
   double seconds_ = 0.0;
   std::size_t lists_ = 0;
 };
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(
     {"cpu",
-     "std::sort of each list on the CPU, lists spread over threads (exact)",
-     {{"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0}},
+     "the lists sorted on the CPU: insertion sort for short lists, std::sort beyond, threaded (exact)",
+     {{"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0},
+      {"insertion_limit", int64_t{32}, "lists up to this length use insertion sort", {}, 0.0, 4096.0}},
      [](const ModuleEnv& env) { return std::make_unique<CpuSorter>(env.params); }});
 
 }  // namespace
