@@ -1,5 +1,6 @@
 // The paper's Ns-sample compositor on Vulkan: midpoint samples of each segment, transfer function from a
 // 1-D table, fp32 or fp16 accumulation.
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
@@ -18,8 +19,9 @@ namespace strata {
 namespace {
 
 struct Push {
-  uint32_t list_count, samples, table_size;
+  uint32_t count, samples, table_size;
   float range_min, range_scale;
+  uint32_t window, mode, window_begin;
 };
 
 class SampledCompositor final : public Compositor {
@@ -30,9 +32,11 @@ class SampledCompositor final : public Compositor {
         table_size_(static_cast<uint32_t>(p.integer("table_size"))),
         fp16_(p.text("precision") == "fp16"),
         kernel_(ctx, fp16_ ? std::span<const uint32_t>(sampled_composite_fp16_spv) : std::span<const uint32_t>(sampled_composite_spv),
-                4, sizeof(Push), "sampled_composite"),
+                5, sizeof(Push), "sampled_composite"),
         timer_(ctx, 2),
         table_(ctx, table_size_ * sizeof(glm::vec4), "transfer function table") {
+    // A segment costs Ns + 2 loop steps (samples, the sample loop's exit, the segment loop).
+    window_ = static_cast<uint32_t>(std::min<uint64_t>(ctx.loop_budget(), UINT32_MAX) / (samples_ + 2));
     if (fp16_ && !ctx.float16())
       throw Error("render.compositor (sampled): precision = \"fp16\" needs shaderFloat16 and 16-bit storage, which "
                   "this Vulkan device lacks");
@@ -50,17 +54,35 @@ class SampledCompositor final : public Compositor {
     const double span = tf.range_max() - tf.range_min();
     range_scale_ = span == 0.0 ? 0.0f : static_cast<float>(1.0 / span);
     device_seconds_ = 0.0;
+    windowed_ = 0;
   }
 
   void composite(const Batch& batch, std::span<glm::vec4> rgba) override {
     const DeviceLists& dev = *batch.device;
+    const SegmentLists& lists = *batch.lists;
+    std::vector<uint32_t> longs;
+    std::size_t longest = 0;
+    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i)
+      if (lists.list_size(i) > window_) {
+        longs.push_back(static_cast<uint32_t>(i - batch.list_begin));
+        longest = std::max(longest, lists.list_size(i));
+      }
+    windowed_ += longs.size();
     ensure_capacity(ctx_, out_, rgba.size() * sizeof(glm::vec4), "composited colour buffer");
-    const Push push{dev.list_count(), samples_, table_size_, range_min_, range_scale_};
+    ensure_capacity(ctx_, longs_, longs.size() * sizeof(uint32_t), "long-list table");
+    std::copy(longs.begin(), longs.end(), longs_.as<uint32_t>());
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_}, &push, dev.list_count());
+      const Push push{dev.list_count(), samples_, table_size_, range_min_, range_scale_, window_, 0, 0};
+      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &push, dev.list_count());
       compute_barrier(cmd);
+      for (std::size_t w = 0; w < longest; w += window_) {
+        const Push wp{static_cast<uint32_t>(longs.size()), samples_, table_size_, range_min_, range_scale_, window_, 1,
+                      static_cast<uint32_t>(w)};
+        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &wp, longs.size());
+        compute_barrier(cmd);
+      }
       timer_.write(cmd, 1);
     });
     device_seconds_ += timer_.seconds(0, 1);
@@ -69,16 +91,17 @@ class SampledCompositor final : public Compositor {
 
   nlohmann::json report() const override {
     return {{"samples", samples_}, {"table_size", table_size_}, {"precision", fp16_ ? "fp16" : "fp32"},
-            {"device_seconds", device_seconds_}};
+            {"device_seconds", device_seconds_}, {"windowed_lists", windowed_}};
   }
 
  private:
   VulkanContext& ctx_;
-  uint32_t samples_, table_size_;
+  uint32_t samples_, table_size_, window_ = 0;
   bool fp16_;
   ComputeKernel kernel_;
   TimestampQueries timer_;
-  Buffer table_, out_;
+  Buffer table_, out_, longs_;
+  uint64_t windowed_ = 0;
   float range_min_ = 0.0f, range_scale_ = 0.0f;
   double device_seconds_ = 0.0;
 };

@@ -145,6 +145,8 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   rec["warmup_s"] = f.warmup_seconds;
   rec[projector_.name] = projector_->report();
   rec[sorter_.name] = sorter_->report();
+  rec[sorter_.name]["inversions"] = f.stats.inversions;
+  rec[sorter_.name]["exact"] = sorter_->exact();
   rec[compositor_.name] = compositor_->report();
   rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},
                  {"format", mesh_info_.format},

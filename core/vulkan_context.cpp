@@ -182,6 +182,7 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     props2.pNext = &driver_;
     vkGetPhysicalDeviceProperties2(physical_, &props2);
     properties_ = props2.properties;
+    if (driver_.driverID == VK_DRIVER_ID_MESA_LLVMPIPE) loop_limit_ = 65535;
     vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 
     uint32_t nq = 0;
@@ -321,7 +322,8 @@ nlohmann::json VulkanContext::describe() const {
           {"driver", std::string(driver_.driverName) + " " + driver_.driverInfo},
           {"api_version", std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
                               std::to_string(VK_API_VERSION_PATCH(v))},
-          {"validation", validation_}};
+          {"validation", validation_},
+          {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)}};
 }
 
 std::vector<std::string> VulkanContext::list_devices() {

@@ -1,5 +1,6 @@
 #pragma once
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -39,6 +40,14 @@ class VulkanContext {
   bool validation() const { return validation_; }
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set() const { return push_descriptor_set_; }
 
+  // Loop iterations one shader invocation may run, all its loops together. llvmpipe (lavapipe) cuts
+  // loops off silently past 65535 (Mesa's LP_MAX_TGSI_LOOP_ITERATIONS), so shaders that loop over a list
+  // must split long ones; elsewhere there is no such limit.
+  uint64_t max_loop_iterations() const { return loop_limit_; }
+  // What a shader may plan to spend of it: half, since llvmpipe also counts each loop's exit test and
+  // its SIMD lanes advance together, so a plan's count is not its exact cost.
+  uint64_t loop_budget() const { return loop_limit_ == UINT64_MAX ? UINT64_MAX : loop_limit_ / 2; }
+
   // Memory type for buffers the host writes and reads directly; device-local where the device has it.
   uint32_t host_visible_memory_type(uint32_t allowed_types) const;
 
@@ -73,6 +82,7 @@ class VulkanContext {
   VkPhysicalDeviceDriverProperties driver_{};
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
   bool float16_ = false;
+  uint64_t loop_limit_ = UINT64_MAX;
   bool validation_ = false;
   std::atomic<std::size_t> messages_{0};
   mutable std::vector<std::string> recent_;

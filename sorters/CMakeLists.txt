@@ -5,7 +5,8 @@ add_library(strata_sorters OBJECT
   chunked_bitonic_sorter.cpp
   cpu_sorter.cpp
   kbuffer_sorter.cpp
-  radix_sorter.cpp)
+  radix_sorter.cpp
+  run_merger.cpp)
 
 strata_shader(strata_sorters bitonic_fill.comp)
 strata_shader(strata_sorters bitonic_step.comp)

@@ -1,10 +1,12 @@
 // The k-buffer of HAVS (Callahan et al. 2005): exact when no segment arrives more than k − 1 places out of
 // back-to-front order, approximate beyond; its natural partner is visibility-ordered emission from the
 // projector. The run reports the inversions it leaves.
+#include <algorithm>
 #include <chrono>
 
 #include "compute_kernel.hpp"
 #include "device_lists.hpp"
+#include "error.hpp"
 #include "gpu_sort_stats.hpp"
 #include "sorter.hpp"
 #include "timestamp_queries.hpp"
@@ -16,49 +18,82 @@ namespace strata {
 namespace {
 
 struct Push {
-  uint32_t list_count, k;
+  uint32_t count, k, window, mode, window_begin;
+};
+
+// The shader's State record: first, count, size, out_pos, then 64 entries.
+struct State {
+  uint32_t first, count, size, out_pos;
+  float buf[64][4];
 };
 
 class KBufferSorter final : public Sorter {
  public:
   KBufferSorter(const ModuleParams& p, VulkanContext& ctx)
-      : ctx_(ctx), k_(static_cast<uint32_t>(p.integer("k"))), kernel_(ctx, kbuffer_sort_spv, 2, sizeof(Push), "kbuffer_sort"),
-        timer_(ctx, 2) {}
+      : ctx_(ctx), k_(static_cast<uint32_t>(p.integer("k"))), kernel_(ctx, kbuffer_sort_spv, 3, sizeof(Push), "kbuffer_sort"),
+        timer_(ctx, 2) {
+    // One streamed segment costs up to k + 2 loop steps (insertion shifts and the loop's exit, the
+    // segment loop); the state copies and the final flush cost up to 3k more.
+    const uint64_t budget = std::min<uint64_t>(ctx.loop_budget(), UINT32_MAX);
+    window_ = static_cast<uint32_t>((budget - 3 * 64) / (k_ + 2));
+  }
 
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return false; }
-  void begin_frame() override { gpu_ = {}, seconds_ = 0.0; }
+  void begin_frame() override { gpu_ = {}, seconds_ = 0.0, windowed_ = 0; }
 
   void sort(Batch& batch) override {
     const auto start = std::chrono::steady_clock::now();
     const DeviceLists& dev = *batch.device;
-    const Push push{dev.list_count(), k_};
+    const SegmentLists& lists = *batch.lists;
+    std::vector<State> longs;
+    uint32_t longest = 0;
+    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
+      const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
+      if (n <= window_) continue;
+      const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
+      longs.push_back({first, n, 0, first, {}});
+      longest = std::max(longest, n);
+    }
+    windowed_ += longs.size();
+    ensure_capacity(ctx_, states_, longs.size() * sizeof(State), "k-buffer state");
+    std::copy(longs.begin(), longs.end(), states_.as<State>());
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets()}, &push, dev.list_count());
+      const Push push{dev.list_count(), k_, window_, 0, 0};
+      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &push, dev.list_count());
       compute_barrier(cmd);
+      ++gpu_.dispatches;
+      for (uint32_t w = 0; w < longest; w += window_) {
+        const Push wp{static_cast<uint32_t>(longs.size()), k_, window_, 1, w};
+        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &wp, longs.size());
+        compute_barrier(cmd);
+        ++gpu_.dispatches;
+      }
       timer_.write(cmd, 1);
     });
     gpu_.device_seconds += timer_.seconds(0, 1);
-    ++gpu_.dispatches, ++gpu_.passes;
+    ++gpu_.passes;
     gpu_.elements += batch.segment_count();
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   nlohmann::json report() const override {
-    nlohmann::json j = {{"seconds", seconds_}, {"k", k_}};
+    nlohmann::json j = {{"seconds", seconds_}, {"k", k_}, {"window", window_}, {"windowed_lists", windowed_}};
     gpu_.add_to(j);
     return j;
   }
 
  private:
   const VulkanContext& ctx_;
-  uint32_t k_;
+  uint32_t k_, window_;
   ComputeKernel kernel_;
   TimestampQueries timer_;
+  Buffer states_;
   GpuSortStats gpu_;
   double seconds_ = 0.0;
+  uint64_t windowed_ = 0;
 };
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(

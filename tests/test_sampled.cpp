@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "compositor.hpp"
 #include "config.hpp"
+#include "device_lists.hpp"
 #include "error.hpp"
 #include "pipeline.hpp"
 #include "vulkan_fixture.hpp"
@@ -143,6 +145,37 @@ TEST_F(Sampled, SmallBatchesGiveTheSameImageAsOne) {
   EXPECT_EQ(one.batches, 1u);
   EXPECT_GT(many.batches, 3u);
   EXPECT_EQ(compare_images(a, b).max_abs, 0.0);
+}
+
+TEST_F(Sampled, ListsBeyondTheLoopBudgetAreCompositedWhole) {
+  // lavapipe stops a shader's loops after 65535 iterations in all; a list of 70000 segments × 8 samples
+  // must be split across dispatches, not cut short.
+  const TileLayout layout(4, 1, 1, 1);
+  SegmentLists lists;
+  lists.allocate(layout, {20000, 0, 3, 70000});
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    auto l = lists.list(i);
+    for (std::size_t k = 0; k < l.size(); ++k)
+      l[k] = {float(l.size() - k) * 1e-3f, 1e-3f, float(k % 100) / 100.0f, float((k + 1) % 100) / 100.0f};
+  }
+  // Optical depth ≈ 1.5 over the longest list (alpha 0.78); cut after 7281 segments it would be 0.15.
+  const TransferFunction tf({{0.0, 1.0, 0.2, 0.1, 0.03}, {1.0, 0.1, 0.3, 1.0, 0.012}}, 0.0, 1.0);
+  std::vector<glm::vec4> truth(4), got(4);
+  auto reference = create_module<Compositor>("reference", toml::table{}, "test", nullptr);
+  auto sampled = create_module<Compositor>("sampled", toml::parse("samples = 8"), "test", &vulkan());
+  Batch b = plan_batches(lists, UINT64_MAX).at(0);
+  reference->begin_frame(tf);
+  reference->composite(b, truth);
+  DeviceLists dev(vulkan());
+  b.device = &dev;
+  dev.upload(b);
+  sampled->begin_frame(tf);
+  sampled->composite(b, got);
+  EXPECT_GT(sampled->report()["windowed_lists"].get<int>(), 0);
+  // fp32 blending over 560000 samples drifts by up to ~1e-2; a cut list would be off by more than 0.5.
+  for (int i = 0; i < 4; ++i)
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(got[i][c], truth[i][c], 2e-2) << "list " << i << " channel " << c;
+  EXPECT_GT(truth[3].a, 0.7);
 }
 
 TEST_F(Sampled, BitonicAndCpuSortersGiveTheSameImage) {

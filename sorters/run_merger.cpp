@@ -1,0 +1,62 @@
+#include "run_merger.hpp"
+
+#include <algorithm>
+
+#include "device_lists.hpp"
+#include "segment.hpp"
+#include "vulkan_context.hpp"
+
+#include "chunked_merge.spv.h"
+
+namespace strata {
+
+namespace {
+
+struct LongList {
+  uint32_t elem_base, first, count;
+};
+struct MergePush {
+  uint32_t total, list_count, run_length, from_scratch;
+};
+
+}  // namespace
+
+RunMerger::RunMerger(const VulkanContext& ctx)
+    : ctx_(ctx), merge_(ctx, chunked_merge_spv, 3, sizeof(MergePush), "chunked_merge"), timer_(ctx, 2) {}
+
+void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
+                      const DeviceLists& dev, GpuSortStats& stats) {
+  if (counts.empty()) return;
+  std::vector<LongList> table;
+  uint32_t elements = 0, longest = 0;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    table.push_back({elements, firsts[i], counts[i]});
+    elements += counts[i];
+    longest = std::max(longest, counts[i]);
+  }
+  ensure_capacity(ctx_, table_, table.size() * sizeof(LongList), "long-list table");
+  std::copy(table.begin(), table.end(), table_.as<LongList>());
+  ensure_capacity(ctx_, scratch_, uint64_t{elements} * sizeof(Segment), "merge scratch buffer");
+  const uint32_t n = static_cast<uint32_t>(table.size());
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    uint32_t from_scratch = 0;
+    auto pass = [&](uint32_t run_length) {
+      const MergePush push{elements, n, run_length, from_scratch};
+      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, elements);
+      compute_barrier(cmd);
+      from_scratch ^= 1u;
+      ++stats.passes, ++stats.dispatches, ++passes_;
+      stats.elements += elements;
+    };
+    for (uint64_t r = run; r < longest; r *= 2) pass(static_cast<uint32_t>(r));
+    // An odd number of merges leaves the lists in scratch: a pass with runs longer than any list is a
+    // plain copy back.
+    if (from_scratch) pass(UINT32_MAX / 2 + 1);
+    timer_.write(cmd, 1);
+  });
+  stats.device_seconds += timer_.seconds(0, 1);
+}
+
+}  // namespace strata

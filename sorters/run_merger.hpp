@@ -1,0 +1,35 @@
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "compute_kernel.hpp"
+#include "gpu_sort_stats.hpp"
+#include "timestamp_queries.hpp"
+#include "vulkan_buffer.hpp"
+
+namespace strata {
+
+class DeviceLists;
+class VulkanContext;
+
+// Merges, on the device, lists made of sorted runs of `run` elements (the last one shorter) into single
+// sorted runs: ⌈log2(n/run)⌉ passes, each element placed by binary search in its partner run
+// (chunked_merge.comp), ping-ponging through a scratch buffer that holds only these lists.
+class RunMerger {
+ public:
+  explicit RunMerger(const VulkanContext& ctx);
+
+  // The lists to merge, by their length and first segment (batch-local), each longer than `run`.
+  void merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
+             const DeviceLists& dev, GpuSortStats& stats);
+  uint64_t passes() const { return passes_; }
+
+ private:
+  const VulkanContext& ctx_;
+  ComputeKernel merge_;
+  TimestampQueries timer_;
+  Buffer table_, scratch_;
+  uint64_t passes_ = 0;
+};
+
+}  // namespace strata
