@@ -8,6 +8,7 @@ add_executable(strata_tests
   test_pipeline.cpp
   test_projector.cpp
   test_sampled.cpp
+  test_sorter_limits.cpp
   test_sorters.cpp
   test_tile_layout.cpp
   test_vtk_legacy.cpp)
