@@ -2,6 +2,7 @@
 add_library(strata_sorters OBJECT
   bitonic_network.cpp
   bitonic_sorter.cpp
+  bucketed_sorter.cpp
   chunked_bitonic_sorter.cpp
   cpu_sorter.cpp
   kbuffer_sorter.cpp
@@ -12,6 +13,7 @@ strata_shader(strata_sorters bitonic_fill.comp)
 strata_shader(strata_sorters bitonic_step.comp)
 strata_shader(strata_sorters bitonic_compact.comp)
 strata_shader(strata_sorters chunked_merge.comp)
+strata_shader(strata_sorters insertion_sort.comp)
 strata_shader(strata_sorters kbuffer_sort.comp)
 strata_shader(strata_sorters radix_sort.comp)
 

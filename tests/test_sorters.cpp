@@ -19,14 +19,28 @@ namespace {
 
 using testing_support::vulkan;
 
+// Every registered sorter with its defaults, plus variants that reach paths the defaults leave out
+// (merging after short chunks, the device placement of bucketed). A variant is "name key=value ...".
 std::vector<std::string> sorter_names() {
   std::vector<std::string> names;
   for (const auto* e : SorterRegistry::instance().entries()) names.push_back(e->name);
+  for (const char* v : {"bucketed placement=\"device\"", "chunked_bitonic chunk=64", "radix chunk=32", "bucketed placement=\"device\" medium=64",
+                        "kbuffer k=1"})
+    names.push_back(v);
   return names;
 }
 
-ModuleInstance<Sorter> make(const std::string& name) {
-  return create_module<Sorter>(name, toml::table{}, "test", &vulkan());
+ModuleInstance<Sorter> make(const std::string& variant) {
+  const auto space = variant.find(' ');
+  std::string params = space == std::string::npos ? "" : variant.substr(space + 1);
+  std::replace(params.begin(), params.end(), ' ', '\n');
+  return create_module<Sorter>(variant.substr(0, space), toml::parse(params), "test", &vulkan());
+}
+
+std::string test_name(const std::string& variant) {
+  std::string n;
+  for (char c : variant) n += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return n;
 }
 
 // Runs `sorter` over every batch of `lists`, moving them to the device and back when it sorts there.
@@ -145,11 +159,12 @@ height = 24
 compositor = "sampled"
 tiles = [2, 2]
 )");
-  apply_override(t, "render.sorter=" + GetParam());
+  const std::string name = GetParam().substr(0, GetParam().find(' '));
+  apply_override(t, "render.sorter=" + name);
   Pipeline p(parse_scene(std::move(t), "."), &vulkan());
   const FrameResult f = p.render(0);
   const nlohmann::json rec = p.run_record(f);
-  const auto& r = rec[GetParam()];
+  const auto& r = rec[name];
   for (const char* k : {"inversions", "device_seconds", "passes", "dispatches", "exact"}) EXPECT_TRUE(r.contains(k)) << k;
   if (r["exact"].get<bool>()) {
     EXPECT_EQ(r["inversions"].get<std::size_t>(), 0u);
@@ -157,7 +172,7 @@ tiles = [2, 2]
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, SorterConformance, testing::ValuesIn(sorter_names()),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& info) { return test_name(info.param); });
 
 // Every exact sorter renders every test scene to the same bits as the cpu sorter.
 class ExactSorterImages : public testing_support::VulkanTest, public testing::WithParamInterface<std::string> {};
@@ -176,7 +191,16 @@ TEST_P(ExactSorterImages, IdenticalToCpuOnTestScenes) {
   for (const auto& text : scenes) {
     auto render = [&](const std::string& sorter) {
       toml::table t = toml::parse(text + "[image]\nwidth = 40\nheight = 32\n[render]\ncompositor = \"sampled\"\ntiles = [3, 2]\nwarmup = 0\n");
-      apply_override(t, "render.sorter=" + sorter);
+      const auto space = sorter.find(' ');
+      apply_override(t, "render.sorter.name=" + sorter.substr(0, space));
+      if (space != std::string::npos) {
+        std::string rest = sorter.substr(space + 1);
+        for (std::size_t at = 0; at < rest.size();) {
+          const auto next = rest.find(' ', at);
+          apply_override(t, "render.sorter." + rest.substr(at, next - at));
+          at = next == std::string::npos ? rest.size() : next + 1;
+        }
+      }
       Pipeline p(parse_scene(std::move(t), "."), &vulkan());
       return p.render(0).image;
     };
@@ -186,7 +210,7 @@ TEST_P(ExactSorterImages, IdenticalToCpuOnTestScenes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, ExactSorterImages, testing::ValuesIn(sorter_names()),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& info) { return test_name(info.param); });
 
 }  // namespace
 }  // namespace strata
