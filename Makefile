@@ -29,3 +29,10 @@ test: build
 
 clean:
 	rm -rf $(BUILD_DIR) out
+
+# Benchmarks (not part of the tests): Google Benchmark JSON under bench/results/, summarised in Markdown.
+BENCH_TAG ?= $(shell XDG_RUNTIME_DIR=$(XDG_RUNTIME_DIR) ./$(BUILD_DIR)/strata devices 2>/dev/null | head -1 | sed -E 's/^0: ([A-Za-z0-9]+).*/\1/' | tr A-Z a-z)
+.PHONY: bench-sorters
+bench-sorters: build
+	./$(BUILD_DIR)/bench/sorter_benchmark --benchmark_out=bench/results/sorters-$(BENCH_TAG).json --benchmark_out_format=json
+	/usr/bin/python3 bench/summarize_sorters.py bench/results/sorters-$(BENCH_TAG).json > bench/results/sorters-$(BENCH_TAG).md

@@ -1,0 +1,6 @@
+find_package(benchmark REQUIRED)
+
+# Google Benchmark microbenchmarks; run them with `make bench-sorters` (results under bench/results/).
+add_executable(sorter_benchmark sorter_benchmark.cpp bench_scenes.cpp)
+target_link_libraries(sorter_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
+target_compile_definitions(sorter_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

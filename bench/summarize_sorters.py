@@ -1,0 +1,45 @@
+#!/usr/bin/python3
+"""Turns sorter_benchmark's JSON into a Markdown table per scene, with the issue's targets checked:
+the best sorter against the paper's bitonic baseline on the default scene, and bucketed against the
+best single method on every scene."""
+import json
+import sys
+from collections import defaultdict
+
+
+def main(path):
+    data = json.load(open(path))
+    ctx = data["context"]
+    rows = defaultdict(dict)
+    for b in data["benchmarks"]:
+        _, scene, method = b["name"].split("/")[:3]
+        rows[scene][method] = b
+    print(f"# Sorter benchmark\n")
+    print(f"- device: {ctx.get('vulkan_device')}\n- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}")
+    print(f"- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_average_at_start')}")
+    print(f"- time: the sorter's own per frame (device sorters: GPU timestamps; host sorters: wall), median of 3 iterations after a warm-up\n")
+    for scene, methods in rows.items():
+        any_b = next(iter(methods.values()))
+        print(f"## {scene}: {int(any_b['segments']):,} segments, longest list {int(any_b['longest_list'])}\n")
+        print("| method | where | ms | M segments/s | × bitonic | inversions |")
+        print("| --- | --- | ---: | ---: | ---: | ---: |")
+        base = methods.get("bitonic", {}).get("items_per_second")
+        for m, b in sorted(methods.items(), key=lambda kv: -kv[1]["items_per_second"]):
+            speed = b["items_per_second"]
+            ratio = f"{speed / base:.1f}" if base else "–"
+            where = "device" if b["device"] else "host"
+            print(f"| {m} | {where} | {b['real_time']:.2f} | {speed / 1e6:.1f} | {ratio} | {int(b['inversions'])} |")
+        exact = {m: b for m, b in methods.items() if b["inversions"] == 0 and m != "bucketed"}
+        best = max(exact.items(), key=lambda kv: kv[1]["items_per_second"]) if exact else None
+        if best and "bucketed" in methods:
+            ratio = methods["bucketed"]["items_per_second"] / best[1]["items_per_second"]
+            verdict = "at least as fast" if ratio >= 1.0 else "slower"
+            print(f"\nbucketed vs the best other exact method ({best[0]}): {ratio:.2f}× — {verdict}.")
+        if scene.startswith("default") and base:
+            top = max(methods.items(), key=lambda kv: kv[1]["items_per_second"] if kv[1]["inversions"] == 0 else 0)
+            print(f"\nbest exact method on {scene}: {top[0]}, {top[1]['items_per_second'] / base:.0f}× bitonic (target ≥ 20×).")
+        print()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
