@@ -6,11 +6,13 @@ add_custom_target(strata_build_info
   BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 
 add_library(strata_core OBJECT
+  avx2_projector.cpp
   batch.cpp
   camera.cpp
   cell_order.cpp
   compute_kernel.cpp
   config.cpp
+  coverage.cpp
   device_lists.cpp
   image.cpp
   lattice_generator.cpp
@@ -21,11 +23,13 @@ add_library(strata_core OBJECT
   optical_model.cpp
   parallel_for.cpp
   pipeline.cpp
+  projection_stats.cpp
   provenance.cpp
   run_record.cpp
   scalar_projector.cpp
   scene.cpp
   segment_lists.cpp
+  sse_projector.cpp
   tile_layout.cpp
   timestamp_queries.cpp
   transfer_function.cpp
@@ -35,6 +39,11 @@ add_library(strata_core OBJECT
   vulkan_context.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)
+# Each SIMD projector is compiled for its own instruction set (and picks it at run time); no contraction
+# into FMAs anywhere in the projectors, so scalar and SIMD code round alike.
+set_source_files_properties(sse_projector.cpp PROPERTIES COMPILE_OPTIONS "-msse4.1;-ffp-contract=off")
+set_source_files_properties(avx2_projector.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+set_source_files_properties(scalar_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core
   PUBLIC glm::glm Vulkan::Vulkan tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads

@@ -1,7 +1,10 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+
+#include "segment.hpp"
 
 namespace strata {
 
@@ -53,6 +56,16 @@ inline bool inside_edge(SnappedPoint a, SnappedPoint b, SnappedPoint q, int orie
   if (e != 0) return e > 0;
   const int64_t nx = -(b.y - a.y) * orientation, ny = (b.x - a.x) * orientation;
   return nx > 0 || (nx == 0 && ny > 0);
+}
+
+// Throws Error when cell c's projection reaches beyond the exact arithmetic's range.
+void check_screen_range(std::size_t cell, double xmin, double xmax, double ymin, double ymax);
+
+// The segment between depths `back` and `front` (back ≥ front); adding 0 turns −0 into +0, so equal
+// segments are equal bit for bit.
+inline Segment make_segment(double back, double front, double s_front, double s_back) {
+  return {static_cast<float>(back) + 0.0f, static_cast<float>(back - front) + 0.0f, static_cast<float>(s_front) + 0.0f,
+          static_cast<float>(s_back) + 0.0f};
 }
 
 }  // namespace strata

@@ -1,6 +1,7 @@
 // The reference projector: the paper's per-tetrahedron projection (§4.1) written plainly. Each cell's
-// covered pixels are those inside the faces of one orientation (which tile its projection); the ray
-// through a covered pixel meets one face of each orientation, whose planes give the exit and entry.
+// covered pixels are those inside the faces of one orientation (which tile its projection), tested pixel
+// by pixel against exact edge functions; the ray through a covered pixel meets one face of each
+// orientation, whose planes give the exit and entry.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include "cell_order.hpp"
 #include "coverage.hpp"
 #include "error.hpp"
+#include "projection_driver.hpp"
 #include "projector.hpp"
 
 namespace strata {
@@ -18,129 +20,122 @@ struct Fragment {
   double z, s;
 };
 
+template <class Emit>
+void project_cell(const Mesh& mesh, const Camera& camera, const TileLayout& layout, std::size_t c, Emit&& emit) {
+  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
+  const bool point_data = mesh.scalar_location == ScalarLocation::point;
+  const glm::uvec4 t = mesh.tets[c];
+  std::array<glm::dvec3, 4> p;  // screen x, y (pixels) and depth
+  std::array<SnappedPoint, 4> q;
+  std::array<double, 4> s;
+  for (int k = 0; k < 4; ++k) {
+    p[k] = camera.to_screen(glm::dvec3(mesh.positions[t[k]]));
+    s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+  }
+  double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
+  for (int k = 1; k < 4; ++k) {
+    xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
+    ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
+  }
+  // Reject cells whose box misses every pixel centre before snapping anything.
+  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
+  check_screen_range(c, xmin, xmax, ymin, ymax);
+  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
+
+  // Faces split by the sign of their snapped area; a face seen edge-on covers nothing.
+  struct Face {
+    std::array<int, 3> v;
+    int orientation;
+  };
+  std::array<Face, 4> positive, negative;
+  int npos = 0, nneg = 0;
+  for (const auto& f : kFaces) {
+    const __int128 a = orient2d(q[f[0]], q[f[1]], q[f[2]]);
+    if (a > 0) positive[npos++] = {f, 1};
+    if (a < 0) negative[nneg++] = {f, -1};
+  }
+  if (npos == 0) return;
+
+  auto covers = [&](const Face& f, SnappedPoint centre) {
+    for (int e = 0; e < 3; ++e) {
+      int a = f.v[e], b = f.v[(e + 1) % 3];
+      int orientation = f.orientation;
+      if (t[a] > t[b]) std::swap(a, b), orientation = -orientation;
+      if (!inside_edge(q[a], q[b], centre, orientation)) return false;
+    }
+    return true;
+  };
+  // Depth and scalar on the face's plane at the exact (unsnapped) pixel centre.
+  auto interpolate = [&](const Face& f, double x, double y) {
+    const glm::dvec3 &a = p[f.v[0]], &b = p[f.v[1]], &d = p[f.v[2]];
+    const double area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+    const double wb = ((x - a.x) * (d.y - a.y) - (y - a.y) * (d.x - a.x)) / area;
+    const double wd = ((b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x)) / area;
+    const double wa = 1.0 - wb - wd;
+    return Fragment{wa * a.z + wb * b.z + wd * d.z, wa * s[f.v[0]] + wb * s[f.v[1]] + wd * s[f.v[2]]};
+  };
+  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
+  const double slo = std::min({s[0], s[1], s[2], s[3]}), shi = std::max({s[0], s[1], s[2], s[3]});
+  int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
+  for (int k = 1; k < 4; ++k) {
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
+    qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+  }
+  const PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  for (int j = ys.first; j <= ys.last; ++j) {
+    for (int i = xs.first; i <= xs.last; ++i) {
+      const SnappedPoint centre{pixel_centre(i), pixel_centre(j)};
+      const Face* fp = nullptr;
+      for (int k = 0; k < npos && !fp; ++k)
+        if (covers(positive[k], centre)) fp = &positive[k];
+      if (!fp) continue;
+      const Face* fn = nullptr;
+      for (int k = 0; k < nneg && !fn; ++k)
+        if (covers(negative[k], centre)) fn = &negative[k];
+      if (!fn) continue;  // impossible with exact arithmetic: both orientations tile the projection
+      const Fragment a = interpolate(*fp, i + 0.5, j + 0.5);
+      const Fragment b = interpolate(*fn, i + 0.5, j + 0.5);
+      // The centre may lie a snap (< 1e-7 pixel) outside the faces whose planes give its values; the
+      // clamp keeps even a face seen almost edge-on from reaching beyond the cell.
+      Fragment back = a.z >= b.z ? a : b;
+      Fragment front = a.z >= b.z ? b : a;
+      back.z = std::clamp(back.z, zlo, zhi), front.z = std::clamp(front.z, zlo, zhi);
+      back.s = std::clamp(back.s, slo, shi), front.s = std::clamp(front.s, slo, shi);
+      emit(layout.list_index(i, j), make_segment(back.z, front.z, front.s, back.s));
+    }
+  }
+}
+
 class ScalarProjector final : public Projector {
  public:
-  explicit ScalarProjector(const ModuleParams& p) : order_(parse_cell_order(p.text("order"))) {}
+  explicit ScalarProjector(const ModuleParams& p)
+      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
-    std::vector<uint32_t> counts(layout.pixel_count(), 0);
-    for_each_segment(mesh, camera, layout, order, [&](std::size_t list, const Segment&) { ++counts[list]; });
-    SegmentLists lists;
-    lists.allocate(layout, counts);
-    std::vector<uint64_t> cursor(lists.offsets.begin(), lists.offsets.end() - 1);
-    for_each_segment(mesh, camera, layout, order,
-                     [&](std::size_t list, const Segment& seg) { lists.segments[cursor[list]++] = seg; });
-    return lists;
+    return project_cells(mesh.tets.size(), order, layout, threads_, stats_, [&](std::size_t c, auto&& emit) {
+      project_cell(mesh, camera, layout, c, emit);
+    });
   }
 
-  nlohmann::json report() const override { return {{"order", to_string(order_)}, {"threads", 1}}; }
+  nlohmann::json report() const override {
+    nlohmann::json j = stats_.to_json();
+    j["order"] = to_string(order_);
+    return j;
+  }
 
  private:
-  template <class Emit>
-  static void for_each_segment(const Mesh& mesh, const Camera& camera, const TileLayout& layout,
-                               const std::vector<uint32_t>& order, Emit&& emit) {
-    static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
-    const bool point_data = mesh.scalar_location == ScalarLocation::point;
-    for (std::size_t n = 0; n < mesh.tets.size(); ++n) {
-      const std::size_t c = order.empty() ? n : order[n];
-      const glm::uvec4 t = mesh.tets[c];
-      std::array<glm::dvec3, 4> p;  // screen x, y (pixels) and depth
-      std::array<SnappedPoint, 4> q;
-      std::array<double, 4> s;
-      for (int k = 0; k < 4; ++k) {
-        p[k] = camera.to_screen(glm::dvec3(mesh.positions[t[k]]));
-        s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
-      }
-      double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
-      for (int k = 1; k < 4; ++k) {
-        xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
-        ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
-      }
-      // Reject cells whose box misses every pixel centre before snapping anything.
-      if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) continue;
-      if (std::max({-xmin, xmax, -ymin, ymax}) > kMaxScreenCoordinate)
-        throw Error("cell " + std::to_string(c) + " projects more than 2^30 pixels away from the image centre; "
-                    "the camera height is too small for this mesh");
-      for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
-
-      // Faces split by the sign of their snapped area; a face seen edge-on covers nothing.
-      struct Face {
-        std::array<int, 3> v;
-        int orientation;
-      };
-      std::array<Face, 4> positive, negative;
-      int npos = 0, nneg = 0;
-      for (const auto& f : kFaces) {
-        const __int128 a = orient2d(q[f[0]], q[f[1]], q[f[2]]);
-        if (a > 0) positive[npos++] = {f, 1};
-        if (a < 0) negative[nneg++] = {f, -1};
-      }
-      if (npos == 0) continue;
-
-      auto covers = [&](const Face& f, SnappedPoint centre) {
-        for (int e = 0; e < 3; ++e) {
-          int a = f.v[e], b = f.v[(e + 1) % 3];
-          int orientation = f.orientation;
-          if (t[a] > t[b]) std::swap(a, b), orientation = -orientation;
-          if (!inside_edge(q[a], q[b], centre, orientation)) return false;
-        }
-        return true;
-      };
-      // Depth and scalar on the face's plane at the exact (unsnapped) pixel centre.
-      auto interpolate = [&](const Face& f, double x, double y) {
-        const glm::dvec3 &a = p[f.v[0]], &b = p[f.v[1]], &d = p[f.v[2]];
-        const double area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
-        const double wb = ((x - a.x) * (d.y - a.y) - (y - a.y) * (d.x - a.x)) / area;
-        const double wd = ((b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x)) / area;
-        const double wa = 1.0 - wb - wd;
-        return Fragment{wa * a.z + wb * b.z + wd * d.z, wa * s[f.v[0]] + wb * s[f.v[1]] + wd * s[f.v[2]]};
-      };
-
-      const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
-      const double slo = std::min({s[0], s[1], s[2], s[3]}), shi = std::max({s[0], s[1], s[2], s[3]});
-      int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
-      for (int k = 1; k < 4; ++k) {
-        qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
-        qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
-      }
-      const PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
-      for (int j = ys.first; j <= ys.last; ++j) {
-        for (int i = xs.first; i <= xs.last; ++i) {
-          const SnappedPoint centre{pixel_centre(i), pixel_centre(j)};
-          const Face* fp = nullptr;
-          for (int k = 0; k < npos && !fp; ++k)
-            if (covers(positive[k], centre)) fp = &positive[k];
-          if (!fp) continue;
-          const Face* fn = nullptr;
-          for (int k = 0; k < nneg && !fn; ++k)
-            if (covers(negative[k], centre)) fn = &negative[k];
-          if (!fn) continue;  // impossible with exact arithmetic: both orientations tile the projection
-          const Fragment a = interpolate(*fp, i + 0.5, j + 0.5);
-          const Fragment b = interpolate(*fn, i + 0.5, j + 0.5);
-          // The centre may lie a snap (< 1e-7 pixel) outside the faces whose planes give its values; the
-          // clamp keeps even a face seen almost edge-on from reaching beyond the cell.
-          Fragment back = a.z >= b.z ? a : b;
-          Fragment front = a.z >= b.z ? b : a;
-          back.z = std::clamp(back.z, zlo, zhi), front.z = std::clamp(front.z, zlo, zhi);
-          back.s = std::clamp(back.s, slo, shi), front.s = std::clamp(front.s, slo, shi);
-          // Adding 0 turns −0 into +0, so equal segments are equal bit for bit.
-          const Segment seg{static_cast<float>(back.z) + 0.0f, static_cast<float>(back.z - front.z) + 0.0f,
-                            static_cast<float>(front.s) + 0.0f, static_cast<float>(back.s) + 0.0f};
-          emit(layout.list_index(i, j), seg);
-        }
-      }
-    }
-  }
-
   CellOrder order_;
+  int threads_;
+  ProjectionStats stats_;
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"scalar",
-     "reference projector: plain C++, one cell at a time, exact top-left coverage of pixel centres",
+     "reference projector: plain C++, pixel by pixel against exact edge functions (top-left rule)",
      {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
-       {"incoming", "centroid"}}},
+       {"incoming", "centroid"}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0}},
      [](const ModuleEnv& env) { return std::make_unique<ScalarProjector>(env.params); }});
 
 }  // namespace

@@ -7,6 +7,7 @@ add_executable(strata_tests
   test_optical_model.cpp
   test_pipeline.cpp
   test_projector.cpp
+  test_simd_projectors.cpp
   test_sampled.cpp
   test_sorter_limits.cpp
   test_sorters.cpp

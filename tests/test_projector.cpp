@@ -41,7 +41,7 @@ struct TetCase {
   std::array<double, 4> s;
 };
 
-void check_single_tet(const TetCase& tc, const Camera& cam) {
+void check_single_tet(const std::string& projector, const TetCase& tc, const Camera& cam) {
   Mesh mesh;
   for (int k = 0; k < 4; ++k) mesh.positions.emplace_back(tc.v[k]), mesh.scalars.push_back(float(tc.s[k]));
   mesh.tets.emplace_back(0, 1, 2, 3);
@@ -54,7 +54,7 @@ void check_single_tet(const TetCase& tc, const Camera& cam) {
     for (int b = 0; b < 4; ++b) scale = std::max(scale, glm::length(v[a] - v[b]));
   scale += std::abs(cam.depth(v[0]));
 
-  const SegmentLists lists = project("scalar", mesh, cam);
+  const SegmentLists lists = project(projector, mesh, cam);
   int interior = 0;
   for (int j = 0; j < cam.height; ++j)
     for (int i = 0; i < cam.width; ++i) {
@@ -82,7 +82,9 @@ void check_single_tet(const TetCase& tc, const Camera& cam) {
   EXPECT_GT(interior, 20) << "the test tetrahedron should cover a good many pixels";
 }
 
-TEST(ScalarProjector, SingleTetMatchesRayCastingInManyOrientations) {
+class EveryProjector : public testing::TestWithParam<std::string> {};
+
+TEST_P(EveryProjector, SingleTetMatchesRayCastingInManyOrientations) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int trial = 0; trial < 12; ++trial) {
@@ -101,7 +103,7 @@ TEST(ScalarProjector, SingleTetMatchesRayCastingInManyOrientations) {
     if (trial == 2) target = glm::dvec3(0.0) + 10.0 * glm::normalize(dir);
     const glm::dvec3 up = std::abs(glm::normalize(dir).z) > 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
     SCOPED_TRACE("trial " + std::to_string(trial));
-    check_single_tet(tc, camera_looking(dir, up, stats, 48, target));
+    check_single_tet(GetParam(), tc, camera_looking(dir, up, stats, 48, target));
   }
 }
 
@@ -153,7 +155,7 @@ Chord solid_chord(const LatticeOptions& o, const std::vector<bool>& kept, const 
   return c;
 }
 
-void check_lattice(const LatticeOptions& o, const Camera& cam) {
+void check_lattice(const std::string& projector, const LatticeOptions& o, const Camera& cam) {
   Mesh mesh = generate_lattice(o);
   validate_mesh(mesh, "lattice");
   // Which cubes survived the variant: a cube is kept when any tetrahedron has its centroid inside it.
@@ -166,7 +168,7 @@ void check_lattice(const LatticeOptions& o, const Camera& cam) {
     kept[(idx.z * o.cells[1] + idx.y) * o.cells[0] + idx.x] = true;
   }
   const double size = glm::length(o.box_max - o.box_min);
-  const SegmentLists lists = project("scalar", mesh, cam, 3);
+  const SegmentLists lists = project(projector, mesh, cam, 3);
   int regular = 0, covered = 0;
   for (int j = 0; j < cam.height; ++j)
     for (int i = 0; i < cam.width; ++i) {
@@ -202,29 +204,29 @@ Camera oblique_camera(const LatticeOptions& o, int size) {
   return camera_looking({0.37, -0.52, 0.77}, {0.1, 0.2, 1.0}, compute_stats(box), size);
 }
 
-TEST(ScalarProjector, LatticeChordsAddUpWithoutCracksOrOverlaps) {
+TEST_P(EveryProjector, LatticeChordsAddUpWithoutCracksOrOverlaps) {
   LatticeOptions o;
   o.cells = {5, 4, 6};
   o.box_min = {-0.7, -1.0, -0.9};
   o.box_max = {1.1, 0.8, 1.0};
-  check_lattice(o, oblique_camera(o, 80));
+  check_lattice(GetParam(), o, oblique_camera(o, 80));
 }
 
-TEST(ScalarProjector, LatticeWithHoleChordsAddUp) {
+TEST_P(EveryProjector, LatticeWithHoleChordsAddUp) {
   LatticeOptions o;
   o.cells = {6, 6, 6};
   o.variant = "hole";
-  check_lattice(o, oblique_camera(o, 80));
+  check_lattice(GetParam(), o, oblique_camera(o, 80));
 }
 
-TEST(ScalarProjector, SplitLatticeChordsAddUp) {
+TEST_P(EveryProjector, SplitLatticeChordsAddUp) {
   LatticeOptions o;
   o.cells = {7, 5, 5};
   o.variant = "split";
-  check_lattice(o, oblique_camera(o, 80));
+  check_lattice(GetParam(), o, oblique_camera(o, 80));
 }
 
-TEST(ScalarProjector, AxisAlignedLatticeHasNoCracksOnExactEdges) {
+TEST_P(EveryProjector, AxisAlignedLatticeHasNoCracksOnExactEdges) {
   // Looking straight down an axis, pixel centres fall exactly on projected edges and vertices: the
   // top-left rule must give each of them to exactly one cell of every column.
   LatticeOptions o;
@@ -239,7 +241,7 @@ TEST(ScalarProjector, AxisAlignedLatticeHasNoCracksOnExactEdges) {
   cfg.target = glm::dvec3(-0.0625, 0.0625, 0.0);
   cfg.height = 2.0;
   const Camera cam = make_camera(cfg, 16, 16, compute_stats(mesh));
-  const SegmentLists lists = project("scalar", mesh, cam);
+  const SegmentLists lists = project(GetParam(), mesh, cam);
   for (int j = 0; j < cam.height; ++j)
     for (int i = 0; i < cam.width; ++i) {
       double sum = 0.0;
@@ -251,6 +253,14 @@ TEST(ScalarProjector, AxisAlignedLatticeHasNoCracksOnExactEdges) {
         EXPECT_TRUE(std::abs(sum) < 1e-6 || std::abs(sum - 2.0) < 1e-6) << "pixel " << i << "," << j;
     }
 }
+
+std::vector<std::string> projector_names() {
+  std::vector<std::string> names;
+  for (const auto* e : ProjectorRegistry::instance().entries()) names.push_back(e->name);
+  return names;
+}
+INSTANTIATE_TEST_SUITE_P(Registry, EveryProjector, testing::ValuesIn(projector_names()),
+                         [](const auto& info) { return info.param; });
 
 TEST(ScalarProjector, TileGroupingKeepsEverySegment) {
   LatticeOptions o;

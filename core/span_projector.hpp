@@ -1,0 +1,251 @@
+#pragma once
+// The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which includes
+// this file from a translation unit compiled for its instruction set and instantiates it with its lane
+// policy. Everything here is a template on that policy, so the two instantiations never share a symbol
+// (an inline function compiled for AVX2 must not be picked by the linker for the SSE projector).
+//
+// Per cell: project the 4 vertices, reject the cell if its box misses the image, classify the faces by
+// the sign of their snapped area, then scanline by scanline: rasterise the faces of one orientation into a
+// row buffer of (depth, scalar) fragments and the faces of the other against it, W pixels per step, the
+// last step masked to the effective count (the paper's nb_f). Span ends are exact: each edge's first
+// covered pixel on a row is ceil of an exact rational, walked from row to row in integers (quotient and
+// remainder), so coverage is bit for bit the scalar reference's top-left rule (coverage.hpp).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include "camera.hpp"
+#include "coverage.hpp"
+#include "mesh.hpp"
+#include "projection_driver.hpp"
+#include "tile_layout.hpp"
+
+namespace strata::span {
+
+using i128 = __int128;
+
+template <class L>
+struct Int {
+  static i128 floor_div(i128 a, i128 b) {
+    i128 q = a / b;
+    if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+    return q;
+  }
+  static i128 ceil_div(i128 a, i128 b) { return -floor_div(-a, b); }
+};
+
+// One canonical edge (lower global vertex id first) walked down the rows: F(i) = C + G·i is the edge
+// function at pixel centre i of the current row, exact. Non-horizontal edges keep bound = ceil(−C/G), the
+// first centre on the side where F·sign(G) ≥ 0; horizontal ones keep C itself.
+template <class L>
+struct EdgeWalk {
+  bool horizontal;
+  int64_t dx, dy;
+  i128 C, K;   // horizontal: F on this row, and its step per row
+  i128 g;      // |G|
+  i128 Q, R;   // bound Q = ceil(n/g), n = Q·g − R with 0 ≤ R < g
+  i128 KQ, KR; // n's step per row, k' = KQ·g + KR with 0 ≤ KR < g
+
+  void start(SnappedPoint a, SnappedPoint b, int row) {
+    dx = b.x - a.x, dy = b.y - a.y;
+    const i128 Y = pixel_centre(row);
+    C = i128(dx) * (Y - a.y) - i128(dy) * (kSubpixel / 2 - a.x);
+    K = i128(dx) * kSubpixel;
+    horizontal = dy == 0;
+    if (horizontal) return;
+    const i128 G = -i128(dy) * kSubpixel;
+    const int sign = G > 0 ? 1 : -1;
+    g = G > 0 ? G : -G;
+    const i128 n = sign * -C;
+    Q = Int<L>::ceil_div(n, g);
+    R = Q * g - n;
+    const i128 k = -sign * K;
+    KQ = Int<L>::floor_div(k, g);
+    KR = k - KQ * g;
+  }
+  void next_row() {
+    if (horizontal) {
+      C += K;
+      return;
+    }
+    Q += KQ;
+    R -= KR;
+    if (R < 0) R += g, Q += 1;
+  }
+};
+
+// A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows), as
+// the upper bound, or, for a horizontal edge, as an all-or-nothing test of the row.
+struct FaceEdge {
+  int edge;
+  int orientation;  // the face's orientation as seen along the canonical edge
+  bool lower;
+};
+
+struct Plane {
+  double v0, vx, vy, x0, y0;  // v(x, y) = v0 + vx·(x − x0) + vy·(y − y0), pixel coordinates
+  double at(double x, double y) const { return v0 + vx * (x - x0) + vy * (y - y0); }
+};
+
+inline Plane plane(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& d, double va, double vb, double vd) {
+  const double area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+  const double vx = ((vb - va) * (d.y - a.y) - (vd - va) * (b.y - a.y)) / area;
+  const double vy = ((vd - va) * (b.x - a.x) - (vb - va) * (d.x - a.x)) / area;
+  return {va, vx, vy, a.x, a.y};
+}
+
+// Per-thread scratch: the row buffer B of the paper.
+struct RowBuffer {
+  std::vector<double> z;
+  std::vector<float> s;
+};
+
+// Row r's list index of pixel i is row_base[r·tiles_x + tile column of i] + i (lists are stored tile by
+// tile, row-major within a tile).
+struct ListMap {
+  std::vector<int64_t> row_base;
+  std::vector<int> tile_col;
+  int tiles_x = 1;
+
+  explicit ListMap(const TileLayout& layout) : tiles_x(layout.tiles_x()) {
+    tile_col.resize(layout.width());
+    for (int i = 0; i < layout.width(); ++i) tile_col[i] = layout.tile_of(i, 0) % layout.tiles_x();
+    row_base.resize(static_cast<std::size_t>(layout.height()) * tiles_x);
+    for (int j = 0; j < layout.height(); ++j)
+      for (int tx = 0; tx < tiles_x; ++tx) {
+        const int t = layout.tile_of(0, j) / tiles_x * tiles_x + tx;
+        const TileRect r = layout.tile(t);
+        row_base[static_cast<std::size_t>(j) * tiles_x + tx] =
+            static_cast<int64_t>(layout.tile_begin(t)) + static_cast<int64_t>(j - r.y0) * r.width() - r.x0;
+      }
+  }
+  std::size_t list(int i, int j) const {
+    return static_cast<std::size_t>(row_base[static_cast<std::size_t>(j) * tiles_x + tile_col[i]] + i);
+  }
+};
+
+template <class L, class Emit>
+void project_cell(const Mesh& mesh, const Camera& camera, const ListMap& lists, RowBuffer& row, std::size_t c,
+                  const Emit& emit) {
+  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
+  static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  const bool point_data = mesh.scalar_location == ScalarLocation::point;
+  const glm::uvec4 t = mesh.tets[c];
+  std::array<glm::dvec3, 4> p;
+  std::array<double, 4> s;
+  for (int k = 0; k < 4; ++k) {
+    p[k] = camera.to_screen(glm::dvec3(mesh.positions[t[k]]));
+    s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+  }
+  double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
+  for (int k = 1; k < 4; ++k) {
+    xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
+    ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
+  }
+  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
+  check_screen_range(c, xmin, xmax, ymin, ymax);
+  std::array<SnappedPoint, 4> q;
+  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
+
+  struct Face {
+    std::array<FaceEdge, 3> edges;
+    Plane z, s;
+  };
+  std::array<Face, 4> faces;
+  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
+  auto edge_index = [](int a, int b) {
+    for (int e = 0; e < 6; ++e)
+      if ((kEdges[e][0] == a && kEdges[e][1] == b) || (kEdges[e][0] == b && kEdges[e][1] == a)) return e;
+    return -1;
+  };
+  // Canonical direction of local edge e: from the vertex with the lower global id.
+  std::array<int, 6> from, to;
+  for (int e = 0; e < 6; ++e) {
+    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
+    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
+  }
+  for (const auto& f : kFaces) {
+    const i128 area = orient2d(q[f[0]], q[f[1]], q[f[2]]);
+    if (area == 0) continue;
+    const int orientation = area > 0 ? 1 : -1;
+    Face face;
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      const int e = edge_index(a, b);
+      const int o = from[e] == a ? orientation : -orientation;
+      const int64_t dy = q[to[e]].y - q[from[e]].y;
+      // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0.
+      face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
+    }
+    face.z = plane(p[f[0]], p[f[1]], p[f[2]], p[f[0]].z, p[f[1]].z, p[f[2]].z);
+    face.s = plane(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+    if (orientation > 0) faces[npos++] = face;
+    else faces[3 - nneg++] = face;
+  }
+  if (npos == 0 || nneg == 0) return;
+
+  int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
+  for (int k = 1; k < 4; ++k) {
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
+    qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+  }
+  const PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  if (xs.last < xs.first || ys.last < ys.first) return;
+  std::array<EdgeWalk<L>, 6> walk;
+  for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]], ys.first);
+
+  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
+  const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
+  const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
+  const int width = xs.last - xs.first + 1;
+  if (row.z.size() < static_cast<std::size_t>(width)) row.z.resize(width), row.s.resize(width);
+
+  auto span_of = [&](const Face& f) {
+    int64_t lo = xs.first, hi = xs.last;
+    for (const FaceEdge& fe : f.edges) {
+      const EdgeWalk<L>& w = walk[fe.edge];
+      if (w.horizontal) {
+        const i128 v = fe.orientation > 0 ? w.C : -w.C;
+        if (!(v > 0 || (v == 0 && w.dx * fe.orientation > 0))) return PixelSpan{1, 0};
+      } else if (fe.lower) {
+        lo = std::max<int64_t>(lo, static_cast<int64_t>(std::clamp<i128>(w.Q, INT32_MIN, INT32_MAX)));
+      } else {
+        hi = std::min<int64_t>(hi, static_cast<int64_t>(std::clamp<i128>(w.Q - 1, INT32_MIN, INT32_MAX)));
+      }
+    }
+    return PixelSpan{static_cast<int>(lo), static_cast<int>(hi)};
+  };
+
+  for (int j = ys.first; j <= ys.last; ++j) {
+    const double y = j + 0.5;
+    if constexpr (!Emit::counting) {
+      // Back buffer: the positive faces' fragments along the row.
+      for (int k = 0; k < npos; ++k) {
+        const PixelSpan sp = span_of(faces[k]);
+        for (int i = sp.first; i <= sp.last; i += L::width) {
+          const int n = std::min(L::width, sp.last - i + 1);
+          L::fill(faces[k].z.at(i + 0.5, y), faces[k].z.vx, faces[k].s.at(i + 0.5, y), faces[k].s.vx, n,
+                  row.z.data() + (i - xs.first), row.s.data() + (i - xs.first));
+        }
+      }
+    }
+    for (int k = 4 - nneg; k < 4; ++k) {
+      const PixelSpan sp = span_of(faces[k]);
+      if constexpr (Emit::counting) {
+        for (int i = sp.first; i <= sp.last; ++i) emit.add(lists.list(i, j));
+      } else {
+        for (int i = sp.first; i <= sp.last; i += L::width) {
+          const int n = std::min(L::width, sp.last - i + 1);
+          Segment* out[L::width];
+          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(i + m, j));
+          L::combine(faces[k].z.at(i + 0.5, y), faces[k].z.vx, faces[k].s.at(i + 0.5, y), faces[k].s.vx, n,
+                     row.z.data() + (i - xs.first), row.s.data() + (i - xs.first), zlo, zhi, slo, shi, out);
+        }
+      }
+    }
+    for (auto& w : walk) w.next_row();
+  }
+}
+
+}  // namespace strata::span

@@ -1,0 +1,99 @@
+// The paper's §4.2 rasteriser with SSE: four pixels per step (span_projector.hpp). Depths are stepped in
+// double precision (two lanes of two), scalars in single, so that each segment is the reference's to
+// float precision. Built with -msse4.1.
+#include <immintrin.h>
+
+#include "cell_order.hpp"
+#include "projector.hpp"
+#include "span_projector.hpp"
+
+namespace strata {
+namespace {
+
+struct SseLanes {
+  static constexpr int width = 4;
+
+  static void fill(double z0, double zx, double s0, double sx, int n, double* zd, float* sd) {
+    const __m128d z01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
+    const __m128d z23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
+    const __m128 sv = _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0)));
+    if (n == 4) {
+      _mm_storeu_pd(zd, z01);
+      _mm_storeu_pd(zd + 2, z23);
+      _mm_storeu_ps(sd, sv);
+      return;
+    }
+    alignas(16) double tz[4];
+    alignas(16) float ts[4];
+    _mm_store_pd(tz, z01), _mm_store_pd(tz + 2, z23), _mm_store_ps(ts, sv);
+    for (int k = 0; k < n; ++k) zd[k] = tz[k], sd[k] = ts[k];
+  }
+
+  static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
+                      double zhi, float slo, float shi, Segment* const* out) {
+    alignas(16) double za_t[4] = {0, 0, 0, 0};
+    alignas(16) float sa_t[4] = {0, 0, 0, 0};
+    for (int k = 0; k < n; ++k) za_t[k] = zbuf[k], sa_t[k] = sbuf[k];
+    const __m128d za01 = _mm_load_pd(za_t), za23 = _mm_load_pd(za_t + 2);
+    const __m128d zf01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
+    const __m128d zf23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
+    const __m128 sa = _mm_load_ps(sa_t);
+    const __m128 sf = _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0)));
+    // The buffered fragment is the exit where its depth is the larger one (ties go to it, as in the reference).
+    const __m128 a_back = _mm_shuffle_ps(_mm_castpd_ps(_mm_cmpge_pd(za01, zf01)), _mm_castpd_ps(_mm_cmpge_pd(za23, zf23)),
+                                         _MM_SHUFFLE(2, 0, 2, 0));
+    const __m128d lo = _mm_set1_pd(zlo), hi = _mm_set1_pd(zhi);
+    const __m128d b01 = _mm_min_pd(_mm_max_pd(_mm_max_pd(za01, zf01), lo), hi);
+    const __m128d b23 = _mm_min_pd(_mm_max_pd(_mm_max_pd(za23, zf23), lo), hi);
+    const __m128d f01 = _mm_min_pd(_mm_max_pd(_mm_min_pd(za01, zf01), lo), hi);
+    const __m128d f23 = _mm_min_pd(_mm_max_pd(_mm_min_pd(za23, zf23), lo), hi);
+    const __m128 zero = _mm_setzero_ps();
+    __m128 z_back = _mm_add_ps(_mm_movelh_ps(_mm_cvtpd_ps(b01), _mm_cvtpd_ps(b23)), zero);
+    __m128 length = _mm_add_ps(_mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(b01, f01)), _mm_cvtpd_ps(_mm_sub_pd(b23, f23))), zero);
+    const __m128 smin = _mm_set1_ps(slo), smax = _mm_set1_ps(shi);
+    __m128 s_back = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sf, sa, a_back), smin), smax), zero);
+    __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
+    _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
+    const __m128 seg[4] = {z_back, length, s_front, s_back};
+    for (int k = 0; k < n; ++k) _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
+  }
+};
+
+class SseProjector final : public Projector {
+ public:
+  explicit SseProjector(const ModuleParams& p)
+      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))) {}
+
+  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
+    const span::ListMap lists(layout);
+    return project_cells(mesh.tets.size(), order, layout, threads_, stats_, [&](std::size_t c, const auto& emit) {
+      thread_local span::RowBuffer row;
+      span::project_cell<SseLanes>(mesh, camera, lists, row, c, emit);
+    });
+  }
+
+  nlohmann::json report() const override {
+    nlohmann::json j = stats_.to_json();
+    j["order"] = to_string(order_);
+    j["lanes"] = SseLanes::width;
+    return j;
+  }
+
+ private:
+  CellOrder order_;
+  int threads_;
+  ProjectionStats stats_;
+};
+
+[[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
+    {"sse",
+     "the paper's SIMD rasteriser (SSE, 4 pixels per step): exact span ends, back faces into a row buffer, "
+     "front faces against it",
+     {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
+       {"incoming", "centroid"}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0}},
+     [](const ModuleEnv& env) { return std::make_unique<SseProjector>(env.params); }});
+
+}  // namespace
+}  // namespace strata

@@ -1,0 +1,113 @@
+// The SIMD projectors against the scalar reference on every kind of test scene: the same segments at
+// every pixel, in the same order, each value within a few float ulps of the scene's scale; and the same
+// bits whatever the thread count.
+#include <gtest/gtest.h>
+
+#include <cfloat>
+#include <cstring>
+
+#include "mesh_source.hpp"
+#include "pipeline.hpp"
+#include "projector.hpp"
+
+namespace strata {
+namespace {
+
+const std::filesystem::path kData = STRATA_TEST_DATA_DIR;
+
+struct Case {
+  std::string name, toml;
+};
+
+std::vector<Case> cases() {
+  const std::string img = "[image]\nwidth = 72\nheight = 56\n";
+  return {
+      {"lattice", "[mesh]\ngenerate = \"lattice\"\ncells = 7\nfield = \"marschner_lobb\"\n" + img},
+      {"hole_jitter", "[mesh]\ngenerate = \"lattice\"\ncells = 8\nvariant = \"hole\"\njitter = 0.24\nseed = 3\n" + img},
+      {"split", "[mesh]\ngenerate = \"lattice\"\ncells = 6\nvariant = \"split\"\n" + img},
+      {"axis_aligned", "[mesh]\ngenerate = \"lattice\"\ncells = 4\n[image]\nwidth = 16\nheight = 16\n[camera]\ndirection = [0, 0, -1]\n"
+                       "up = [0, 1, 0]\ntarget = [-0.0625, 0.0625, 0]\nheight = 2.0\n"},
+      // Zoomed on a corner: most cells lie partly or wholly outside the viewport.
+      {"partly_outside", "[mesh]\ngenerate = \"lattice\"\ncells = 10\n" + img + "[camera]\ntarget = [0.8, 0.7, 0.9]\nheight = 0.9\n"},
+      // The image plane far behind the mesh: every depth negative.
+      {"negative_depth", "[mesh]\ngenerate = \"lattice\"\ncells = 5\n" + img +
+                             "[camera]\ntarget = [30, -20, 25]\ndirection = [-1.5, 1.0, -1.25]\nheight = 3.6\n"},
+      // A fine lattice in a small image: most cells smaller than a pixel.
+      {"subpixel", "[mesh]\ngenerate = \"lattice\"\ncells = 40\n[image]\nwidth = 24\nheight = 20\n"},
+      // Flattened cells: slivers.
+      {"slivers", "[mesh]\ngenerate = \"lattice\"\ncells = [6, 6, 30]\nbox = [[-1, -1, -0.02], [1, 1, 0.02]]\njitter = 0.2\n" + img +
+                      "[camera]\ndirection = [0.3, 0.9, -0.2]\n"},
+      {"elbow", "[mesh]\npath = \"" + (kData / "elbow.vtk").string() + "\"\n" + img},
+      {"pulley", "[mesh]\npath = \"" + (kData / "pulley.vtk").string() + "\"\n[image]\nwidth = 96\nheight = 96\n"},
+  };
+}
+
+struct Projected {
+  SegmentLists lists;
+  double z_scale = 0.0, s_scale = 0.0;
+};
+
+Projected project(const Case& c, const std::string& projector, const std::string& params = "") {
+  const Scene scene = parse_scene(toml::parse(c.toml + "[render]\ntiles = [3, 2]\n"), ".");
+  const Mesh mesh = load_mesh(scene.mesh);
+  const MeshStats stats = compute_stats(mesh);
+  const Camera cam = make_camera(scene.camera, scene.width, scene.height, stats);
+  auto p = create_module<Projector>(projector, toml::parse(params), "test", nullptr);
+  Projected out{p->project(mesh, cam, TileLayout(scene.width, scene.height, 3, 2))};
+  for (const auto& v : mesh.positions) out.z_scale = std::max(out.z_scale, std::abs(cam.depth(glm::dvec3(v))));
+  out.z_scale += stats.max_edge;
+  out.s_scale = std::max(std::abs(stats.scalar_min), std::abs(stats.scalar_max)) + (stats.scalar_max - stats.scalar_min);
+  return out;
+}
+
+class SimdProjector : public testing::TestWithParam<std::string> {};
+
+TEST_P(SimdProjector, SameSegmentsAsTheReferenceOnEveryScene) {
+  for (const Case& c : cases()) {
+    SCOPED_TRACE(c.name);
+    const Projected ref = project(c, "scalar"), got = project(c, GetParam());
+    ASSERT_EQ(ref.lists.segments.size(), got.lists.segments.size());
+    ASSERT_EQ(ref.lists.offsets, got.lists.offsets) << "every pixel must get exactly the reference's segments";
+    const double zt = 4 * FLT_EPSILON * ref.z_scale, st = 4 * FLT_EPSILON * ref.s_scale;
+    for (std::size_t k = 0; k < ref.lists.segments.size(); ++k) {
+      const Segment &a = ref.lists.segments[k], &b = got.lists.segments[k];
+      ASSERT_NEAR(a.z_back, b.z_back, zt) << "segment " << k;
+      ASSERT_NEAR(a.length, b.length, zt) << "segment " << k;
+      ASSERT_NEAR(a.s_front, b.s_front, st) << "segment " << k;
+      ASSERT_NEAR(a.s_back, b.s_back, st) << "segment " << k;
+    }
+    EXPECT_GT(ref.lists.segments.size(), 0u);
+  }
+}
+
+TEST_P(SimdProjector, ThreadCountDoesNotChangeABit) {
+  for (const Case& c : {cases()[1], cases()[8]}) {
+    SCOPED_TRACE(c.name);
+    const Projected one = project(c, GetParam(), "threads = 1");
+    for (int t : {2, 3, 8}) {
+      const Projected many = project(c, GetParam(), "threads = " + std::to_string(t));
+      ASSERT_EQ(one.lists.offsets, many.lists.offsets) << t << " threads";
+      EXPECT_EQ(std::memcmp(one.lists.segments.data(), many.lists.segments.data(), one.lists.segments.size() * sizeof(Segment)), 0)
+          << t << " threads";
+    }
+  }
+}
+
+TEST_P(SimdProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
+  const Projected a = project(cases()[0], GetParam()), b = project(cases()[0], GetParam(), "order = \"centroid\"");
+  ASSERT_EQ(a.lists.offsets, b.lists.offsets);
+  SegmentLists x = a.lists, y = b.lists;
+  for (std::size_t i = 0; i < x.list_count(); ++i) {
+    auto l = x.list(i), m = y.list(i);
+    std::sort(l.begin(), l.end(), visibility_before);
+    std::sort(m.begin(), m.end(), visibility_before);
+  }
+  EXPECT_EQ(std::memcmp(x.segments.data(), y.segments.data(), x.segments.size() * sizeof(Segment)), 0);
+  EXPECT_LT(count_inversions(b.lists), count_inversions(a.lists)) << "back-to-front cell order leaves lists more nearly sorted";
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace strata
