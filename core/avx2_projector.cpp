@@ -74,7 +74,8 @@ struct Avx2Lanes {
 class Avx2Projector final : public Projector {
  public:
   explicit Avx2Projector(const ModuleParams& p)
-      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))) {
+      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))),
+        bin_(static_cast<int>(p.integer("bin"))) {
     __builtin_cpu_init();
     if (!__builtin_cpu_supports("avx2"))
       throw Error("render.projector (avx2): this CPU has no AVX2; use the sse or scalar projector");
@@ -82,11 +83,13 @@ class Avx2Projector final : public Projector {
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
     const span::ListMap lists(layout);
-    return project_cells(mesh.tets.size(), order, layout, threads_, stats_, [&](std::size_t c, const auto& emit) {
-      thread_local span::RowBuffer row;
-      span::project_cell<Avx2Lanes>(mesh, camera, lists, row, c, emit);
-    });
+    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_,
+                         [&](std::size_t c, const Clip& clip, const auto& emit) {
+                           thread_local span::RowBuffer row;
+                           span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
+                         });
   }
 
   nlohmann::json report() const override {
@@ -98,7 +101,7 @@ class Avx2Projector final : public Projector {
 
  private:
   CellOrder order_;
-  int threads_;
+  int threads_, bin_;
   ProjectionStats stats_;
 };
 
@@ -107,7 +110,8 @@ class Avx2Projector final : public Projector {
      "the paper's SIMD rasteriser with AVX2, 8 pixels per step (same coverage and values as sse)",
      {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
        {"incoming", "centroid"}},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
+      {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {}, 4.0, 4096.0}},
      [](const ModuleEnv& env) { return std::make_unique<Avx2Projector>(env.params); }});
 
 }  // namespace

@@ -1,16 +1,22 @@
 #pragma once
-// What every projector shares: cells visited in a chosen order, split over threads, and lists built
-// count-then-fill, so that the output is the same for any thread count. Cells are cut into one
-// contiguous run per thread; thread t counts its segments per pixel, each pixel's list then holds thread
-// 0's segments, then thread 1's, ..., which is exactly the single-threaded incoming order.
+// What every projector shares: cells visited in a chosen order, binned by screen region, lists built
+// count-then-fill. The image is cut into square bins of `bin` pixels; each bin holds, in visiting order,
+// the cells whose pixel box meets it, and a kernel projects a cell clipped to one bin. Every pixel belongs
+// to one bin, so its list is written by one thread, in visiting order, whatever the thread count; and a
+// bin's lists stay in cache while its cells are rasterised, instead of every segment store missing.
 #include <algorithm>
+#include <atomic>
 #include <bit>
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
-#include "cell_order.hpp"
+#include "camera.hpp"
+#include "coverage.hpp"
+#include "mesh.hpp"
 #include "parallel_for.hpp"
 #include "segment_lists.hpp"
 
@@ -21,9 +27,16 @@ struct ProjectionStats {
   std::size_t segments = 0, covered_pixels = 0, longest_list = 0;
   std::vector<std::size_t> histogram;  // lists of length 0, 1, 2–3, 4–7, ..., [2^(k−1), 2^k)
   std::size_t peak_bytes = 0;          // the projection's own buffers at their largest
-  int threads = 1;
+  std::size_t bin_entries = 0;         // cells times bins they meet
+  int threads = 1, bin = 0;
+  double bin_seconds = 0, count_seconds = 0, fill_seconds = 0;
 
   nlohmann::json to_json() const;
+};
+
+// The pixel rectangle a kernel may write, inclusive.
+struct Clip {
+  int x0, x1, y0, y1;
 };
 
 // The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
@@ -36,64 +49,127 @@ struct CountEmit {
 };
 struct FillEmit {
   static constexpr bool counting = false;
-  Segment* out;
-  const uint64_t* offsets;
-  uint32_t* at;
-  Segment* slot(std::size_t list) const { return out + offsets[list] + at[list]++; }
+  Segment** cursor;  // per list: where its next segment goes
+  Segment* slot(std::size_t list) const { return cursor[list]++; }
   void operator()(std::size_t list, const Segment& s) const { *slot(list) = s; }
 };
 
-// Runs `project_cell(cell, emit)` for every cell, where emit(list, segment) appends a segment to a list.
-// The kernel is called twice per cell (count, then fill) and must emit the same sequence both times.
-template <class Kernel>
-SegmentLists project_cells(std::size_t cells, const std::vector<uint32_t>& order, const TileLayout& layout, int threads,
-                           ProjectionStats& stats, Kernel&& project_cell) {
-  const std::size_t pixels = layout.pixel_count();
-  const int t_count = std::max(1, std::min<int>(threads > 0 ? threads : hardware_threads(), static_cast<int>(std::max<std::size_t>(cells / 64, 1))));
-  auto cell_at = [&](std::size_t n) { return order.empty() ? n : order[n]; };
-  auto run_of = [&](int t) { return std::pair<std::size_t, std::size_t>{cells * t / t_count, cells * (t + 1) / t_count}; };
+// Every cell's screen-space vertices (x, y in pixels, depth), computed once per frame.
+std::vector<glm::dvec3> screen_positions(const Mesh& mesh, const Camera& camera, int threads);
 
-  // Counts, one array per thread; after the prefix they become each thread's write cursor within a list.
-  std::vector<std::vector<uint32_t>> cursor(t_count, std::vector<uint32_t>(pixels, 0));
-  parallel_for(t_count, t_count, 1, [&](std::size_t b, std::size_t e) {
-    for (std::size_t t = b; t < e; ++t) {
-      auto [c0, c1] = run_of(static_cast<int>(t));
-      const CountEmit emit{cursor[t].data()};
-      for (std::size_t n = c0; n < c1; ++n) project_cell(cell_at(n), emit);
-    }
-  });
-  std::vector<uint32_t> totals(pixels, 0);
-  for (std::size_t p = 0; p < pixels; ++p) {
-    uint32_t sum = 0;
-    for (int t = 0; t < t_count; ++t) {
-      const uint32_t c = cursor[t][p];
-      cursor[t][p] = sum;
-      sum += c;
-    }
-    totals[p] = sum;
+// The pixel centres a cell's snapped box covers, within the image; empty when it misses.
+inline bool cell_pixels(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, std::size_t c,
+                        PixelSpan& xs, PixelSpan& ys) {
+  const glm::uvec4 t = mesh.tets[c];
+  double xmin = screen[t.x].x, xmax = xmin, ymin = screen[t.x].y, ymax = ymin;
+  for (int k = 1; k < 4; ++k) {
+    const glm::dvec3& p = screen[t[k]];
+    xmin = std::min(xmin, p.x), xmax = std::max(xmax, p.x), ymin = std::min(ymin, p.y), ymax = std::max(ymax, p.y);
   }
-  SegmentLists lists;
-  lists.allocate(layout, totals);
-  parallel_for(t_count, t_count, 1, [&](std::size_t b, std::size_t e) {
-    for (std::size_t t = b; t < e; ++t) {
-      auto [c0, c1] = run_of(static_cast<int>(t));
-      const FillEmit emit{lists.segments.data(), lists.offsets.data(), cursor[t].data()};
-      for (std::size_t n = c0; n < c1; ++n) project_cell(cell_at(n), emit);
+  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return false;
+  check_screen_range(c, xmin, xmax, ymin, ymax);
+  xs = centres_within(snap(xmin), snap(xmax), camera.width);
+  ys = centres_within(snap(ymin), snap(ymax), camera.height);
+  return xs.first <= xs.last && ys.first <= ys.last;
+}
+
+// Runs `project_cell(cell, clip, emit)` for every cell and each bin it meets, where emit(list, segment)
+// appends to a list. The kernel is called once per pass (count, fill) and must emit the same both times.
+template <class Kernel>
+SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera,
+                           const std::vector<uint32_t>& order, const TileLayout& layout, int threads, int bin,
+                           ProjectionStats& stats, Kernel&& project_cell) {
+  const std::size_t cells = mesh.tets.size(), pixels = layout.pixel_count();
+  const int t_count = threads > 0 ? threads : hardware_threads();
+  const int bx = (camera.width + bin - 1) / bin, by = (camera.height + bin - 1) / bin;
+  const std::size_t bins = static_cast<std::size_t>(bx) * by;
+  auto cell_at = [&](std::size_t n) { return order.empty() ? n : order[n]; };
+
+  // Binning, count then fill: thread t counts its run of cells per bin; each bin then lists thread 0's
+  // cells, then thread 1's, ..., which is the visiting order.
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  const std::size_t runs = static_cast<std::size_t>(t_count);
+  auto run_of = [&](std::size_t r) { return std::pair<std::size_t, std::size_t>{cells * r / runs, cells * (r + 1) / runs}; };
+  std::vector<std::vector<uint32_t>> per_run(runs, std::vector<uint32_t>(bins + 1, 0));
+  auto for_bins = [&](std::size_t c, auto&& f) {
+    PixelSpan xs, ys;
+    if (!cell_pixels(mesh, screen, camera, c, xs, ys)) return;
+    for (int j = ys.first / bin; j <= ys.last / bin; ++j)
+      for (int i = xs.first / bin; i <= xs.last / bin; ++i) f(static_cast<std::size_t>(j) * bx + i);
+  };
+  parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b; r < e; ++r) {
+      auto [c0, c1] = run_of(r);
+      for (std::size_t n = c0; n < c1; ++n) for_bins(cell_at(n), [&](std::size_t k) { ++per_run[r][k]; });
     }
   });
+  std::vector<std::size_t> bin_begin(bins + 1, 0);
+  {
+    std::size_t sum = 0;
+    for (std::size_t k = 0; k < bins; ++k) {
+      bin_begin[k] = sum;
+      for (std::size_t r = 0; r < runs; ++r) {
+        const uint32_t c = per_run[r][k];
+        per_run[r][k] = static_cast<uint32_t>(sum - bin_begin[k]);
+        sum += c;
+      }
+    }
+    bin_begin[bins] = sum;
+  }
+  std::vector<uint32_t> bin_cells(bin_begin[bins]);
+  parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b; r < e; ++r) {
+      auto [c0, c1] = run_of(r);
+      for (std::size_t n = c0; n < c1; ++n) {
+        const std::size_t c = cell_at(n);
+        for_bins(c, [&](std::size_t k) { bin_cells[bin_begin[k] + per_run[r][k]++] = static_cast<uint32_t>(c); });
+      }
+    }
+  });
+  per_run.clear();
+  per_run.shrink_to_fit();
+
+  auto over_bins = [&](auto&& emit) {
+    parallel_for(bins, t_count, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        const int i = static_cast<int>(k % bx), j = static_cast<int>(k / bx);
+        const Clip clip{i * bin, std::min(camera.width, (i + 1) * bin) - 1, j * bin, std::min(camera.height, (j + 1) * bin) - 1};
+        for (std::size_t n = bin_begin[k]; n < bin_begin[k + 1]; ++n) project_cell(bin_cells[n], clip, emit);
+      }
+    });
+  };
+  const auto t_binned = Clock::now();
+  std::vector<uint32_t> counts(pixels, 0);
+  over_bins(CountEmit{counts.data()});
+  const auto t_counted = Clock::now();
+  SegmentLists lists;
+  lists.allocate(layout, counts);
+  counts = {};
+  std::vector<Segment*, BufferAllocator<Segment*>> cursor(pixels);
+  for (std::size_t p = 0; p < pixels; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
+  over_bins(FillEmit{cursor.data()});
+  const auto t_filled = Clock::now();
 
   stats = {};
+  stats.bin_seconds = std::chrono::duration<double>(t_binned - t_start).count();
+  stats.count_seconds = std::chrono::duration<double>(t_counted - t_binned).count();
+  stats.fill_seconds = std::chrono::duration<double>(t_filled - t_counted).count();
   stats.threads = t_count;
+  stats.bin = bin;
+  stats.bin_entries = bin_cells.size();
   stats.segments = lists.segments.size();
-  for (uint32_t n : totals) {
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const uint64_t n = lists.offsets[p + 1] - lists.offsets[p];
     stats.covered_pixels += n > 0;
     stats.longest_list = std::max<std::size_t>(stats.longest_list, n);
-    const std::size_t bucket = n == 0 ? 0 : 1 + static_cast<std::size_t>(std::bit_width(n) - 1);
+    const std::size_t bucket = n == 0 ? 0 : static_cast<std::size_t>(std::bit_width(n));
     if (stats.histogram.size() <= bucket) stats.histogram.resize(bucket + 1, 0);
     ++stats.histogram[bucket];
   }
-  stats.peak_bytes = t_count * pixels * sizeof(uint32_t) + pixels * sizeof(uint32_t) + lists.offsets.size() * sizeof(uint64_t) +
-                     lists.segments.size() * sizeof(Segment) + order.size() * sizeof(uint32_t);
+  stats.peak_bytes = screen.size() * sizeof(glm::dvec3) + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
+                     bin_begin.size() * sizeof(std::size_t) + pixels * sizeof(Segment*) +
+                     lists.offsets.size() * sizeof(uint64_t) + lists.segments.size() * sizeof(Segment);
   return lists;
 }
 

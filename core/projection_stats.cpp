@@ -8,8 +8,21 @@ nlohmann::json ProjectionStats::to_json() const {
     const std::size_t lo = b == 0 ? 0 : std::size_t{1} << (b - 1), hi = b == 0 ? 0 : (std::size_t{1} << b) - 1;
     h.push_back({{"min", lo}, {"max", hi}, {"lists", histogram[b]}});
   }
-  return {{"segments", segments},   {"covered_pixels", covered_pixels}, {"longest_list", longest_list},
-          {"list_lengths", h},      {"peak_bytes", peak_bytes},         {"threads", threads}};
+  return {{"segments", segments}, {"covered_pixels", covered_pixels}, {"longest_list", longest_list}, {"list_lengths", h},
+          {"peak_bytes", peak_bytes}, {"bin_entries", bin_entries}, {"bin", bin}, {"threads", threads},
+          {"seconds", {{"bin", bin_seconds}, {"count", count_seconds}, {"fill", fill_seconds}}}};
+}
+
+}  // namespace strata
+
+namespace strata {
+
+std::vector<glm::dvec3> screen_positions(const Mesh& mesh, const Camera& camera, int threads) {
+  std::vector<glm::dvec3> out(mesh.positions.size());
+  parallel_for(out.size(), threads, 4096, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) out[i] = camera.to_screen(glm::dvec3(mesh.positions[i]));
+  });
+  return out;
 }
 
 }  // namespace strata

@@ -21,7 +21,8 @@ struct Fragment {
 };
 
 template <class Emit>
-void project_cell(const Mesh& mesh, const Camera& camera, const TileLayout& layout, std::size_t c, Emit&& emit) {
+void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const TileLayout& layout,
+                  std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
   const glm::uvec4 t = mesh.tets[c];
@@ -29,7 +30,7 @@ void project_cell(const Mesh& mesh, const Camera& camera, const TileLayout& layo
   std::array<SnappedPoint, 4> q;
   std::array<double, 4> s;
   for (int k = 0; k < 4; ++k) {
-    p[k] = camera.to_screen(glm::dvec3(mesh.positions[t[k]]));
+    p[k] = screen[t[k]];
     s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
   }
   double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
@@ -82,8 +83,8 @@ void project_cell(const Mesh& mesh, const Camera& camera, const TileLayout& layo
     qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
   }
   const PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
-  for (int j = ys.first; j <= ys.last; ++j) {
-    for (int i = xs.first; i <= xs.last; ++i) {
+  for (int j = std::max(ys.first, clip.y0); j <= std::min(ys.last, clip.y1); ++j) {
+    for (int i = std::max(xs.first, clip.x0); i <= std::min(xs.last, clip.x1); ++i) {
       const SnappedPoint centre{pixel_centre(i), pixel_centre(j)};
       const Face* fp = nullptr;
       for (int k = 0; k < npos && !fp; ++k)
@@ -109,13 +110,16 @@ void project_cell(const Mesh& mesh, const Camera& camera, const TileLayout& layo
 class ScalarProjector final : public Projector {
  public:
   explicit ScalarProjector(const ModuleParams& p)
-      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))) {}
+      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))),
+        bin_(static_cast<int>(p.integer("bin"))) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
-    return project_cells(mesh.tets.size(), order, layout, threads_, stats_, [&](std::size_t c, auto&& emit) {
-      project_cell(mesh, camera, layout, c, emit);
-    });
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
+    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_,
+                         [&](std::size_t c, const Clip& clip, const auto& emit) {
+                           project_cell(mesh, screen, camera, layout, c, clip, emit);
+                         });
   }
 
   nlohmann::json report() const override {
@@ -126,7 +130,7 @@ class ScalarProjector final : public Projector {
 
  private:
   CellOrder order_;
-  int threads_;
+  int threads_, bin_;
   ProjectionStats stats_;
 };
 
@@ -135,7 +139,8 @@ class ScalarProjector final : public Projector {
      "reference projector: plain C++, pixel by pixel against exact edge functions (top-left rule)",
      {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
        {"incoming", "centroid"}},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
+      {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {}, 4.0, 4096.0}},
      [](const ModuleEnv& env) { return std::make_unique<ScalarProjector>(env.params); }});
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <span>
 #include <vector>
 
+#include "buffer_allocator.hpp"
 #include "segment.hpp"
 #include "tile_layout.hpp"
 
@@ -13,7 +14,7 @@ namespace strata {
 struct SegmentLists {
   TileLayout layout;
   std::vector<uint64_t> offsets;  // list_count() + 1 entries
-  std::vector<Segment> segments;
+  std::vector<Segment, BufferAllocator<Segment>> segments;
 
   std::size_t list_count() const { return offsets.empty() ? 0 : offsets.size() - 1; }
   std::size_t list_size(std::size_t list) const { return offsets[list + 1] - offsets[list]; }

@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "camera.hpp"
@@ -25,43 +27,42 @@ namespace strata::span {
 
 using i128 = __int128;
 
-template <class L>
-struct Int {
-  static i128 floor_div(i128 a, i128 b) {
-    i128 q = a / b;
-    if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
-    return q;
-  }
-  static i128 ceil_div(i128 a, i128 b) { return -floor_div(-a, b); }
-};
+template <class T>
+T floor_div(T a, T b) {
+  T q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
 
 // One canonical edge (lower global vertex id first) walked down the rows: F(i) = C + G·i is the edge
-// function at pixel centre i of the current row, exact. Non-horizontal edges keep bound = ceil(−C/G), the
-// first centre on the side where F·sign(G) ≥ 0; horizontal ones keep C itself.
-template <class L>
+// function at pixel centre i of the current row, exact in T (int64 for cells within ±2^30 units of the
+// origin, __int128 beyond). Non-horizontal edges keep bound = ceil(−C/G), the first centre on the side
+// where F·sign(G) ≥ 0; horizontal ones keep C itself. Coordinates are relative to an origin on a pixel
+// centre's corner, which leaves every edge function's value unchanged (exact integers).
+template <class L, class T>
 struct EdgeWalk {
   bool horizontal;
-  int64_t dx, dy;
-  i128 C, K;   // horizontal: F on this row, and its step per row
-  i128 g;      // |G|
-  i128 Q, R;   // bound Q = ceil(n/g), n = Q·g − R with 0 ≤ R < g
-  i128 KQ, KR; // n's step per row, k' = KQ·g + KR with 0 ≤ KR < g
+  int64_t dx;
+  T C, K;    // horizontal: F on this row, and its step per row
+  T g;       // |G|
+  T Q, R;    // bound Q = ceil(n/g), n = Q·g − R with 0 ≤ R < g
+  T KQ, KR;  // n's step per row, k' = KQ·g + KR with 0 ≤ KR < g
 
-  void start(SnappedPoint a, SnappedPoint b, int row) {
-    dx = b.x - a.x, dy = b.y - a.y;
-    const i128 Y = pixel_centre(row);
-    C = i128(dx) * (Y - a.y) - i128(dy) * (kSubpixel / 2 - a.x);
-    K = i128(dx) * kSubpixel;
+  void start(SnappedPoint a, SnappedPoint b) {
+    dx = b.x - a.x;
+    const int64_t dy = b.y - a.y;
+    C = T(dx) * (kSubpixel / 2 - a.y) - T(dy) * (kSubpixel / 2 - a.x);
+    K = T(dx) * kSubpixel;
     horizontal = dy == 0;
     if (horizontal) return;
-    const i128 G = -i128(dy) * kSubpixel;
+    const T G = -T(dy) * kSubpixel;
     const int sign = G > 0 ? 1 : -1;
     g = G > 0 ? G : -G;
-    const i128 n = sign * -C;
-    Q = Int<L>::ceil_div(n, g);
+    const T n = sign > 0 ? -C : C;
+    Q = -floor_div<T>(-n, g);
     R = Q * g - n;
-    const i128 k = -sign * K;
-    KQ = Int<L>::floor_div(k, g);
+    const T k = sign > 0 ? -K : K;
+    KQ = floor_div<T>(k, g);
     KR = k - KQ * g;
   }
   void next_row() {
@@ -69,10 +70,14 @@ struct EdgeWalk {
       C += K;
       return;
     }
+    // Branch-free carry: rows alternate between carrying and not too irregularly to predict.
     Q += KQ;
     R -= KR;
-    if (R < 0) R += g, Q += 1;
+    const T borrow = R < 0;
+    R += g & -borrow;
+    Q += borrow;
   }
+  int bound() const { return static_cast<int>(std::clamp<T>(Q, INT32_MIN / 2, INT32_MAX / 2)); }
 };
 
 // A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows), as
@@ -88,11 +93,15 @@ struct Plane {
   double at(double x, double y) const { return v0 + vx * (x - x0) + vy * (y - y0); }
 };
 
-inline Plane plane(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& d, double va, double vb, double vd) {
-  const double area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
-  const double vx = ((vb - va) * (d.y - a.y) - (vd - va) * (b.y - a.y)) / area;
-  const double vy = ((vd - va) * (b.x - a.x) - (vb - va) * (d.x - a.x)) / area;
-  return {va, vx, vy, a.x, a.y};
+// The depth and scalar planes of one face share its area, hence one division.
+inline std::pair<Plane, Plane> planes(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& d, double sa, double sb,
+                                      double sd) {
+  const double inv = 1.0 / ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x));
+  auto make = [&](double va, double vb, double vd) {
+    return Plane{va, ((vb - va) * (d.y - a.y) - (vd - va) * (b.y - a.y)) * inv,
+                 ((vd - va) * (b.x - a.x) - (vb - va) * (d.x - a.x)) * inv, a.x, a.y};
+  };
+  return {make(a.z, b.z, d.z), make(sa, sb, sd)};
 }
 
 // Per-thread scratch: the row buffer B of the paper.
@@ -105,12 +114,14 @@ struct RowBuffer {
 // tile, row-major within a tile).
 struct ListMap {
   std::vector<int64_t> row_base;
-  std::vector<int> tile_col;
+  std::vector<int> tile_col, tile_x_end;
   int tiles_x = 1;
 
   explicit ListMap(const TileLayout& layout) : tiles_x(layout.tiles_x()) {
     tile_col.resize(layout.width());
     for (int i = 0; i < layout.width(); ++i) tile_col[i] = layout.tile_of(i, 0) % layout.tiles_x();
+    tile_x_end.resize(tiles_x);
+    for (int tx = 0; tx < tiles_x; ++tx) tile_x_end[tx] = layout.tile(tx).x1;
     row_base.resize(static_cast<std::size_t>(layout.height()) * tiles_x);
     for (int j = 0; j < layout.height(); ++j)
       for (int tx = 0; tx < tiles_x; ++tx) {
@@ -120,14 +131,91 @@ struct ListMap {
             static_cast<int64_t>(layout.tile_begin(t)) + static_cast<int64_t>(j - r.y0) * r.width() - r.x0;
       }
   }
+  // One past the last pixel column of the tile holding column i.
+  int tile_end(int i) const { return tile_x_end[tile_col[i]]; }
   std::size_t list(int i, int j) const {
     return static_cast<std::size_t>(row_base[static_cast<std::size_t>(j) * tiles_x + tile_col[i]] + i);
   }
 };
 
+struct Rows {
+  PixelSpan xs, ys;
+  int npos, nneg;
+};
+
+template <class L, class T, class Face, class Emit>
+void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from, const std::array<int, 6>& to,
+               const std::array<Face, 4>& faces, const Rows& rows, const std::array<glm::dvec3, 4>& p,
+               const std::array<double, 4>& s, const ListMap& lists, RowBuffer& row, const Emit& emit) {
+  const PixelSpan xs = rows.xs, ys = rows.ys;
+  std::array<EdgeWalk<L, T>, 6> walk;
+  for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);
+  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
+  const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
+  const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
+  const int width = xs.last - xs.first + 1;
+  if (row.z.size() < static_cast<std::size_t>(width)) row.z.resize(width), row.s.resize(width);
+
+  // A face's span on the current row, in local columns.
+  auto span_of = [&](const Face& f) {
+    int lo = 0, hi = width - 1;
+    for (const FaceEdge& fe : f.edges) {
+      const EdgeWalk<L, T>& w = walk[fe.edge];
+      if (w.horizontal) {
+        const T v = fe.orientation > 0 ? w.C : -w.C;
+        if (!(v > 0 || (v == 0 && w.dx * fe.orientation > 0))) return PixelSpan{1, 0};
+      } else if (fe.lower) {
+        lo = std::max(lo, w.bound());
+      } else {
+        hi = std::min(hi, w.bound() - 1);
+      }
+    }
+    return PixelSpan{lo, hi};
+  };
+
+  for (int j = ys.first; j <= ys.last; ++j) {
+    const double y = j + 0.5;
+    if constexpr (!Emit::counting) {
+      // Back buffer: the positive faces' fragments along the row.
+      for (int k = 0; k < rows.npos; ++k) {
+        const PixelSpan sp = span_of(faces[k]);
+        for (int i = sp.first; i <= sp.last; i += L::width) {
+          const int n = std::min(L::width, sp.last - i + 1);
+          const double x = xs.first + i + 0.5;
+          L::fill(faces[k].z.at(x, y), faces[k].z.vx, faces[k].s.at(x, y), faces[k].s.vx, n, row.z.data() + i, row.s.data() + i);
+        }
+      }
+    }
+    for (int k = 4 - rows.nneg; k < 4; ++k) {
+      const PixelSpan sp = span_of(faces[k]);
+      if constexpr (Emit::counting) {
+        // Runs of the span within one tile are runs of consecutive lists.
+        for (int i = sp.first; i <= sp.last;) {
+          const int x = xs.first + i;
+          const int run = std::min(sp.last - i + 1, lists.tile_end(x) - x);
+          uint32_t* c = emit.count + lists.list(x, j);
+          for (int m = 0; m < run; ++m) ++c[m];
+          i += run;
+        }
+      } else {
+        for (int i = sp.first; i <= sp.last; i += L::width) {
+          const int n = std::min(L::width, sp.last - i + 1);
+          Segment* out[L::width];
+          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(xs.first + i + m, j));
+          static_assert(L::width <= 8);
+          const double x = xs.first + i + 0.5;
+          L::combine(faces[k].z.at(x, y), faces[k].z.vx, faces[k].s.at(x, y), faces[k].s.vx, n, row.z.data() + i,
+                     row.s.data() + i, zlo, zhi, slo, shi, out);
+        }
+      }
+    }
+    for (auto& w : walk) w.next_row();
+  }
+}
+
 template <class L, class Emit>
-void project_cell(const Mesh& mesh, const Camera& camera, const ListMap& lists, RowBuffer& row, std::size_t c,
-                  const Emit& emit) {
+void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const ListMap& lists,
+                  RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
@@ -135,7 +223,7 @@ void project_cell(const Mesh& mesh, const Camera& camera, const ListMap& lists, 
   std::array<glm::dvec3, 4> p;
   std::array<double, 4> s;
   for (int k = 0; k < 4; ++k) {
-    p[k] = camera.to_screen(glm::dvec3(mesh.positions[t[k]]));
+    p[k] = screen[t[k]];
     s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
   }
   double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
@@ -178,8 +266,7 @@ void project_cell(const Mesh& mesh, const Camera& camera, const ListMap& lists, 
       // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0.
       face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
     }
-    face.z = plane(p[f[0]], p[f[1]], p[f[2]], p[f[0]].z, p[f[1]].z, p[f[2]].z);
-    face.s = plane(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+    if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
     if (orientation > 0) faces[npos++] = face;
     else faces[3 - nneg++] = face;
   }
@@ -190,62 +277,21 @@ void project_cell(const Mesh& mesh, const Camera& camera, const ListMap& lists, 
     qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
     qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
   }
-  const PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
+  ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
   if (xs.last < xs.first || ys.last < ys.first) return;
-  std::array<EdgeWalk<L>, 6> walk;
-  for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]], ys.first);
-
-  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
-  const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
-  const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
-  const int width = xs.last - xs.first + 1;
-  if (row.z.size() < static_cast<std::size_t>(width)) row.z.resize(width), row.s.resize(width);
-
-  auto span_of = [&](const Face& f) {
-    int64_t lo = xs.first, hi = xs.last;
-    for (const FaceEdge& fe : f.edges) {
-      const EdgeWalk<L>& w = walk[fe.edge];
-      if (w.horizontal) {
-        const i128 v = fe.orientation > 0 ? w.C : -w.C;
-        if (!(v > 0 || (v == 0 && w.dx * fe.orientation > 0))) return PixelSpan{1, 0};
-      } else if (fe.lower) {
-        lo = std::max<int64_t>(lo, static_cast<int64_t>(std::clamp<i128>(w.Q, INT32_MIN, INT32_MAX)));
-      } else {
-        hi = std::min<int64_t>(hi, static_cast<int64_t>(std::clamp<i128>(w.Q - 1, INT32_MIN, INT32_MAX)));
-      }
-    }
-    return PixelSpan{static_cast<int>(lo), static_cast<int>(hi)};
-  };
-
-  for (int j = ys.first; j <= ys.last; ++j) {
-    const double y = j + 0.5;
-    if constexpr (!Emit::counting) {
-      // Back buffer: the positive faces' fragments along the row.
-      for (int k = 0; k < npos; ++k) {
-        const PixelSpan sp = span_of(faces[k]);
-        for (int i = sp.first; i <= sp.last; i += L::width) {
-          const int n = std::min(L::width, sp.last - i + 1);
-          L::fill(faces[k].z.at(i + 0.5, y), faces[k].z.vx, faces[k].s.at(i + 0.5, y), faces[k].s.vx, n,
-                  row.z.data() + (i - xs.first), row.s.data() + (i - xs.first));
-        }
-      }
-    }
-    for (int k = 4 - nneg; k < 4; ++k) {
-      const PixelSpan sp = span_of(faces[k]);
-      if constexpr (Emit::counting) {
-        for (int i = sp.first; i <= sp.last; ++i) emit.add(lists.list(i, j));
-      } else {
-        for (int i = sp.first; i <= sp.last; i += L::width) {
-          const int n = std::min(L::width, sp.last - i + 1);
-          Segment* out[L::width];
-          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(i + m, j));
-          L::combine(faces[k].z.at(i + 0.5, y), faces[k].z.vx, faces[k].s.at(i + 0.5, y), faces[k].s.vx, n,
-                     row.z.data() + (i - xs.first), row.s.data() + (i - xs.first), zlo, zhi, slo, shi, out);
-        }
-      }
-    }
-    for (auto& w : walk) w.next_row();
+  // Local coordinates: origin at the corner of the first pixel centre's cell, so pixel i of the span
+  // is local column i − xs.first.
+  const int64_t ox = int64_t{xs.first} * kSubpixel, oy = int64_t{ys.first} * kSubpixel;
+  int64_t reach = 0;
+  for (auto& v : q) {
+    v = {v.x - ox, v.y - oy};
+    reach = std::max({reach, std::abs(v.x), std::abs(v.y)});
   }
+  const Rows rows{xs, ys, npos, nneg};
+  if (reach < (int64_t{1} << 30) - kSubpixel) rasterise<L, int64_t>(q, from, to, faces, rows, p, s, lists, row, emit);
+  else rasterise<L, i128>(q, from, to, faces, rows, p, s, lists, row, emit);
 }
 
 }  // namespace strata::span

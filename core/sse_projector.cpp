@@ -62,15 +62,18 @@ struct SseLanes {
 class SseProjector final : public Projector {
  public:
   explicit SseProjector(const ModuleParams& p)
-      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))) {}
+      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))),
+        bin_(static_cast<int>(p.integer("bin"))) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
     const span::ListMap lists(layout);
-    return project_cells(mesh.tets.size(), order, layout, threads_, stats_, [&](std::size_t c, const auto& emit) {
-      thread_local span::RowBuffer row;
-      span::project_cell<SseLanes>(mesh, camera, lists, row, c, emit);
-    });
+    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_,
+                         [&](std::size_t c, const Clip& clip, const auto& emit) {
+                           thread_local span::RowBuffer row;
+                           span::project_cell<SseLanes>(mesh, screen, camera, lists, row, c, clip, emit);
+                         });
   }
 
   nlohmann::json report() const override {
@@ -82,7 +85,7 @@ class SseProjector final : public Projector {
 
  private:
   CellOrder order_;
-  int threads_;
+  int threads_, bin_;
   ProjectionStats stats_;
 };
 
@@ -92,7 +95,8 @@ class SseProjector final : public Projector {
      "front faces against it",
      {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
        {"incoming", "centroid"}},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
+      {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {}, 4.0, 4096.0}},
      [](const ModuleEnv& env) { return std::make_unique<SseProjector>(env.params); }});
 
 }  // namespace
