@@ -36,3 +36,8 @@ BENCH_TAG ?= $(shell XDG_RUNTIME_DIR=$(XDG_RUNTIME_DIR) ./$(BUILD_DIR)/strata de
 bench-sorters: build
 	./$(BUILD_DIR)/bench/sorter_benchmark --benchmark_out=bench/results/sorters-$(BENCH_TAG).json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_sorters.py bench/results/sorters-$(BENCH_TAG).json > bench/results/sorters-$(BENCH_TAG).md
+
+.PHONY: bench-projectors
+bench-projectors: build
+	./$(BUILD_DIR)/bench/projector_benchmark --benchmark_out=bench/results/projectors-cpu.json --benchmark_out_format=json
+	/usr/bin/python3 bench/summarize_projectors.py bench/results/projectors-cpu.json > bench/results/projectors-cpu.md

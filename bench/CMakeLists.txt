@@ -4,3 +4,7 @@ find_package(benchmark REQUIRED)
 add_executable(sorter_benchmark sorter_benchmark.cpp bench_scenes.cpp)
 target_link_libraries(sorter_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 target_compile_definitions(sorter_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(projector_benchmark projector_benchmark.cpp)
+target_link_libraries(projector_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
+target_compile_definitions(projector_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -27,10 +27,23 @@ namespace strata::span {
 
 using i128 = __int128;
 
+// floor(a / b) for b > 0. For 64-bit operands below 2^52 a double quotient is within one of the truth
+// and one multiply fixes it: far cheaper than an integer division, which the setup of every cell needs
+// twelve of.
 template <class T>
 T floor_div(T a, T b) {
+  if constexpr (sizeof(T) == 8) {
+    constexpr int64_t kExact = int64_t{1} << 52;
+    if (a > -kExact && a < kExact && b < kExact) {
+      T q = static_cast<T>(std::floor(static_cast<double>(a) / static_cast<double>(b)));
+      const T r = a - q * b;
+      if (r < 0) --q;
+      else if (r >= b) ++q;
+      return q;
+    }
+  }
   T q = a / b;
-  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  if ((a % b != 0) && (a < 0)) --q;
   return q;
 }
 
@@ -218,6 +231,8 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
                   RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  // kFaceEdges[f][k]: the local edge joining kFaces[f][k] and kFaces[f][k + 1].
+  static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
   const glm::uvec4 t = mesh.tets[c];
   std::array<glm::dvec3, 4> p;
@@ -235,43 +250,6 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   check_screen_range(c, xmin, xmax, ymin, ymax);
   std::array<SnappedPoint, 4> q;
   for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
-
-  struct Face {
-    std::array<FaceEdge, 3> edges;
-    Plane z, s;
-  };
-  std::array<Face, 4> faces;
-  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
-  auto edge_index = [](int a, int b) {
-    for (int e = 0; e < 6; ++e)
-      if ((kEdges[e][0] == a && kEdges[e][1] == b) || (kEdges[e][0] == b && kEdges[e][1] == a)) return e;
-    return -1;
-  };
-  // Canonical direction of local edge e: from the vertex with the lower global id.
-  std::array<int, 6> from, to;
-  for (int e = 0; e < 6; ++e) {
-    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
-    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
-  }
-  for (const auto& f : kFaces) {
-    const i128 area = orient2d(q[f[0]], q[f[1]], q[f[2]]);
-    if (area == 0) continue;
-    const int orientation = area > 0 ? 1 : -1;
-    Face face;
-    for (int k = 0; k < 3; ++k) {
-      const int a = f[k], b = f[(k + 1) % 3];
-      const int e = edge_index(a, b);
-      const int o = from[e] == a ? orientation : -orientation;
-      const int64_t dy = q[to[e]].y - q[from[e]].y;
-      // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0.
-      face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
-    }
-    if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
-    if (orientation > 0) faces[npos++] = face;
-    else faces[3 - nneg++] = face;
-  }
-  if (npos == 0 || nneg == 0) return;
-
   int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
   for (int k = 1; k < 4; ++k) {
     qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
@@ -281,16 +259,52 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
   ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
   if (xs.last < xs.first || ys.last < ys.first) return;
-  // Local coordinates: origin at the corner of the first pixel centre's cell, so pixel i of the span
-  // is local column i − xs.first.
+  // Local coordinates: origin at the corner of the first pixel centre's cell, so pixel i of the span is
+  // local column i − xs.first. Edge functions and areas are unchanged by an integer translation, and
+  // small enough here for 64-bit arithmetic in all but huge cells.
   const int64_t ox = int64_t{xs.first} * kSubpixel, oy = int64_t{ys.first} * kSubpixel;
   int64_t reach = 0;
   for (auto& v : q) {
     v = {v.x - ox, v.y - oy};
     reach = std::max({reach, std::abs(v.x), std::abs(v.y)});
   }
+  const bool small = reach < (int64_t{1} << 30) - kSubpixel;
+
+  struct Face {
+    std::array<FaceEdge, 3> edges;
+    Plane z, s;
+  };
+  std::array<Face, 4> faces;
+  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
+  // Canonical direction of local edge e: from the vertex with the lower global id.
+  std::array<int, 6> from, to;
+  for (int e = 0; e < 6; ++e) {
+    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
+    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
+  }
+  for (int fi = 0; fi < 4; ++fi) {
+    const auto& f = kFaces[fi];
+    const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];
+    const int sign = small ? ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x) > 0) -
+                                 ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x) < 0)
+                           : (orient2d(a, b, d) > 0) - (orient2d(a, b, d) < 0);
+    if (sign == 0) continue;
+    Face face;
+    for (int k = 0; k < 3; ++k) {
+      const int e = kFaceEdges[fi][k];
+      const int o = from[e] == f[k] ? sign : -sign;
+      const int64_t dy = q[to[e]].y - q[from[e]].y;
+      // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0.
+      face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
+    }
+    if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+    if (sign > 0) faces[npos++] = face;
+    else faces[3 - nneg++] = face;
+  }
+  if (npos == 0 || nneg == 0) return;
+
   const Rows rows{xs, ys, npos, nneg};
-  if (reach < (int64_t{1} << 30) - kSubpixel) rasterise<L, int64_t>(q, from, to, faces, rows, p, s, lists, row, emit);
+  if (small) rasterise<L, int64_t>(q, from, to, faces, rows, p, s, lists, row, emit);
   else rasterise<L, i128>(q, from, to, faces, rows, p, s, lists, row, emit);
 }
 

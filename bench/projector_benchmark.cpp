@@ -1,0 +1,88 @@
+// Every registered projector at 1 and 2 threads on a lattice of 3 M cells at 1024² and on the largest
+// shared real mesh: tets/s, segments/s for the whole projection (lists built), and its peak memory
+// against 1.5 × (mesh bytes + 16 B per segment).
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <map>
+
+#include "mesh_source.hpp"
+#include "pipeline.hpp"
+#include "projector.hpp"
+#include "provenance.hpp"
+
+namespace strata::bench {
+namespace {
+
+const std::string kSource = STRATA_SOURCE_DIR;
+
+struct Loaded {
+  Mesh mesh;
+  Camera camera;
+  TileLayout layout;
+};
+
+const Loaded& scene(const std::string& name) {
+  static std::map<std::string, Loaded> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  const std::string text =
+      name == "lattice80"
+          ? std::string("[mesh]\ngenerate = \"lattice\"\ncells = 80\n")
+          : "[mesh]\npath = \"" + kSource + "/tests/data/" + name + ".vtk\"\n";
+  const Scene s = parse_scene(toml::parse(text + "[image]\nwidth = 1024\nheight = 1024\n[render]\ntiles = [4, 4]\n"), ".");
+  Loaded l{load_mesh(s.mesh), {}, {}};
+  l.camera = make_camera(s.camera, s.width, s.height, compute_stats(l.mesh));
+  l.layout = TileLayout(s.width, s.height, s.tiles_x, s.tiles_y);
+  return cache.emplace(name, std::move(l)).first->second;
+}
+
+void run(benchmark::State& state, const std::string& scene_name, const std::string& projector, int threads) {
+  const Loaded& sc = scene(scene_name);
+  toml::table params{{"threads", threads}};
+  auto p = create_module<Projector>(projector, params, "bench", nullptr);
+  std::size_t segments = 0;
+  nlohmann::json report;
+  for (auto _ : state) {
+    const SegmentLists lists = p->project(sc.mesh, sc.camera, sc.layout);
+    segments = lists.segments.size();
+    benchmark::DoNotOptimize(lists.segments.data());
+    report = p->report();
+  }
+  const double mesh_bytes = sc.mesh.positions.size() * sizeof(glm::vec3) + sc.mesh.tets.size() * sizeof(glm::uvec4) +
+                            sc.mesh.scalars.size() * sizeof(float);
+  const double bound = 1.5 * (mesh_bytes + 16.0 * segments);
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * segments));
+  state.counters["tets_per_s"] = benchmark::Counter(double(sc.mesh.tets.size()) * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["segments"] = double(segments);
+  state.counters["peak_bytes"] = report["peak_bytes"].get<double>();
+  state.counters["peak_over_bound"] = report["peak_bytes"].get<double>() / bound;
+  state.counters["count_s"] = report["seconds"]["count"].get<double>();
+  state.counters["fill_s"] = report["seconds"]["fill"].get<double>();
+}
+
+void register_all() {
+  for (const char* sc : {"lattice80", "as1_assembly"})
+    for (const auto* e : ProjectorRegistry::instance().entries())
+      for (int t : {1, 2})
+        benchmark::RegisterBenchmark((std::string("project/") + sc + "/" + e->name + "/threads:" + std::to_string(t)).c_str(),
+                                     [sc = std::string(sc), name = e->name, t](benchmark::State& s) { run(s, sc, name, t); })
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime()
+            ->Iterations(3);
+}
+
+}  // namespace
+}  // namespace strata::bench
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  strata::bench::register_all();
+  benchmark::AddCustomContext("cpu", strata::cpu_model());
+  benchmark::AddCustomContext("load_average_at_start", std::to_string(strata::load_average_1min()));
+  benchmark::AddCustomContext("git_commit", strata::build_info().git_commit);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::fprintf(stderr, "load average at end: %.2f\n", strata::load_average_1min());
+}
