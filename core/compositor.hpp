@@ -17,6 +17,9 @@ class Compositor {
   static constexpr const char* kind = "compositor";
   virtual ~Compositor() = default;
   virtual Residence residence() const = 0;
+  // True when it puts each list in visibility order itself (a fused sort-and-composite): the pipeline
+  // then runs no sorter and reports the sort phase as 0.
+  virtual bool sorts_lists() const { return false; }
   // Called once per frame before the first batch, with the frame's transfer function.
   virtual void begin_frame(const TransferFunction& tf) = 0;
   // `rgba` has one entry per list of the batch, in list order.

@@ -90,21 +90,23 @@ FrameResult Pipeline::render_frame() {
     phase += seconds_since(t0);
   };
 
+  // A compositor that sorts its own lists (fused) leaves the sorter idle.
+  const bool fused = compositor_->sorts_lists();
   sorter_->begin_frame();
   compositor_->begin_frame(*tf_);
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
-    if (sort_on_device) {
+    if (!fused && sort_on_device) {
       timed(r.phases.upload, [&] { device_lists_->upload(batch); });
       timed(r.phases.sort, [&] { sorter_->sort(batch); });
       // The host lists get the sorted order back: a host compositor needs it, and inversions are
       // counted there (that copy, for the statistics alone, is left out of the phases).
       if (composite_on_device) device_lists_->download(batch);
       else timed(r.phases.upload, [&] { device_lists_->download(batch); });
-    } else {
+    } else if (!fused) {
       timed(r.phases.sort, [&] { sorter_->sort(batch); });
-      if (composite_on_device) timed(r.phases.upload, [&] { device_lists_->upload(batch); });
     }
+    if (composite_on_device && !sort_on_device) timed(r.phases.upload, [&] { device_lists_->upload(batch); });
     timed(r.phases.composite, [&] {
       compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
     });
@@ -131,6 +133,8 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   nlohmann::json rec;
   rec["scene"] = toml_to_json(scene_.table);
   rec["modules"] = {{"projector", module(projector_)}, {"sorter", module(sorter_)}, {"compositor", module(compositor_)}};
+  // A fused compositor sorted the lists itself; the configured sorter did not run.
+  rec["modules"]["sorter"]["bypassed"] = compositor_->sorts_lists();
   rec["stats"] = {{"tets", f.stats.tets},
                   {"segments", f.stats.segments},
                   {"covered_pixels", f.stats.covered_pixels},

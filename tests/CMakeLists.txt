@@ -2,6 +2,7 @@ include(GoogleTest)
 
 add_executable(strata_tests
   test_bitonic.cpp
+  test_compositors.cpp
   test_config.cpp
   test_lattice.cpp
   test_optical_model.cpp

@@ -1,0 +1,105 @@
+// The native CPU path: lists composited on the host, threaded, `method = "sampled"` (Ns midpoint samples
+// from a 1-D table, as the Vulkan `sampled`) or `"exact"` (piecewise_light.hpp in double precision). With
+// `fused = true` each list is put in visibility order right here, while it is in cache, whatever sorter
+// is configured: the pipeline then skips the sorter, and the sort's time is part of `composite`.
+#include <chrono>
+
+#include "compositor.hpp"
+#include "cpu_list_sort.hpp"
+#include "parallel_for.hpp"
+#include "piecewise_light.hpp"
+
+namespace strata {
+namespace {
+
+class CpuCompositor final : public Compositor {
+ public:
+  explicit CpuCompositor(const ModuleParams& p)
+      : exact_(p.text("method") == "exact"),
+        fused_(p.flag("fused")),
+        samples_(static_cast<int>(p.integer("samples"))),
+        table_size_(static_cast<int>(p.integer("table_size"))),
+        threads_(static_cast<int>(p.integer("threads"))) {}
+
+  Residence residence() const override { return Residence::host; }
+  bool sorts_lists() const override { return fused_; }
+
+  void begin_frame(const TransferFunction& tf) override {
+    points_ = std::make_unique<FlatPoints>(tf);
+    range_min_ = tf.range_min();
+    const double span = tf.range_max() - tf.range_min();
+    range_scale_ = span == 0.0 ? 0.0 : 1.0 / span;
+    table_.resize(table_size_);
+    for (int i = 0; i < table_size_; ++i) {
+      const TransferSample x = tf.at(double(i) / (table_size_ - 1));
+      table_[i] = {float(x.r), float(x.g), float(x.b), float(x.tau)};
+    }
+    seconds_ = 0.0;
+  }
+
+  void composite(const Batch& batch, std::span<glm::vec4> rgba) override {
+    const auto start = std::chrono::steady_clock::now();
+    SegmentLists& lists = *batch.lists;
+    parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        auto l = lists.list(batch.list_begin + k);
+        if (fused_) sort_list_cpu(l);
+        rgba[k] = exact_ ? exact_list(l) : sampled_list(l);
+      }
+    });
+    seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  nlohmann::json report() const override {
+    return {{"method", exact_ ? "exact" : "sampled"}, {"fused", fused_}, {"seconds", seconds_}, {"threads", threads_}};
+  }
+
+ private:
+  glm::vec4 exact_list(std::span<const Segment> l) const {
+    glm::dvec4 acc(0.0);
+    for (const Segment& s : l) {
+      const SegmentResult r = piecewise_segment(*points_, (s.s_front - range_min_) * range_scale_,
+                                                (s.s_back - range_min_) * range_scale_, s.length,
+                                                [](double p, double q) { return psi_gl<double>(p, q); });
+      const double alpha = opacity_of(r.depth);
+      acc = glm::dvec4(r.colour + glm::dvec3(acc) * (1.0 - alpha), alpha + acc.a * (1.0 - alpha));
+    }
+    return glm::vec4(acc);
+  }
+
+  glm::vec4 sampled_list(std::span<const Segment> l) const {
+    glm::vec4 acc(0.0f);
+    const float n1 = float(table_size_ - 1), rmin = float(range_min_), rs = float(range_scale_);
+    for (const Segment& s : l) {
+      const float step = s.length / float(samples_);
+      for (int j = samples_ - 1; j >= 0; --j) {
+        const float f = (float(j) + 0.5f) / float(samples_);
+        const float x = std::clamp((s.s_front + (s.s_back - s.s_front) * f - rmin) * rs, 0.0f, 1.0f) * n1;
+        const int i = std::min(int(x), table_size_ - 2);
+        const glm::vec4 ct = table_[i] + (table_[i + 1] - table_[i]) * (x - float(i));
+        const float alpha = opacity_of(ct.w * step);
+        acc += alpha * (glm::vec4(ct.r, ct.g, ct.b, 1.0f) - acc);
+      }
+    }
+    return acc;
+  }
+
+  bool exact_, fused_;
+  int samples_, table_size_, threads_;
+  std::unique_ptr<FlatPoints> points_;
+  std::vector<glm::vec4> table_;
+  double range_min_ = 0.0, range_scale_ = 0.0, seconds_ = 0.0;
+};
+
+[[maybe_unused]] const bool registered = CompositorRegistry::instance().add(
+    {"cpu",
+     "native CPU compositing, threaded: sampled (Ns from a table) or exact (double); fused = sort each list here",
+     {{"method", std::string("exact"), "integration: Ns midpoint samples, or exact pieces", {"sampled", "exact"}},
+      {"fused", false, "sort each list in visibility order here, in cache, and skip the configured sorter", {}},
+      {"samples", int64_t{8}, "Ns for method = sampled", {}, 1.0, 4096.0},
+      {"table_size", int64_t{1024}, "transfer-function table entries for method = sampled", {}, 2.0, double(1 << 20)},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0}},
+     [](const ModuleEnv& env) { return std::make_unique<CpuCompositor>(env.params); }});
+
+}  // namespace
+}  // namespace strata

@@ -1,0 +1,77 @@
+#include "piecewise_gpu.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "device_lists.hpp"
+#include "vulkan_context.hpp"
+
+namespace strata {
+
+PiecewiseGpuCompositor::PiecewiseGpuCompositor(VulkanContext& ctx, std::span<const uint32_t> spirv, uint32_t buffers,
+                                               std::string name, uint32_t psi_loop_steps)
+    : ctx_(ctx), kernel_(ctx, spirv, buffers, sizeof(Push), std::move(name)), timer_(ctx, 2), psi_steps_(psi_loop_steps) {}
+
+void PiecewiseGpuCompositor::begin_frame(const TransferFunction& tf) {
+  const auto& pts = tf.points();
+  points_count_ = static_cast<uint32_t>(pts.size());
+  ensure_capacity(ctx_, points_, pts.size() * 8 * sizeof(float), "transfer function points");
+  float* p = points_.as<float>();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const float v[8] = {float(pts[i].r), float(pts[i].g), float(pts[i].b), float(pts[i].tau), float(pts[i].s), 0, 0, 0};
+    std::memcpy(p + 8 * i, v, sizeof v);
+  }
+  range_min_ = static_cast<float>(tf.range_min());
+  const double span = tf.range_max() - tf.range_min();
+  range_scale_ = span == 0.0 ? 0.0f : static_cast<float>(1.0 / span);
+  // A segment walks every control point once and meets at most points + 1 pieces, each evaluating the
+  // function twice (a scan of the points each) and Ψ.
+  const uint64_t per_segment = (points_count_ + 1ull) * (2ull * points_count_ + psi_steps_ + 4) + 8;
+  window_ = static_cast<uint32_t>(std::max<uint64_t>(1, std::min<uint64_t>(ctx_.loop_budget(), UINT32_MAX) / per_segment));
+  device_seconds_ = 0.0;
+  windowed_ = 0;
+}
+
+void PiecewiseGpuCompositor::composite(const Batch& batch, std::span<glm::vec4> rgba) {
+  const DeviceLists& dev = *batch.device;
+  const SegmentLists& lists = *batch.lists;
+  std::vector<uint32_t> longs;
+  std::size_t longest = 0;
+  for (std::size_t i = batch.list_begin; i < batch.list_end; ++i)
+    if (lists.list_size(i) > window_) {
+      longs.push_back(static_cast<uint32_t>(i - batch.list_begin));
+      longest = std::max(longest, lists.list_size(i));
+    }
+  windowed_ += longs.size();
+  ensure_capacity(ctx_, out_, rgba.size() * sizeof(glm::vec4), "composited colour buffer");
+  ensure_capacity(ctx_, longs_, longs.size() * sizeof(uint32_t), "long-list table");
+  std::copy(longs.begin(), longs.end(), longs_.as<uint32_t>());
+  std::vector<const Buffer*> bufs = {&dev.segments(), &dev.offsets(), &points_, &out_, &longs_};
+  for (const Buffer* b : extra_buffers()) bufs.push_back(b);
+  auto dispatch = [&](VkCommandBuffer cmd, const Push& push, uint64_t n) {
+    switch (bufs.size()) {
+      case 5: kernel_.dispatch(cmd, {bufs[0], bufs[1], bufs[2], bufs[3], bufs[4]}, &push, n); break;
+      default: kernel_.dispatch(cmd, {bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5]}, &push, n); break;
+    }
+    compute_barrier(cmd);
+  };
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    dispatch(cmd, Push{dev.list_count(), points_count_, range_min_, range_scale_, window_, 0, 0, extra_push()}, dev.list_count());
+    for (std::size_t w = 0; w < longest; w += window_)
+      dispatch(cmd,
+               Push{static_cast<uint32_t>(longs.size()), points_count_, range_min_, range_scale_, window_, 1,
+                    static_cast<uint32_t>(w), extra_push()},
+               longs.size());
+    timer_.write(cmd, 1);
+  });
+  device_seconds_ += timer_.seconds(0, 1);
+  std::memcpy(rgba.data(), out_.data(), rgba.size_bytes());
+}
+
+nlohmann::json PiecewiseGpuCompositor::report() const {
+  return {{"device_seconds", device_seconds_}, {"window", window_}, {"windowed_lists", windowed_}, {"precision", "fp32"}};
+}
+
+}  // namespace strata

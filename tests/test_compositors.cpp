@@ -1,0 +1,131 @@
+// The compositors against the truth (reference) on the same lists: exact within 1e-4 everywhere, even
+// on a narrow opaque band where Ns = 8 samples visibly fail; the pre-integration table converging with
+// its size; the CPU path bit-stable across threads; every registered compositor sane.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "config.hpp"
+#include "pipeline.hpp"
+#include "vulkan_fixture.hpp"
+
+namespace strata {
+namespace {
+
+using testing_support::vulkan;
+const std::string kData = STRATA_TEST_DATA_DIR;
+
+Image render(const std::string& text, const std::vector<std::string>& sets, FrameResult* frame = nullptr) {
+  toml::table t = toml::parse(text);
+  for (const auto& s : sets) apply_override(t, s);
+  Pipeline p(parse_scene(std::move(t), "."), &vulkan());
+  FrameResult f = p.render(0);
+  if (frame) *frame = f;
+  return f.image;
+}
+
+const std::string kImage = "[image]\nwidth = 48\nheight = 40\n[render]\nsorter = \"cpu\"\ntiles = [2, 2]\n";
+// A narrow, nearly opaque band at s = 0.5 ± 0.01 over a faint background.
+const std::string kBand = "[transfer_function]\nrange = [0.0, 1.0]\npoints = [[0.0, 0.1, 0.1, 0.6, 0.05], [0.49, 0.1, 0.1, 0.6, 0.05], "
+                          "[0.5, 1.0, 0.1, 0.0, 300.0], [0.51, 0.1, 0.1, 0.6, 0.05], [1.0, 0.9, 0.9, 0.2, 0.5]]\n";
+
+std::vector<std::string> scenes() {
+  return {
+      "[mesh]\ngenerate = \"lattice\"\ncells = 8\nfield = \"marschner_lobb\"\n" + kImage,
+      "[mesh]\ngenerate = \"lattice\"\ncells = 6\nvariant = \"hole\"\njitter = 0.2\n" + kImage,
+      "[mesh]\ngenerate = \"lattice\"\ncells = 3\nfield = \"ramp\"\n" + kImage,
+      "[mesh]\npath = \"" + kData + "/elbow.vtk\"\n" + kImage,
+      "[mesh]\npath = \"" + kData + "/pulley.vtk\"\n" + kImage,
+  };
+}
+
+class Compositors : public testing_support::VulkanTest {};
+
+TEST_F(Compositors, ExactWithinOneTenThousandthOfTheTruthEverywhere) {
+  for (const std::string& tf : {std::string(), kBand}) {
+    for (const std::string& scene : scenes()) {
+      const Image truth = render(scene + tf, {"render.compositor=reference"});
+      const Accuracy exact = compare_images(truth, render(scene + tf, {"render.compositor=exact"}));
+      EXPECT_LE(exact.max_abs, 1e-4) << scene << tf;
+      const Accuracy cpu = compare_images(truth, render(scene + tf, {"render.compositor=cpu"}));
+      EXPECT_LE(cpu.max_abs, 1e-5) << scene << tf;
+    }
+  }
+}
+
+TEST_F(Compositors, SamplingMissesANarrowBandThatExactCatches) {
+  const std::string scene = scenes()[2] + kBand;  // a ramp: every ray crosses s = 0.5 once, inside a cell
+  const Image truth = render(scene, {"render.compositor=reference"});
+  const Accuracy sampled = compare_images(truth, render(scene, {"render.compositor=sampled"}));
+  const Accuracy exact = compare_images(truth, render(scene, {"render.compositor=exact"}));
+  RecordProperty("sampled_max", std::to_string(sampled.max_abs));
+  RecordProperty("exact_max", std::to_string(exact.max_abs));
+  EXPECT_GT(sampled.max_abs, 0.1) << "Ns = 8 should visibly fail on a band narrower than a sample step";
+  EXPECT_LE(exact.max_abs, 1e-4);
+}
+
+TEST_F(Compositors, PreintegrationConvergesAtSecondOrderInItsTableSize) {
+  // Thick, dense cells: optical depths per piece of order one and more, where the table matters.
+  const std::string scene = "[mesh]\ngenerate = \"lattice\"\ncells = 2\nfield = \"marschner_lobb\"\n" + kImage +
+                            "[transfer_function]\nrange = [0.0, 1.0]\npoints = [[0.0, 0.2, 0.3, 0.9, 1.0], [1.0, 1.0, 0.6, 0.1, 9.0]]\n";
+  const Image truth = render(scene, {"render.compositor=reference"});
+  std::vector<double> x, y;
+  for (int n : {16, 32, 64, 128}) {
+    const Accuracy a = compare_images(truth, render(scene, {"render.compositor.name=preintegrated",
+                                                            "render.compositor.table_size=" + std::to_string(n)}));
+    x.push_back(std::log(n));
+    y.push_back(std::log(a.max_abs));
+  }
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) mx += x[i] / x.size(), my += y[i] / y.size();
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) sxy += (x[i] - mx) * (y[i] - my), sxx += (x[i] - mx) * (x[i] - mx);
+  RecordProperty("convergence_slope", std::to_string(sxy / sxx));
+  EXPECT_LE(sxy / sxx, -1.5) << "bilinear interpolation of a smooth table: error ~ 1/n²";
+}
+
+TEST_F(Compositors, CpuPathIsBitStableAcrossThreadsAndFusedMatchesUnfused) {
+  const std::string scene = scenes()[0];
+  for (const char* method : {"exact", "sampled"}) {
+    FrameResult one;
+    const Image a = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
+                                   "render.compositor.threads=1"}, &one);
+    for (int t : {2, 3}) {
+      const Image b = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
+                                     "render.compositor.threads=" + std::to_string(t)});
+      EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method << " " << t;
+    }
+    FrameResult f;
+    const Image fused = render(scene, {"render.sorter=bitonic", "render.compositor.name=cpu",
+                                       std::string("render.compositor.method=") + method, "render.compositor.fused=true"}, &f);
+    EXPECT_EQ(f.phases.sort, 0.0);
+    EXPECT_EQ(f.stats.inversions, 0u);
+    EXPECT_EQ(std::memcmp(a.pixels.data(), fused.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method;
+  }
+}
+
+std::vector<std::string> compositor_names() {
+  std::vector<std::string> names;
+  for (const auto* e : CompositorRegistry::instance().entries()) names.push_back(e->name);
+  return names;
+}
+
+class EveryCompositor : public testing_support::VulkanTest, public testing::WithParamInterface<std::string> {};
+
+TEST_P(EveryCompositor, CloseToTheTruthAndPremultiplied) {
+  const std::string scene = scenes()[3];
+  const Image truth = render(scene, {"render.compositor=reference"});
+  const Image img = render(scene, {"render.compositor=" + GetParam()});
+  for (const auto& p : img.pixels) {
+    for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(p[c]) && p[c] >= -1e-6f && p[c] <= 1.0f + 1e-6f);
+    for (int c = 0; c < 3; ++c) ASSERT_LE(p[c], p.a + 1e-5f);
+  }
+  EXPECT_LE(compare_images(truth, img).max_abs, 4.0 / 255.0) << GetParam() << " with its defaults, on a smooth scene";
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, EveryCompositor, testing::ValuesIn(compositor_names()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace strata
