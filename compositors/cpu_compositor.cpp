@@ -61,7 +61,7 @@ class CpuCompositor final : public Compositor {
       const SegmentResult r = piecewise_segment(*points_, (s.s_front - range_min_) * range_scale_,
                                                 (s.s_back - range_min_) * range_scale_, s.length,
                                                 [](double p, double q) { return psi_gl<double>(p, q); });
-      const double alpha = opacity_of(r.depth);
+      const double alpha = r.depth < 1e-2 ? opacity_of(r.depth) : 1.0 - r.transmittance;
       acc = glm::dvec4(r.colour + glm::dvec3(acc) * (1.0 - alpha), alpha + acc.a * (1.0 - alpha));
     }
     return glm::vec4(acc);

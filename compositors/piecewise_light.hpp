@@ -17,6 +17,20 @@ T opacity_of(T x) {
   return x < T(1e-2) ? x * (T(1) - x * (T(0.5) - x * (T(1) / T(6)))) : T(1) - std::exp(-x);
 }
 
+// Ψ(p, q) − e^(−(p + q)) for a thin piece (p + q ≤ 0.1), from the Taylor series of e^(−T) integrated
+// term by term up to T⁴: the error, below T⁵/120 < 1e−7, is far smaller than quadrature's cost.
+template <class T>
+T thin_tail(T p, T q) {
+  const T t = p + q;
+  const T i1 = p / 2 + q / 3;
+  const T i2 = p * p / 3 + p * q / 2 + q * q / 5;
+  const T i3 = p * p * p / 4 + T(3) * p * p * q / 5 + p * q * q / 2 + q * q * q / 7;
+  const T i4 = p * p * p * p / 5 + T(2) * p * p * p * q / 3 + T(6) * p * p * q * q / 7 + p * q * q * q / 2 + q * q * q * q / 9;
+  // Ψ = 1 − i1 + i2/2 − i3/6 + i4/24 and e^(−t) = 1 − t + t²/2 − t³/6 + t⁴/24: the ones cancel exactly.
+  const T t2 = t * t;
+  return (t - i1) + (i2 - t2) / 2 - (i3 - t2 * t) / 6 + (i4 - t2 * t2) / 24;
+}
+
 // Ψ(p, q) to ~1e-7 relative (max_pieces = 32), or tighter with more pieces.
 template <class T>
 T psi_gl(T p, T q, int max_pieces = 32, T cutoff = T(16)) {
@@ -48,6 +62,7 @@ struct FlatPoints {
 struct SegmentResult {
   glm::dvec3 colour;
   double depth;
+  double transmittance;  // e^(−depth), carried as a product of the pieces' factors
 };
 
 // One segment's premultiplied colour and optical depth; `psi(p, q)` supplies Ψ.
@@ -64,9 +79,10 @@ SegmentResult piecewise_segment(const FlatPoints& pts, double u0, double u1, dou
                                  pts.b[k - 1] + w * (pts.b[k] - pts.b[k - 1]),
                                  pts.tau[k - 1] + w * (pts.tau[k] - pts.tau[k - 1])};
   };
-  SegmentResult out{glm::dvec3(0.0), 0.0};
+  SegmentResult out{glm::dvec3(0.0), 0.0, 1.0};
   const bool rising = u1 > u0;
   double f0 = 0.0;
+  double& through = out.transmittance;
   for (std::size_t i = 0; i <= n; ++i) {
     double f1 = 1.0;
     if (i < n) {
@@ -79,9 +95,14 @@ SegmentResult piecewise_segment(const FlatPoints& pts, double u0, double u1, dou
       const auto a = piece(mid, ua), b = piece(mid, ub);
       const double l = (f1 - f0) * len;
       const double p = a[3] * l, q = 0.5 * (b[3] - a[3]) * l, t1 = p + q;
-      const double through = std::exp(-out.depth), op = opacity_of(t1), tail = psi(p, q) - std::exp(-t1);
-      out.colour += through * (glm::dvec3(a[0], a[1], a[2]) * op + (glm::dvec3(b[0], b[1], b[2]) - glm::dvec3(a[0], a[1], a[2])) * tail);
+      const double gone = std::exp(-t1);
+      const double op = t1 < 1e-2 ? opacity_of(t1) : 1.0 - gone;
+      const glm::dvec3 ca(a[0], a[1], a[2]), cb(b[0], b[1], b[2]);
+      glm::dvec3 light = ca * op;
+      if (cb != ca) light += (cb - ca) * (t1 <= 0.1 ? thin_tail(p, q) : psi(p, q) - gone);
+      out.colour += through * light;
       out.depth += t1;
+      through *= gone;
     }
     f0 = f1;
   }
