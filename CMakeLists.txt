@@ -64,4 +64,4 @@ add_subdirectory(bench)
 
 # The front end links every module; modules register themselves, so the CLI names none of them.
 add_executable(strata core/strata_main.cpp)
-target_link_libraries(strata PRIVATE strata_core strata_modules CLI11::CLI11)
+target_link_libraries(strata PRIVATE strata_core strata_modules strata_bench CLI11::CLI11)

@@ -8,3 +8,8 @@ target_compile_definitions(sorter_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT
 add_executable(projector_benchmark projector_benchmark.cpp)
 target_link_libraries(projector_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 target_compile_definitions(projector_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The harness behind `strata bench` (linked by the strata command and the tests).
+add_library(strata_bench OBJECT bench_matrix.cpp bench_runner.cpp)
+target_link_libraries(strata_bench PUBLIC strata_core)
+target_include_directories(strata_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

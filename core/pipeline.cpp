@@ -76,6 +76,13 @@ FrameResult Pipeline::render_frame() {
   r.stats.segments = ls.segments;
   r.stats.covered_pixels = ls.covered_pixels;
   r.stats.longest_list = ls.longest_list;
+  if (record_lengths_) {
+    r.list_lengths.resize(layout_.pixel_count());
+    for (int y = 0; y < layout_.height(); ++y)
+      for (int x = 0; x < layout_.width(); ++x)
+        r.list_lengths[static_cast<std::size_t>(y) * layout_.width() + x] =
+            static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
+  }
 
   const bool sort_on_device = sorter_->residence() == Residence::device;
   const bool composite_on_device = compositor_->residence() == Residence::device;

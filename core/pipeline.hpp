@@ -31,6 +31,7 @@ struct FrameResult {
   PhaseTimes phases;
   double warmup_seconds = 0.0;
   std::size_t batches = 0;
+  std::vector<uint32_t> list_lengths;  // per pixel, row-major; only when Pipeline::record_list_lengths is set
 };
 
 class DeviceLists;
@@ -59,6 +60,8 @@ class Pipeline {
   const TileLayout& layout() const { return layout_; }
   // The Vulkan context in use, or null when every module runs on the host.
   VulkanContext* vulkan() const { return vulkan_; }
+  // Keep each pixel's list length (depth complexity) in the frame result.
+  void record_list_lengths(bool on) { record_lengths_ = on; }
 
  private:
   FrameResult render_frame();
@@ -67,6 +70,7 @@ class Pipeline {
   std::unique_ptr<VulkanContext> own_vulkan_;
   VulkanContext* vulkan_ = nullptr;
   std::unique_ptr<DeviceLists> device_lists_;
+  bool record_lengths_ = false;
   Mesh mesh_;
   MeshFileInfo mesh_info_;
   MeshStats mesh_stats_;

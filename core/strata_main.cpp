@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "bench_runner.hpp"
 #include "compositor.hpp"
 #include "error.hpp"
 #include "image.hpp"
@@ -123,12 +124,26 @@ int main(int argc, char** argv) {
   auto* list = app.add_subcommand("list", "every registered module with its parameters and defaults");
   auto* devices = app.add_subcommand("devices", "the Vulkan devices this machine offers");
 
+  std::string matrix_file;
+  strata::bench::BenchOptions bench_options;
+  std::string bench_out = bench_options.out.string();
+  auto* bench = app.add_subcommand("bench", "run a benchmark matrix; results (JSON, CSV, maps) under -o");
+  bench->add_option("matrix", matrix_file, "benchmark matrix (TOML)")->required();
+  bench->add_option("-o,--output", bench_out, "results folder (default: out/bench)");
+  bench->add_flag("--force", bench_options.force, "repeat entries already in the results");
+  bench->add_option("--only", bench_options.only, "run only entries whose id contains this text");
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (render->parsed()) return cmd_render(scene_file, prefix, sets, device);
     if (compare->parsed()) return cmd_compare(image_a, image_b);
     if (info->parsed()) return cmd_info(mesh_file, scalar);
     if (list->parsed()) return cmd_list();
+    if (bench->parsed()) {
+      bench_options.out = bench_out;
+      strata::bench::run_bench(strata::bench::load_matrix(matrix_file), bench_options);
+      return 0;
+    }
     if (devices->parsed()) {
       const auto all = VulkanContext::list_devices();
       for (std::size_t i = 0; i < all.size(); ++i) std::printf("%zu: %s\n", i, all[i].c_str());

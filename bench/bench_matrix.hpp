@@ -1,0 +1,41 @@
+#pragma once
+// A benchmark matrix (MATRIX.toml): scenes × methods, methods given one by one or as sweeps of one key.
+//
+//   repetitions = 3            # timed runs per entry (median and spread reported)
+//   warmup = 1                 # untimed runs before them
+//   [[scenes]]                 name, file (relative to the matrix), set = ["key=value", ...]
+//   [[methods]]                name, set
+//   [[sweeps]]                 name, set, key, values = [...], scenes = [...] (optional subset)
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace strata::bench {
+
+struct SceneSpec {
+  std::string name;
+  std::filesystem::path file;
+  std::vector<std::string> sets;
+};
+
+// One entry of the expanded matrix.
+struct RunSpec {
+  std::string id;      // "scene | method" (with " = value" for a sweep)
+  std::string scene;   // SceneSpec name
+  std::string method;  // the method's or sweep's name
+  std::string group;   // "method" or the sweep's name, for charts
+  std::string key, value;  // the swept key and its value (empty for plain methods)
+  std::vector<std::string> sets;  // the scene's sets, then the method's
+};
+
+struct Matrix {
+  std::filesystem::path file;
+  int repetitions = 3, warmup = 1;
+  std::vector<SceneSpec> scenes;
+  std::vector<RunSpec> runs;
+};
+
+// Reads and expands a matrix; throws Error naming the file and the problem.
+Matrix load_matrix(const std::filesystem::path& file);
+
+}  // namespace strata::bench

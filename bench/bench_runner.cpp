@@ -1,0 +1,242 @@
+#include "bench_runner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "config.hpp"
+#include "error.hpp"
+#include "image.hpp"
+#include "mesh_reader.hpp"
+#include "mesh_source.hpp"
+#include "pipeline.hpp"
+#include "provenance.hpp"
+#include "vulkan_context.hpp"
+
+namespace strata::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+// A file-name-safe name for a run or scene.
+std::string slug(const std::string& s) {
+  std::string out;
+  for (char c : s) out += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return out;
+}
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// Peak resident memory since the last reset (Linux: VmHWM, reset by writing 5 to clear_refs).
+void reset_peak_rss() {
+  std::ofstream("/proc/self/clear_refs") << "5";
+}
+double peak_rss_mb() {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return 0.0;
+}
+
+void write_raw(const fs::path& path, const void* data, std::size_t bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
+  if (!out) throw Error(path.string() + ": cannot write");
+}
+
+void write_json(const fs::path& path, const json& j) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(1) << "\n";
+    if (!out) throw Error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+void write_csv(const fs::path& path, const json& runs) {
+  std::ofstream out(path);
+  out << "id,scene,method,group,key,value,status,project_s,upload_s,sort_s,composite_s,assemble_s,total_s,tets,segments,"
+         "covered_pixels,longest_list,inversions,rmse,max_abs,psnr,share_off_8bit,tets_per_s,segments_per_s,peak_rss_mb\n";
+  auto q = [](const std::string& s) { return "\"" + s + "\""; };
+  for (const auto& r : runs) {
+    out << q(r["id"]) << "," << q(r["scene"]) << "," << q(r["method"]) << "," << q(r["group"]) << "," << q(r["key"]) << ","
+        << q(r["value"]) << "," << r["status"].get<std::string>();
+    if (r["status"] == "ok") {
+      for (const char* p : {"project", "upload", "sort", "composite", "assemble"}) out << "," << r["phases"][p].get<double>();
+      out << "," << r["total_s"].get<double>();
+      for (const char* k : {"tets", "segments", "covered_pixels", "longest_list", "inversions"}) out << "," << r["stats"][k];
+      for (const char* k : {"rmse", "max_abs", "psnr", "share_off_8bit"}) out << "," << (r["accuracy"][k].is_null() ? "inf" : r["accuracy"][k].dump());
+      out << "," << r["tets_per_s"] << "," << r["segments_per_s"] << "," << r["peak_rss_mb"];
+    }
+    out << "\n";
+  }
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void progress(std::size_t done, std::size_t total, double elapsed, const std::string& what) {
+  const double eta = done ? elapsed / done * (total - done) : 0.0;
+  const int width = 30, filled = total ? static_cast<int>(width * done / total) : width;
+  std::fprintf(stderr, "\r[%s%s] %zu/%zu  eta %dm%02ds  %-60.60s", std::string(filled, '#').c_str(),
+               std::string(width - filled, '.').c_str(), done, total, int(eta) / 60, int(eta) % 60, what.c_str());
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+void run_bench(const Matrix& m, const BenchOptions& o) {
+  fs::create_directories(o.out / "maps");
+  fs::create_directories(o.out / "scenes");
+  const fs::path results_path = o.out / "results.json";
+  json results = {{"runs", json::array()}};
+  if (!o.force && fs::exists(results_path)) {
+    std::ifstream in(results_path);
+    try {
+      results = json::parse(in);
+    } catch (const std::exception& e) {
+      throw Error(results_path.string() + ": cannot resume, the results file is not valid JSON (" + e.what() + "); use --force");
+    }
+  }
+  std::map<std::string, std::size_t> done;
+  for (std::size_t i = 0; i < results["runs"].size(); ++i) done[results["runs"][i]["id"]] = i;
+
+  std::unique_ptr<VulkanContext> vulkan;
+  try {
+    vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", false});
+  } catch (const Error& e) {
+    std::fprintf(stderr, "strata bench: no Vulkan device (%s); Vulkan methods will fail\n", e.what());
+  }
+  json machine = provenance();
+  machine["vulkan_device"] = vulkan ? vulkan->describe() : json(nullptr);
+  results["machine"] = machine;
+  results["matrix"] = {{"file", m.file.string()}, {"repetitions", m.repetitions}, {"warmup", m.warmup}};
+
+  std::vector<const RunSpec*> todo;
+  for (const auto& r : m.runs)
+    if ((o.only.empty() || r.id.find(o.only) != std::string::npos) && (o.force || !done.count(r.id))) todo.push_back(&r);
+
+  // The truth of every scene an entry needs: the reference compositor on the scene's own lists.
+  std::map<std::string, Image> truth;
+  for (const auto& s : m.scenes) {
+    bool needed = false;
+    for (const RunSpec* r : todo) needed |= r->scene == s.name;
+    if (!needed) continue;
+    const fs::path dir = o.out / "scenes" / slug(s.name);
+    fs::create_directories(dir);
+    if (fs::exists(dir / "truth.exr") && !o.force) {
+      truth[s.name] = read_exr(dir / "truth.exr");
+      continue;
+    }
+    if (o.progress) std::fprintf(stderr, "truth of %s...\n", s.name.c_str());
+    std::vector<std::string> sets = s.sets;
+    sets.push_back("render.compositor=reference");
+    sets.push_back("render.sorter=cpu");
+    Pipeline p(load_scene(s.file, sets), vulkan.get());
+    p.record_list_lengths(true);
+    const FrameResult f = p.render(0);
+    write_exr(dir / "truth.exr", f.image);
+    write_png(dir / "truth.png", f.image, p.scene().background);
+    write_raw(dir / "depth.u32", f.list_lengths.data(), f.list_lengths.size() * sizeof(uint32_t));
+    json rec = p.run_record(f);
+    rec["image_size"] = {f.image.width, f.image.height};
+    write_json(dir / "scene.json", rec);
+    write_vtk_legacy(dir / "mesh.vtk", p.mesh(), VtkEncoding::binary);
+    truth[s.name] = f.image;
+  }
+
+  const auto start = Clock::now();
+  for (std::size_t n = 0; n < todo.size(); ++n) {
+    const RunSpec& r = *todo[n];
+    if (o.progress) progress(n, todo.size(), std::chrono::duration<double>(Clock::now() - start).count(), r.id);
+    const SceneSpec& s = *std::find_if(m.scenes.begin(), m.scenes.end(), [&](const auto& x) { return x.name == r.scene; });
+    json entry = {{"id", r.id}, {"scene", r.scene}, {"method", r.method}, {"group", r.group}, {"key", r.key}, {"value", r.value},
+                  {"sets", r.sets}};
+    try {
+      reset_peak_rss();
+      const Scene scene = load_scene(s.file, r.sets);
+      Pipeline p(scene, vulkan.get());
+      std::vector<FrameResult> frames;
+      for (int rep = 0; rep < m.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+      const FrameResult& last = frames.back();
+      json phases, spread;
+      double total = 0.0;
+      for (const char* ph : {"project", "upload", "sort", "composite", "assemble"}) {
+        std::vector<double> v;
+        for (const auto& f : frames) {
+          const PhaseTimes& t = f.phases;
+          const std::string k = ph;
+          v.push_back(k == "project" ? t.project : k == "upload" ? t.upload : k == "sort" ? t.sort : k == "composite" ? t.composite : t.assemble);
+        }
+        phases[ph] = median(v);
+        spread[ph] = {*std::min_element(v.begin(), v.end()), *std::max_element(v.begin(), v.end())};
+      }
+      std::vector<double> totals;
+      for (const auto& f : frames) totals.push_back(f.phases.total());
+      total = median(totals);
+      const Image& t = truth.at(r.scene);
+      const Accuracy acc = compare_images(t, last.image);
+      std::vector<float> err(t.pixels.size());
+      for (std::size_t i = 0; i < err.size(); ++i) {
+        float e = 0.0f;
+        for (int c = 0; c < 4; ++c) e = std::max(e, std::abs(t.pixels[i][c] - last.image.pixels[i][c]));
+        err[i] = e;
+      }
+      const std::string map = "maps/" + slug(r.id) + ".f32";
+      write_raw(o.out / map, err.data(), err.size() * sizeof(float));
+      const json rec = p.run_record(last);
+      entry["status"] = "ok";
+      entry["phases"] = phases;
+      entry["phases_spread"] = spread;
+      entry["total_s"] = total;
+      entry["total_spread"] = {*std::min_element(totals.begin(), totals.end()), *std::max_element(totals.begin(), totals.end())};
+      entry["repetitions"] = m.repetitions;
+      entry["stats"] = rec["stats"];
+      entry["accuracy"] = to_json(acc);
+      entry["tets_per_s"] = phases["project"].get<double>() > 0 ? double(last.stats.tets) / phases["project"].get<double>() : 0.0;
+      entry["segments_per_s"] = total > 0 ? double(last.stats.segments) / total : 0.0;
+      entry["peak_rss_mb"] = peak_rss_mb();
+      entry["modules"] = rec["modules"];
+      entry["reports"] = {{"projector", rec[rec["modules"]["projector"]["name"].get<std::string>()]},
+                          {"sorter", rec[rec["modules"]["sorter"]["name"].get<std::string>()]},
+                          {"compositor", rec[rec["modules"]["compositor"]["name"].get<std::string>()]}};
+      entry["error_map"] = map;
+      entry["image_size"] = {t.width, t.height};
+      json prov = rec["provenance"];
+      prov["scene_hash"] = fnv1a(rec["scene"].dump());
+      entry["provenance"] = prov;
+    } catch (const std::exception& e) {
+      entry["status"] = "failed";
+      entry["error"] = e.what();
+    }
+    if (done.count(r.id)) results["runs"][done[r.id]] = entry;
+    else {
+      done[r.id] = results["runs"].size();
+      results["runs"].push_back(entry);
+    }
+    write_json(results_path, results);
+    write_csv(o.out / "results.csv", results["runs"]);
+  }
+  if (o.progress) {
+    progress(todo.size(), todo.size(), std::chrono::duration<double>(Clock::now() - start).count(), "done");
+    std::fprintf(stderr, "\n");
+  }
+  write_json(results_path, results);
+  write_csv(o.out / "results.csv", results["runs"]);
+}
+
+}  // namespace strata::bench
