@@ -47,7 +47,12 @@ Matrix load_matrix(const std::filesystem::path& file) {
   const toml::table root = load_toml(file);
   const std::string where = file.string();
   try {
-    check_keys(root, where, {"repetitions", "warmup", "scenes", "methods", "sweeps"});
+    check_keys(root, where, {"repetitions", "warmup", "keep_images", "scenes", "methods", "sweeps"});
+    if (const toml::node* n = root.get("keep_images")) {
+      auto v = n->value_exact<bool>();
+      if (!v) throw Error("keep_images must be true or false");
+      m.keep_images = *v;
+    }
     if (const toml::node* n = root.get("repetitions")) {
       auto v = n->value_exact<int64_t>();
       if (!v || *v < 1 || *v > 100) throw Error("repetitions must be an integer in 1..100");

@@ -3,6 +3,7 @@
 //
 //   repetitions = 3            # timed runs per entry (median and spread reported)
 //   warmup = 1                 # untimed runs before them
+//   keep_images = false        # also write each entry's EXR under images/
 //   [[scenes]]                 name, file (relative to the matrix), set = ["key=value", ...]
 //   [[methods]]                name, set
 //   [[sweeps]]                 name, set, key, values = [...], scenes = [...] (optional subset)
@@ -31,6 +32,7 @@ struct RunSpec {
 struct Matrix {
   std::filesystem::path file;
   int repetitions = 3, warmup = 1;
+  bool keep_images = false;
   std::vector<SceneSpec> scenes;
   std::vector<RunSpec> runs;
 };

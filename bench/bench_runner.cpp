@@ -198,6 +198,11 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       }
       const std::string map = "maps/" + slug(r.id) + ".f32";
       write_raw(o.out / map, err.data(), err.size() * sizeof(float));
+      if (m.keep_images) {
+        fs::create_directories(o.out / "images");
+        write_exr(o.out / "images" / (slug(r.id) + ".exr"), last.image);
+        entry["image"] = "images/" + slug(r.id) + ".exr";
+      }
       const json rec = p.run_record(last);
       entry["status"] = "ok";
       entry["phases"] = phases;

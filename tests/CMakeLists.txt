@@ -1,6 +1,7 @@
 include(GoogleTest)
 
 add_executable(strata_tests
+  test_bench.cpp
   test_bitonic.cpp
   test_compositors.cpp
   test_config.cpp
@@ -14,7 +15,7 @@ add_executable(strata_tests
   test_sorters.cpp
   test_tile_layout.cpp
   test_vtk_legacy.cpp)
-target_link_libraries(strata_tests PRIVATE strata_core strata_modules GTest::gtest GTest::gtest_main)
+target_link_libraries(strata_tests PRIVATE strata_core strata_modules strata_bench GTest::gtest GTest::gtest_main)
 target_compile_definitions(strata_tests PRIVATE
   STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
