@@ -6,7 +6,7 @@ JOBS       ?= $(shell nproc)
 # lavapipe and the Vulkan loader want a private runtime folder; without one they print noise.
 export XDG_RUNTIME_DIR ?= $(CURDIR)/$(BUILD_DIR)/xdg-runtime
 
-.PHONY: all setup configure build run test clean
+.PHONY: all setup configure build run report test clean
 
 all: build
 
@@ -20,9 +20,19 @@ build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 	@mkdir -p $(XDG_RUNTIME_DIR) && chmod 700 $(XDG_RUNTIME_DIR)
 
+# The main job: the default scene, then the default benchmark matrix, VTK's mappers on the same scenes, and
+# the report (out/report/index.html). A finished matrix is not re-run: delete out/bench to start afresh.
 run: build
 	@mkdir -p out
 	./$(BUILD_DIR)/strata render configs/default.toml -o out/default
+	./$(BUILD_DIR)/strata bench configs/bench/default.toml -o out/bench
+	xvfb-run -a /usr/bin/python3 bench/vtk_peer.py out/bench
+	/usr/bin/python3 bench/report.py out/bench out/report
+	@echo "report: out/report/index.html (and index.md)"
+
+# Charts and report again, from the results files alone.
+report:
+	/usr/bin/python3 bench/report.py out/bench out/report
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)

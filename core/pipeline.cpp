@@ -159,6 +159,8 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   rec[sorter_.name]["inversions"] = f.stats.inversions;
   rec[sorter_.name]["exact"] = sorter_->exact();
   rec[compositor_.name] = compositor_->report();
+  rec["image"] = {{"width", scene_.width}, {"height", scene_.height},
+                  {"background", {scene_.background.x, scene_.background.y, scene_.background.z}}};
   rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},
                  {"format", mesh_info_.format},
                  {"scalar", mesh_.scalar_name},
@@ -169,7 +171,9 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
                    {"up", {camera_.up.x, camera_.up.y, camera_.up.z}},
                    {"height", camera_.world_height},
                    {"width", camera_.world_width}};
-  rec["transfer_function"] = {{"range", {tf_->range_min(), tf_->range_max()}}};
+  nlohmann::json points = nlohmann::json::array();
+  for (const auto& p : tf_->points()) points.push_back({p.s, p.r, p.g, p.b, p.tau});
+  rec["transfer_function"] = {{"range", {tf_->range_min(), tf_->range_max()}}, {"points", points}};
   rec["tiles"] = {{"layout", {layout_.tiles_x(), layout_.tiles_y()}}, {"batches", f.batches}};
   nlohmann::json prov = provenance();
   prov["vulkan_device"] = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);

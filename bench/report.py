@@ -1,0 +1,375 @@
+#!/usr/bin/python3
+"""The benchmark report, from the results files alone: charts (PNG), index.md and a self-contained
+index.html. Usage: report.py RESULTS_DIR REPORT_DIR
+
+RESULTS_DIR is what `strata bench` wrote (results.json, scenes/, maps/), plus vtk.json from
+vtk_peer.py when it ran. Every chart is also a PNG file under REPORT_DIR."""
+import base64
+import json
+import math
+import os
+import shutil
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+PHASES = ["project", "upload", "sort", "composite", "assemble"]
+
+
+def load(results_dir):
+    data = json.load(open(os.path.join(results_dir, "results.json")))
+    vtk_path = os.path.join(results_dir, "vtk.json")
+    vtk = json.load(open(vtk_path)) if os.path.exists(vtk_path) else {"runs": []}
+    return data, vtk
+
+
+def ok(runs):
+    return [r for r in runs if r.get("status") == "ok"]
+
+
+def by_scene(runs):
+    out = {}
+    for r in runs:
+        out.setdefault(r["scene"], []).append(r)
+    return out
+
+
+def err(r, key="rmse"):
+    # An exact match has zero error; place it at the chart's floor rather than off the log axis.
+    v = r["accuracy"][key]
+    return max(v if v is not None else 0.0, 1e-9)
+
+
+def label(r):
+    return r["method"] + (f" = {r['value']}" if r.get("key") else "")
+
+
+def pareto(points):
+    """Indices of the points no other point beats in both time and error."""
+    front, best = [], math.inf
+    for i in sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1])):
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+class Report:
+    def __init__(self, out_dir):
+        self.out = out_dir
+        os.makedirs(out_dir, exist_ok=True)
+        self.sections = []  # (title, markdown, [png files])
+
+    def save(self, fig, name):
+        path = os.path.join(self.out, name)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        return name
+
+    def add(self, title, text, pngs=()):
+        self.sections.append((title, text, list(pngs)))
+
+    def write(self, header):
+        md = [header]
+        html = ["<!doctype html><html><head><meta charset='utf-8'><title>strata benchmark report</title>",
+                "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}"
+                "table{border-collapse:collapse;font-size:90%}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
+                "td:first-child,th:first-child{text-align:left}img{max-width:100%}</style></head><body>",
+                markdown_to_html(header)]
+        for title, text, pngs in self.sections:
+            md.append(f"## {title}\n\n{text}\n")
+            html.append(f"<h2>{title}</h2>{markdown_to_html(text)}")
+            for p in pngs:
+                md.append(f"![{p}]({p})\n")
+                data = base64.b64encode(open(os.path.join(self.out, p), "rb").read()).decode()
+                html.append(f"<p><img alt='{p}' src='data:image/png;base64,{data}'></p>")
+        html.append("</body></html>")
+        open(os.path.join(self.out, "index.md"), "w").write("\n".join(md))
+        open(os.path.join(self.out, "index.html"), "w").write("\n".join(html))
+
+
+def markdown_to_html(text):
+    """Enough Markdown for this report: paragraphs, bullet lists and pipe tables."""
+    out, table, bullets = [], [], []
+
+    def flush():
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= set("-: ")]
+            cells = [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows]
+            out.append("<table><tr>" + "".join(f"<th>{c}</th>" for c in cells[0]) + "</tr>" +
+                       "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in cells[1:]) + "</table>")
+            table.clear()
+        if bullets:
+            out.append("<ul>" + "".join(f"<li>{b}</li>" for b in bullets) + "</ul>")
+            bullets.clear()
+
+    for line in text.split("\n"):
+        if line.startswith("|"):
+            table.append(line)
+        elif line.startswith("- "):
+            bullets.append(line[2:])
+        else:
+            flush()
+            if line.strip():
+                out.append(f"<p>{line}</p>")
+    flush()
+    return "\n".join(out)
+
+
+def pareto_chart(rep, scene, runs, vtk_runs):
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    for ax, key in zip(axes, ["rmse", "max_abs"]):
+        pts = [(r["total_s"], err(r, key)) for r in runs]
+        labels = [label(r) for r in runs]
+        for r, (x, y) in zip(runs, pts):
+            ax.scatter(x, y, s=18, color="tab:blue" if r["group"] == "method" else "tab:gray", zorder=3)
+        for v in vtk_runs:
+            ax.scatter(v["seconds"], max(v["accuracy"][key], 1e-9), marker="s", color="tab:red", zorder=4)
+            ax.annotate("VTK " + v["mapper"], (v["seconds"], max(v["accuracy"][key], 1e-9)), fontsize=7, color="tab:red")
+            pts.append((v["seconds"], max(v["accuracy"][key], 1e-9)))
+            labels.append("VTK " + v["mapper"])
+        front = pareto(pts)
+        fx = [pts[i][0] for i in front]
+        fy = [pts[i][1] for i in front]
+        ax.step(fx, fy, where="post", color="tab:orange", lw=1.5, label="Pareto front", zorder=2)
+        for i in front:
+            ax.annotate(labels[i], pts[i], fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.axhline(1 / 255, color="k", ls=":", lw=0.8, label="1/255")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("frame time (s)")
+        ax.set_ylabel(key + " against the truth")
+        ax.set_title(f"{scene}: time vs {key}")
+        ax.legend(fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    return rep.save(fig, f"pareto_{scene}.png"), front
+
+
+def phases_chart(rep, scene, runs):
+    runs = [r for r in runs if r["group"] == "method"]
+    if not runs:
+        return None
+    fig, ax = plt.subplots(figsize=(11, 0.35 * len(runs) + 1.5))
+    left = np.zeros(len(runs))
+    for ph in PHASES:
+        v = np.array([r["phases"][ph] for r in runs])
+        ax.barh([label(r) for r in runs], v, left=left, label=ph)
+        left += v
+    ax.set_xlabel("seconds (median)")
+    ax.set_title(f"{scene}: phase breakdown per method (cf. the paper's Fig. 9)")
+    ax.legend(fontsize=8)
+    return rep.save(fig, f"phases_{scene}.png")
+
+
+def sorter_chart(rep, runs):
+    series = [r for r in runs if r["scene"].startswith("lattice") and r["group"] == "method" and r["phases"]["sort"] > 0]
+    if not series:
+        return None, ""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    by_method = {}
+    for r in series:
+        by_method.setdefault(r["method"], []).append(r)
+    lines = []
+    for m, rs in sorted(by_method.items()):
+        rs.sort(key=lambda r: r["stats"]["longest_list"])
+        speed = [r["stats"]["segments"] / r["phases"]["sort"] / 1e6 for r in rs]
+        axes[0].plot([r["stats"]["longest_list"] for r in rs], speed, "o-", label=m)
+        axes[1].plot([r["stats"]["segments"] / max(r["stats"]["covered_pixels"], 1) for r in rs], speed, "o-", label=m)
+        lines.append((m, speed[-1]))
+    for ax, xl in zip(axes, ["longest list", "mean depth complexity (segments per covered pixel)"]):
+        ax.set_yscale("log")
+        ax.set_xlabel(xl)
+        ax.set_ylabel("sort throughput (M segments/s)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("sorter throughput against list length and depth complexity (lattice series)")
+    lines.sort(key=lambda x: -x[1])
+    text = "At the deepest lattice, " + ", ".join(f"{m} {s:.1f}" for m, s in lines) + " M segments/s."
+    return rep.save(fig, "sorter_throughput.png"), text
+
+
+def sweep(runs, group):
+    rs = [r for r in runs if r["group"] == group]
+    rs.sort(key=lambda r: float(r["value"]))
+    return rs
+
+
+def failure_charts(rep, runs):
+    fig, axes = plt.subplots(2, 2, figsize=(13, 9))
+    text = []
+    # k-buffer: inversions and error against k, incoming and centroid order.
+    ax = axes[0][0]
+    for group, style in [("kbuffer k", "o-"), ("kbuffer k (centroid order)", "s--")]:
+        rs = sweep(runs, group)
+        if rs:
+            ks = [float(r["value"]) for r in rs]
+            ax.plot(ks, [max(r["stats"]["inversions"], 0.5) for r in rs], style, label=group + ": inversions")
+            ax2 = ax.twinx() if group == "kbuffer k" else ax2
+            ax2.plot(ks, [err(r, "max_abs") for r in rs], style, color="tab:red", alpha=0.6, label=group + ": max error")
+            ax2.set_yscale("log")
+            exact = [r for r in rs if r["stats"]["inversions"] == 0]
+            text.append(f"k-buffer ({group.split('(')[-1].rstrip(')') if '(' in group else 'incoming order'}): "
+                        + (f"exact from k = {exact[0]['value']}" if exact else "never exact in the range tried")
+                        + f"; at k = {rs[0]['value']}: {rs[0]['stats']['inversions']} inversions, max error {err(rs[0], 'max_abs'):.3g}.")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("k")
+    ax.set_ylabel("inversions left")
+    ax.set_title("k-buffer against k")
+    ax.legend(fontsize=7, loc="upper right")
+    # radix: inversions and error against key bits.
+    ax = axes[0][1]
+    rs = sweep(runs, "radix key bits")
+    if rs:
+        bits = [float(r["value"]) for r in rs]
+        ax.plot(bits, [max(r["stats"]["inversions"], 0.5) for r in rs], "o-", label="inversions")
+        ax.plot(bits, [err(r, "max_abs") * 1e6 for r in rs], "s--", label="max error × 1e6")
+        exact = [r for r in rs if r["stats"]["inversions"] == 0]
+        text.append("radix: " + (f"no inversions from {exact[0]['value']} key bits" if exact else "inversions at every width tried")
+                    + f"; at {rs[0]['value']} bits {rs[0]['stats']['inversions']} inversions, max error {err(rs[0], 'max_abs'):.3g}.")
+    ax.set_yscale("log")
+    ax.set_xlabel("key bits")
+    ax.set_title("radix against key width")
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    # bitonic: dropped segments against D (truncate).
+    ax = axes[1][0]
+    rs = sweep(runs, "bitonic D")
+    if rs:
+        ds = [float(r["value"]) for r in rs]
+        dropped = [r["reports"]["sorter"].get("dropped_segments", 0) for r in rs]
+        ax.plot(ds, [max(d, 0.5) for d in dropped], "o-", label="segments dropped")
+        ax.plot(ds, [max(r["reports"]["sorter"].get("overflow_lists", 0), 0.5) for r in rs], "s--", label="lists over D")
+        ok_d = [r for r, d in zip(rs, dropped) if d == 0]
+        text.append("bitonic: lists longer than D are the method's failure; " +
+                    (f"nothing dropped from D = {ok_d[0]['value']} (longest list {ok_d[0]['stats']['longest_list']})" if ok_d
+                     else "segments dropped at every D tried") +
+                    f"; at D = {rs[0]['value']}: {dropped[0]} segments dropped, max error {err(rs[0], 'max_abs'):.3g}.")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("D (max_list), on_overflow = truncate")
+    ax.set_title("bitonic overflow against D")
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    # Ns convergence with the fitted slope.
+    ax = axes[1][1]
+    for group in ["sampled Ns", "cpu sampled Ns"]:
+        rs = sweep(runs, group)
+        if len(rs) >= 2:
+            ns = np.array([float(r["value"]) for r in rs])
+            e = np.array([err(r) for r in rs])
+            slope = np.polyfit(np.log(ns), np.log(e), 1)[0]
+            ax.loglog(ns, e, "o-", label=f"{group}: slope {slope:.2f}")
+            good = [r for r in rs if err(r, "max_abs") <= 1 / 255]
+            text.append(f"{group}: RMSE falls as Ns^{slope:.2f}; " +
+                        (f"max error under 1/255 from Ns = {good[0]['value']}" if good else "max error above 1/255 at every Ns tried") + ".")
+    ax.set_xlabel("Ns (samples per segment)")
+    ax.set_ylabel("RMSE")
+    ax.set_title("Ns convergence")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return rep.save(fig, "failures.png"), text
+
+
+def maps(rep, results_dir, scene, runs):
+    """Truth, depth complexity and each method's error map for one scene."""
+    sdir = os.path.join(results_dir, "scenes", scene.replace(" ", "_"))
+    meta = json.load(open(os.path.join(sdir, "scene.json")))
+    w, h = meta["image_size"]
+    shutil.copy(os.path.join(sdir, "truth.png"), os.path.join(rep.out, f"truth_{scene}.png"))
+    depth = np.fromfile(os.path.join(sdir, "depth.u32"), dtype=np.uint32).reshape(h, w)
+    fig, ax = plt.subplots(figsize=(5, 4.5))
+    im = ax.imshow(depth, cmap="magma")
+    fig.colorbar(im, ax=ax, label="segments per pixel")
+    ax.set_title(f"{scene}: depth complexity (longest {depth.max()})")
+    ax.axis("off")
+    depth_png = rep.save(fig, f"depth_{scene}.png")
+    shown = [r for r in runs if r["group"] == "method"][:12]
+    cols = 4
+    rows = max(1, math.ceil(len(shown) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 3.1 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, r in zip(axes.flat, shown):
+        e = np.fromfile(os.path.join(results_dir, r["error_map"]), dtype=np.float32).reshape(h, w)
+        ax.imshow(np.log10(np.maximum(e, 1e-7)), cmap="inferno", vmin=-7, vmax=0)
+        ax.set_title(f"{label(r)}\nmax {e.max():.2g}", fontsize=8)
+    fig.suptitle(f"{scene}: per-pixel max error, log10 (−7 … 0)")
+    return f"truth_{scene}.png", depth_png, rep.save(fig, f"errors_{scene}.png")
+
+
+def table(runs):
+    lines = ["| method | frame ms | project | sort | composite | M seg/s | RMSE | max error | PSNR | inversions |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in sorted(runs, key=lambda r: r["total_s"]):
+        a = r["accuracy"]
+        psnr = "∞" if a["psnr"] is None else f"{a['psnr']:.1f}"
+        lines.append(f"| {label(r)} | {r['total_s'] * 1e3:.1f} | {r['phases']['project'] * 1e3:.1f} | {r['phases']['sort'] * 1e3:.1f} | "
+                     f"{r['phases']['composite'] * 1e3:.1f} | {r['segments_per_s'] / 1e6:.1f} | {a['rmse']:.2e} | {a['max_abs']:.2e} | "
+                     f"{psnr} | {r['stats']['inversions']} |")
+    return "\n".join(lines)
+
+
+def main(results_dir, report_dir):
+    data, vtk = load(results_dir)
+    runs = ok(data["runs"])
+    failed = [r for r in data["runs"] if r.get("status") != "ok"]
+    rep = Report(report_dir)
+    m = data["machine"]
+    dev = m.get("vulkan_device") or {}
+    header = ("# strata benchmark report\n\n"
+              f"Machine: {m['cpu']} × {m['hardware_threads']} threads; Vulkan: {dev.get('name', 'none')} ({dev.get('driver', '')}); "
+              f"git {m['git_commit']} ({m['build_type']}, {m['compiler']}); load average {m['load_average']}. "
+              f"Matrix {data['matrix']['file']}: {data['matrix']['repetitions']} timed repetitions after {data['matrix']['warmup']} warm-up, "
+              f"medians shown. {len(runs)} runs, {len(failed)} failed (listed at the end). Accuracy is always against the truth: "
+              "the reference compositor (double precision, exact visibility order) on the same lists.\n")
+    scenes = by_scene(runs)
+    vtk_by_scene = by_scene(vtk["runs"]) if vtk["runs"] else {}
+    for scene, rs in scenes.items():
+        pareto_png, front = pareto_chart(rep, scene, rs, vtk_by_scene.get(scene, []))
+        phases_png = phases_chart(rep, scene, rs)
+        truth_png, depth_png, errors_png = maps(rep, results_dir, scene, rs)
+        fastest = min(rs, key=lambda r: r["total_s"])
+        good = [r for r in rs if r["accuracy"]["max_abs"] <= 1 / 255]
+        best = min(good, key=lambda r: r["total_s"]) if good else None
+        exact = [r for r in rs if r["accuracy"]["max_abs"] <= 1e-4]
+        best_exact = min(exact, key=lambda r: r["total_s"]) if exact else None
+        bitonic = [r for r in rs if r["method"].startswith("bitonic") and r["group"] == "method"]
+        sorters = [r for r in rs if r["group"] == "method" and r["phases"]["sort"] > 0 and r["stats"]["inversions"] == 0]
+        text = [f"{rs[0]['stats']['tets']:,} cells, {rs[0]['stats']['segments']:,} segments, longest list {rs[0]['stats']['longest_list']}. "
+                f"Fastest frame: {label(fastest)}, {fastest['total_s'] * 1e3:.1f} ms (max error {fastest['accuracy']['max_abs']:.2g})."]
+        if best:
+            text.append(f"Best method within 1/255 of the truth: {label(best)}, {best['total_s'] * 1e3:.1f} ms.")
+        if best_exact:
+            text.append(f"Fastest within 1e-4: {label(best_exact)}, {best_exact['total_s'] * 1e3:.1f} ms.")
+        if bitonic and sorters:
+            b = bitonic[0]["phases"]["sort"]
+            top = min(sorters, key=lambda r: r["phases"]["sort"])
+            text.append(f"Best exact sorter: {label(top)}, sort phase {top['phases']['sort'] * 1e3:.1f} ms: "
+                        f"{b / top['phases']['sort']:.0f}× the paper's bitonic ({b * 1e3:.0f} ms).")
+        for v in vtk_by_scene.get(scene, []):
+            text.append(f"VTK {v['mapper']}: {v['seconds'] * 1e3:.0f} ms per re-render, max error {v['accuracy']['max_abs']:.3g}, "
+                        f"RMSE {v['accuracy']['rmse']:.3g} (colour over the background, 8-bit).")
+        rep.add(f"Scene {scene}", " ".join(text) + "\n\nThe Pareto chart plots every run's frame time against its error; the "
+                "orange steps join the runs no other run beats in both. Blue: methods; grey: parameter sweeps; red: VTK.\n\n" + table(rs),
+                [p for p in [pareto_png, phases_png, truth_png, depth_png, errors_png] if p])
+    sorter_png, sorter_text = sorter_chart(rep, runs)
+    if sorter_png:
+        rep.add("Sorters against depth complexity", sorter_text, [sorter_png])
+    fail_png, fail_text = failure_charts(rep, runs)
+    rep.add("Where methods break", "\n".join("- " + t for t in fail_text), [fail_png])
+    mpi = [r for r in runs if r.get("ranks")]
+    if mpi:
+        rep.add("Scaling with ranks", "MPI runs present.", [])
+    if failed:
+        rep.add("Failed runs", "\n".join(f"- {r['id']}: {r.get('error', '')}" for r in failed))
+    rep.write(header)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2])
