@@ -21,6 +21,7 @@ find_package(OpenEXR REQUIRED)
 find_package(GTest REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(Vulkan REQUIRED)
+find_package(MPI REQUIRED COMPONENTS CXX)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 # Compiles GLSL compute shaders to SPIR-V headers (uint32_t NAME_spv[]) for `target` to include.

@@ -14,11 +14,15 @@ add_library(strata_core OBJECT
   config.cpp
   coverage.cpp
   device_lists.cpp
+  distributed_pipeline.cpp
   image.cpp
+  image_stage.cpp
   lattice_generator.cpp
   mesh.cpp
+  mesh_partition.cpp
   mesh_reader.cpp
   mesh_source.cpp
+  mpi_session.cpp
   module_params.cpp
   optical_model.cpp
   parallel_for.cpp
@@ -46,5 +50,5 @@ set_source_files_properties(avx2_projector.cpp PROPERTIES COMPILE_OPTIONS "-mavx
 set_source_files_properties(scalar_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core
-  PUBLIC glm::glm Vulkan::Vulkan tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
+  PUBLIC glm::glm Vulkan::Vulkan MPI::MPI_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE OpenEXR::OpenEXR PkgConfig::STB)

@@ -1,6 +1,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "mesh.hpp"
@@ -19,6 +20,17 @@ struct LatticeOptions {
 };
 
 Mesh generate_lattice(const LatticeOptions& options);
+
+// Which cells of the full lattice a part keeps: called with the cell's index among the full lattice's
+// cells (in generation order) and its cube's (i, j, k).
+using LatticeCellFilter = std::function<bool(uint64_t cell, int i, int j, int k)>;
+
+// Only the cells `keep` accepts, with just the points they use (renumbered in first-use order). Parts
+// of one lattice share point positions and scalars bit for bit, whoever generates them.
+Mesh generate_lattice(const LatticeOptions& options, const LatticeCellFilter& keep);
+
+// The number of cells the full lattice has (after its variant removes some).
+uint64_t lattice_cell_count(const LatticeOptions& options);
 
 // The field alone, at a world point of the box (for tests and for the generator).
 double lattice_field(const LatticeOptions& options, const glm::dvec3& p);

@@ -7,7 +7,6 @@
 #include <glm/geometric.hpp>
 
 #include "config.hpp"
-#include "device_lists.hpp"
 #include "error.hpp"
 #include "mesh_source.hpp"
 #include "provenance.hpp"
@@ -34,10 +33,7 @@ TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& st
 }
 
 Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
-  const bool needs_vulkan = ProjectorRegistry::instance().find(scene_.projector.name).needs_vulkan ||
-                            SorterRegistry::instance().find(scene_.sorter.name).needs_vulkan ||
-                            CompositorRegistry::instance().find(scene_.compositor.name).needs_vulkan;
-  if (needs_vulkan && !vulkan_) {
+  if (scene_needs_vulkan(scene_) && !vulkan_) {
     own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation});
     vulkan_ = own_vulkan_.get();
   }
@@ -47,9 +43,7 @@ Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), v
   tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, mesh_stats_));
   layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, 1, scene_.seed);
   projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, vulkan_);
-  sorter_ = create_module<Sorter>(scene_.sorter.name, scene_.sorter.params, scene_.sorter.where, vulkan_);
-  compositor_ = create_module<Compositor>(scene_.compositor.name, scene_.compositor.params, scene_.compositor.where, vulkan_);
-  if (vulkan_) device_lists_ = std::make_unique<DeviceLists>(*vulkan_);
+  stage_ = std::make_unique<ImageStage>(scene_, vulkan_);
 }
 
 Pipeline::~Pipeline() = default;
@@ -84,50 +78,11 @@ FrameResult Pipeline::render_frame() {
             static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
   }
 
-  const bool sort_on_device = sorter_->residence() == Residence::device;
-  const bool composite_on_device = compositor_->residence() == Residence::device;
-  uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
-  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
-  std::vector<Batch> batches = plan_batches(lists, max_segments);
-  r.batches = batches.size();
-  std::vector<glm::vec4> rgba(lists.list_count(), glm::vec4(0.0f));
-  auto timed = [](double& phase, auto&& work) {
-    const auto t0 = Clock::now();
-    work();
-    phase += seconds_since(t0);
-  };
-
-  // A compositor that sorts its own lists (fused) leaves the sorter idle.
-  const bool fused = compositor_->sorts_lists();
-  sorter_->begin_frame();
-  compositor_->begin_frame(*tf_);
-  for (Batch& batch : batches) {
-    batch.device = device_lists_.get();
-    if (!fused && sort_on_device) {
-      timed(r.phases.upload, [&] { device_lists_->upload(batch); });
-      timed(r.phases.sort, [&] { sorter_->sort(batch); });
-      // The host lists get the sorted order back: a host compositor needs it, and inversions are
-      // counted there (that copy, for the statistics alone, is left out of the phases).
-      if (composite_on_device) device_lists_->download(batch);
-      else timed(r.phases.upload, [&] { device_lists_->download(batch); });
-    } else if (!fused) {
-      timed(r.phases.sort, [&] { sorter_->sort(batch); });
-    }
-    if (composite_on_device && !sort_on_device) timed(r.phases.upload, [&] { device_lists_->upload(batch); });
-    timed(r.phases.composite, [&] {
-      compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
-    });
-  }
+  const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, r.phases, r.batches);
   r.stats.inversions = count_inversions(lists);
 
   t = Clock::now();
-  r.image = Image(layout_.width(), layout_.height());
-  for (int tile = 0; tile < layout_.tile_count(); ++tile) {
-    const TileRect rect = layout_.tile(tile);
-    std::size_t k = layout_.tile_begin(tile);
-    for (int y = rect.y0; y < rect.y1; ++y)
-      for (int x = rect.x0; x < rect.x1; ++x) r.image.at(x, y) = rgba[k++];
-  }
+  r.image = assemble_image(layout_, rgba);
   r.phases.assemble = seconds_since(t);
   return r;
 }
@@ -139,9 +94,9 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   };
   nlohmann::json rec;
   rec["scene"] = toml_to_json(scene_.table);
-  rec["modules"] = {{"projector", module(projector_)}, {"sorter", module(sorter_)}, {"compositor", module(compositor_)}};
+  rec["modules"] = {{"projector", module(projector_)}, {"sorter", module(stage_->sorter())}, {"compositor", module(stage_->compositor())}};
   // A fused compositor sorted the lists itself; the configured sorter did not run.
-  rec["modules"]["sorter"]["bypassed"] = compositor_->sorts_lists();
+  rec["modules"]["sorter"]["bypassed"] = stage_->compositor()->sorts_lists();
   rec["stats"] = {{"tets", f.stats.tets},
                   {"segments", f.stats.segments},
                   {"covered_pixels", f.stats.covered_pixels},
@@ -155,10 +110,12 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   rec["warmup"] = scene_.warmup;
   rec["warmup_s"] = f.warmup_seconds;
   rec[projector_.name] = projector_->report();
-  rec[sorter_.name] = sorter_->report();
-  rec[sorter_.name]["inversions"] = f.stats.inversions;
-  rec[sorter_.name]["exact"] = sorter_->exact();
-  rec[compositor_.name] = compositor_->report();
+  const auto& sorter = stage_->sorter();
+  const auto& compositor = stage_->compositor();
+  rec[sorter.name] = sorter->report();
+  rec[sorter.name]["inversions"] = f.stats.inversions;
+  rec[sorter.name]["exact"] = sorter->exact();
+  rec[compositor.name] = compositor->report();
   rec["image"] = {{"width", scene_.width}, {"height", scene_.height},
                   {"background", {scene_.background.x, scene_.background.y, scene_.background.z}}};
   rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},

@@ -6,6 +6,7 @@
 #include "camera.hpp"
 #include "compositor.hpp"
 #include "image.hpp"
+#include "image_stage.hpp"
 #include "mesh.hpp"
 #include "mesh_reader.hpp"
 #include "projector.hpp"
@@ -14,12 +15,6 @@
 #include "transfer_function.hpp"
 
 namespace strata {
-
-// Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
-struct PhaseTimes {
-  double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0;
-  double total() const { return project + upload + sort + composite + assemble; }
-};
 
 struct FrameStats {
   std::size_t tets = 0, segments = 0, covered_pixels = 0, longest_list = 0, inversions = 0;
@@ -34,7 +29,6 @@ struct FrameResult {
   std::vector<uint32_t> list_lengths;  // per pixel, row-major; only when Pipeline::record_list_lengths is set
 };
 
-class DeviceLists;
 class VulkanContext;
 
 // The single-process pipeline: projector → tiles → sorter → compositor → assembled image. Lists move
@@ -69,7 +63,6 @@ class Pipeline {
   Scene scene_;
   std::unique_ptr<VulkanContext> own_vulkan_;
   VulkanContext* vulkan_ = nullptr;
-  std::unique_ptr<DeviceLists> device_lists_;
   bool record_lengths_ = false;
   Mesh mesh_;
   MeshFileInfo mesh_info_;
@@ -78,8 +71,7 @@ class Pipeline {
   std::unique_ptr<TransferFunction> tf_;
   TileLayout layout_;
   ModuleInstance<Projector> projector_;
-  ModuleInstance<Sorter> sorter_;
-  ModuleInstance<Compositor> compositor_;
+  std::unique_ptr<ImageStage> stage_;
 };
 
 // The transfer function a scene asks for; missing parts take DESIGN.md's defaults: range = the field's

@@ -121,7 +121,7 @@ std::vector<ControlPoint> control_points(const toml::node& n) {
 
 Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   Scene s;
-  check_keys(table, "the scene", {"mesh", "image", "camera", "transfer_function", "render"});
+  check_keys(table, "the scene", {"mesh", "image", "camera", "transfer_function", "render", "parallel"});
 
   parse_mesh(table_of(table, "mesh"), base, s.mesh);
 
@@ -182,6 +182,28 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     auto b = n->value_exact<bool>();
     if (!b) throw Error("render.validation must be true or false");
     s.validation = *b;
+  }
+
+  if (const toml::node* pn = table.get("parallel")) {
+    const toml::table* pt = pn->as_table();
+    if (!pt) throw Error("[parallel] must be a table");
+    check_keys(*pt, "[parallel]", {"projectors", "compositors", "partition", "frames", "orbit", "fail_rank", "fail_stage"});
+    ParallelConfig& c = s.parallel;
+    c.present = true;
+    if (const toml::node* n = pt->get("projectors")) c.projectors = static_cast<int>(integer(*n, "parallel.projectors"));
+    if (const toml::node* n = pt->get("compositors")) c.compositors = static_cast<int>(integer(*n, "parallel.compositors"));
+    if (c.projectors < 1 || c.compositors < 1 || c.projectors > 4096 || c.compositors > 4096)
+      throw Error("parallel.projectors and parallel.compositors must lie in 1..4096");
+    if (const toml::node* n = pt->get("partition")) c.partition = text(*n, "parallel.partition");
+    if (c.partition != "contiguous" && c.partition != "random" && c.partition != "spatial")
+      throw Error("parallel.partition = \"" + c.partition + "\" is unknown (valid: contiguous, random, spatial)");
+    if (const toml::node* n = pt->get("frames")) c.frames = static_cast<int>(integer(*n, "parallel.frames"));
+    if (c.frames < 1 || c.frames > 100000) throw Error("parallel.frames must lie in 1..100000");
+    if (const toml::node* n = pt->get("orbit")) c.orbit = number(*n, "parallel.orbit");
+    if (const toml::node* n = pt->get("fail_rank")) c.fail_rank = static_cast<int>(integer(*n, "parallel.fail_rank"));
+    if (const toml::node* n = pt->get("fail_stage")) c.fail_stage = text(*n, "parallel.fail_stage");
+    if (c.fail_stage != "load" && c.fail_stage != "project" && c.fail_stage != "composite")
+      throw Error("parallel.fail_stage = \"" + c.fail_stage + "\" is unknown (valid: load, project, composite)");
   }
 
   s.table = std::move(table);

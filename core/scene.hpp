@@ -27,6 +27,17 @@ struct ModuleChoice {
   std::string where;   // config location, e.g. "render.sorter"
 };
 
+// The [parallel] table: the MPI pipeline's roles and frames.
+struct ParallelConfig {
+  bool present = false;        // the table exists (or --projectors/--compositors was given)
+  int projectors = 1, compositors = 1;
+  std::string partition = "contiguous";
+  int frames = 1;              // frames rendered, the camera orbiting by `orbit` degrees per frame
+  double orbit = 0.0;
+  int fail_rank = -1;          // testing: make this rank fail at `fail_stage` (load, project, composite)
+  std::string fail_stage = "project";
+};
+
 // A scene file (DESIGN.md "Scene file") with its [render] table, after --set overrides.
 struct Scene {
   toml::table table;  // the resolved TOML, as written into run records
@@ -43,6 +54,7 @@ struct Scene {
   std::string device = "auto";  // Vulkan device: "auto", an index, or part of its name
   uint64_t batch_segments = 0;  // most segments per batch; 0: as many as the device can bind
   bool validation = false;      // the Vulkan validation layer (on in debug builds and tests)
+  ParallelConfig parallel;
 };
 
 // Defaults for a scene without [render]: the fastest exact projector and sorter available, and the

@@ -6,6 +6,8 @@
 
 #include "bench_runner.hpp"
 #include "compositor.hpp"
+#include "distributed_pipeline.hpp"
+#include "mpi_session.hpp"
 #include "error.hpp"
 #include "image.hpp"
 #include "mesh_reader.hpp"
@@ -28,10 +30,17 @@ void print_phases(const FrameResult& f) {
               f.stats.covered_pixels, f.stats.longest_list, f.stats.inversions);
 }
 
-int cmd_render(const std::string& scene_file, std::string prefix, std::vector<std::string> sets, const std::string& device) {
+int cmd_render(const std::string& scene_file, std::string prefix, std::vector<std::string> sets, const std::string& device,
+               int projectors, int compositors, int argc, char** argv) {
   if (!device.empty()) sets.push_back("render.device=\"" + device + "\"");
+  if (projectors > 0) sets.push_back("parallel.projectors=" + std::to_string(projectors));
+  if (compositors > 0) sets.push_back("parallel.compositors=" + std::to_string(compositors));
   Scene scene = load_scene(scene_file, sets);
   if (prefix.empty()) prefix = "out/" + std::filesystem::path(scene_file).stem().string();
+  if (scene.parallel.present || MpiSession::launched_by_mpirun()) {
+    MpiSession mpi(&argc, &argv);
+    return run_distributed(scene, prefix, mpi);
+  }
   Pipeline pipeline(scene);
   std::printf("mesh: %zu tetrahedra, %zu points; image %dx%d, tiles %dx%d\n", pipeline.mesh_stats().tetrahedra,
               pipeline.mesh_stats().points, scene.width, scene.height, scene.tiles_x, scene.tiles_y);
@@ -102,6 +111,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::string scene_file, prefix, device;
+  int projectors = 0, compositors = 0;
   std::vector<std::string> sets;
   auto* render = app.add_subcommand("render", "render a scene; writes PREFIX.exr, PREFIX.png and PREFIX.json");
   render->add_option("scene", scene_file, "scene file (TOML)")->required();
@@ -110,6 +120,8 @@ int main(int argc, char** argv) {
       ->type_name("KEY=VALUE");
   render->add_option("--device", device, "Vulkan device: auto (a discrete GPU first), an index, or part of its name")
       ->type_name("DEVICE");
+  render->add_option("--projectors", projectors, "MPI: projection ranks N (run under mpirun -np N+P)");
+  render->add_option("--compositors", compositors, "MPI: compositing ranks P");
 
   std::string image_a, image_b;
   auto* compare = app.add_subcommand("compare", "accuracy figures of B against A (the truth) as JSON");
@@ -135,7 +147,7 @@ int main(int argc, char** argv) {
 
   CLI11_PARSE(app, argc, argv);
   try {
-    if (render->parsed()) return cmd_render(scene_file, prefix, sets, device);
+    if (render->parsed()) return cmd_render(scene_file, prefix, sets, device, projectors, compositors, argc, argv);
     if (compare->parsed()) return cmd_compare(image_a, image_b);
     if (info->parsed()) return cmd_info(mesh_file, scalar);
     if (list->parsed()) return cmd_list();

@@ -35,3 +35,10 @@ add_test(NAME cli.missing_mesh COMMAND sh -c "$<TARGET_FILE:strata> info /nonexi
 set_tests_properties(cli.missing_mesh PROPERTIES PASS_REGULAR_EXPRESSION "nonexistent.vtk: no such mesh file")
 set_tests_properties(cli.render_default cli.info_elbow cli.list cli.bad_key cli.bad_key_message cli.missing_mesh
                      PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
+
+# The MPI pipeline under mpirun --oversubscribe (as root: --allow-run-as-root).
+foreach(case equivalence fault pipelining)
+  add_test(NAME mpi.${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_tests.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}
+           ${CMAKE_BINARY_DIR}/test-out/mpi ${case})
+  set_tests_properties(mpi.${case} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime" TIMEOUT 600)
+endforeach()

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# MPI tests (run by CTest): the distributed pipeline against the single-process one, bit for bit, for
+# several (N, P) and partitions on a lattice, its split variant and a real mesh; a failing rank stopping
+# every rank; frames overlapping. Usage: mpi_tests.sh STRATA SOURCE_DIR WORK_DIR CASE
+set -euo pipefail
+strata=$1 src=$2 work=$3 case=$4
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+# No network between the ranks of one machine but loopback; keep OpenMPI from probing anything else.
+export OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none
+mkdir -p "$work"
+run_mpi() { local np=$1; shift; timeout 120 mpirun --oversubscribe --allow-run-as-root -np "$np" "$strata" "$@"; }
+common=(--set image.width=48 --set image.height=40 --set "render.tiles=[3, 2]" --set render.sorter=cpu --set render.compositor=cpu --set render.warmup=0)
+
+scene_args() {
+  case $1 in
+    lattice) echo "$src/configs/default.toml --set mesh.cells=6" ;;
+    split) echo "$src/configs/default.toml --set mesh.cells=7 --set mesh.variant=split" ;;
+    elbow) echo "$src/configs/default.toml --set mesh.path=$src/tests/data/elbow.vtk" ;;
+  esac
+}
+
+same() {  # compare two EXRs: every figure zero
+  local out; out=$("$strata" compare "$1" "$2")
+  echo "$out" | grep -q '"max_abs": 0.0' || { echo "images differ: $1 $2"; echo "$out"; exit 1; }
+}
+
+case $case in
+  equivalence)
+    for scene in lattice split elbow; do
+      # shellcheck disable=SC2046
+      "$strata" render $(scene_args $scene) "${common[@]}" -o "$work/$scene-single" > /dev/null
+      for np in "1 1" "2 1" "1 2" "2 2" "3 2"; do
+        set -- $np
+        parts=(contiguous)
+        [ "$1" -gt 1 ] && parts=(contiguous random spatial)
+        for part in "${parts[@]}"; do
+          # shellcheck disable=SC2046
+          run_mpi $(($1 + $2 > 1 ? $1 + $2 : 1)) render $(scene_args $scene) "${common[@]}" --projectors "$1" --compositors "$2" \
+            --set parallel.partition="$part" -o "$work/$scene-$1-$2-$part" > /dev/null
+          same "$work/$scene-single.exr" "$work/$scene-$1-$2-$part.exr"
+          echo "ok: $scene N=$1 P=$2 $part"
+        done
+      done
+    done ;;
+  fault)
+    for stage in load project composite; do
+      rank=1
+      [ $stage = composite ] && rank=2
+      start=$(date +%s)
+      set +e
+      msg=$(run_mpi 3 render $(scene_args lattice) "${common[@]}" --projectors 2 --compositors 1 \
+        --set parallel.fail_rank=$rank --set parallel.fail_stage=$stage -o "$work/fault" 2>&1)
+      status=$?
+      set -e
+      elapsed=$(( $(date +%s) - start ))
+      [ $status -ne 0 ] || { echo "a failing rank must fail the run ($stage)"; exit 1; }
+      [ $elapsed -le 10 ] || { echo "took ${elapsed}s to stop ($stage)"; exit 1; }
+      echo "$msg" | grep -q "rank $rank.*injected failure at stage '$stage'" || { echo "no clear message ($stage): $msg"; exit 1; }
+      [ "$(echo "$msg" | grep -c "strata: error")" -eq 1 ] || { echo "the error must be printed once ($stage): $msg"; exit 1; }
+      echo "ok: failure at $stage stopped every rank in ${elapsed}s"
+    done ;;
+  pipelining)
+    # Compositing (the reference, in double precision) slower than projection: projection of frame i+1
+    # must end before compositing of frame i does.
+    run_mpi 3 render $(scene_args lattice) --set image.width=96 --set image.height=96 --set render.sorter=cpu \
+      --set render.compositor=reference --set render.warmup=0 --projectors 2 --compositors 1 \
+      --set parallel.frames=4 --set parallel.orbit=10 -o "$work/frames" > /dev/null
+    for f in 0 1 2 3; do [ -f "$work/frames_$f.exr" ] || { echo "frame $f missing"; exit 1; }; done
+    /usr/bin/python3 - "$work/frames.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))["parallel"]["ranks"]
+proj = [x for x in r if x["role"] == "projector"][0]["frames"]
+comp = [x for x in r if x["role"] == "compositor"][0]["frames"]
+overlaps = [i for i in range(len(comp) - 1) if proj[i + 1]["project_end"] < comp[i]["composite_end"]]
+assert overlaps, "no frame's projection overlapped the previous frame's compositing"
+print("ok: frames overlapping:", overlaps)
+PY
+    ;;
+esac
