@@ -30,9 +30,11 @@ run: build
 	/usr/bin/python3 bench/report.py out/bench out/report
 	@echo "report: out/report/index.html (and index.md)"
 
-# Charts and report again, from the results files alone.
+# Charts and report again, from the results files alone (RESULTS=bench/results/default-matrix for the
+# committed ones: charts and tables, without the pictures that stay in out/).
+RESULTS ?= out/bench
 report:
-	/usr/bin/python3 bench/report.py out/bench out/report
+	/usr/bin/python3 bench/report.py $(RESULTS) out/report
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)

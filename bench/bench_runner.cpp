@@ -128,7 +128,9 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
 
   std::vector<const RunSpec*> todo;
   for (const auto& r : m.runs)
-    if ((o.only.empty() || r.id.find(o.only) != std::string::npos) && (o.force || !done.count(r.id))) todo.push_back(&r);
+    if ((o.only.empty() || r.id.find(o.only) != std::string::npos) &&
+        (o.force || !done.count(r.id) || (o.retry_failed && results["runs"][done[r.id]]["status"] != "ok")))
+      todo.push_back(&r);
 
   // The truth of every scene an entry needs: the reference compositor on the scene's own lists.
   std::map<std::string, Image> truth;

@@ -9,6 +9,7 @@ namespace strata::bench {
 struct BenchOptions {
   std::filesystem::path out = "out/bench";
   bool force = false;       // repeat runs already in the results file
+  bool retry_failed = false;  // repeat the runs that failed
   std::string only;         // run only entries whose id contains this
   bool progress = true;     // the progress bar on stderr
 };

@@ -185,7 +185,8 @@ def sorter_chart(rep, runs):
         ax.set_xlabel(xl)
         ax.set_ylabel("sort throughput (M segments/s)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.suptitle("sorter throughput against list length and depth complexity (lattice series)")
     lines.sort(key=lambda x: -x[1])
     text = "At the deepest lattice, " + ", ".join(f"{m} {s:.1f}" for m, s in lines) + " M segments/s."
@@ -218,8 +219,8 @@ def failure_charts(rep, runs):
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("k")
-    ax.set_ylabel("inversions left")
-    ax.set_title("k-buffer against k")
+    ax.set_ylabel("inversions left (blue, orange)")
+    ax.set_title("k-buffer against k (red: max image error, right axis)")
     ax.legend(fontsize=7, loc="upper right")
     # radix: inversions and error against key bits.
     ax = axes[0][1]
@@ -255,22 +256,25 @@ def failure_charts(rep, runs):
     ax.set_title("bitonic overflow against D")
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
-    # Ns convergence with the fitted slope.
+    # Ns convergence with the fitted slope, one line per scene.
     ax = axes[1][1]
     for group in ["sampled Ns", "cpu sampled Ns"]:
-        rs = sweep(runs, group)
-        if len(rs) >= 2:
+        for scene in sorted({r["scene"] for r in runs if r["group"] == group}):
+            rs = [r for r in sweep(runs, group) if r["scene"] == scene]
+            if len(rs) < 2:
+                continue
             ns = np.array([float(r["value"]) for r in rs])
             e = np.array([err(r) for r in rs])
             slope = np.polyfit(np.log(ns), np.log(e), 1)[0]
-            ax.loglog(ns, e, "o-", label=f"{group}: slope {slope:.2f}")
+            ax.loglog(ns, e, "o-", label=f"{group}, {scene}: slope {slope:.2f}")
             good = [r for r in rs if err(r, "max_abs") <= 1 / 255]
-            text.append(f"{group}: RMSE falls as Ns^{slope:.2f}; " +
+            text.append(f"{group} on {scene}: RMSE falls as Ns^{slope:.2f} (least squares over Ns = {rs[0]['value']}..{rs[-1]['value']}); " +
                         (f"max error under 1/255 from Ns = {good[0]['value']}" if good else "max error above 1/255 at every Ns tried") + ".")
     ax.set_xlabel("Ns (samples per segment)")
     ax.set_ylabel("RMSE")
     ax.set_title("Ns convergence")
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return rep.save(fig, "failures.png"), text
@@ -279,6 +283,8 @@ def failure_charts(rep, runs):
 def maps(rep, results_dir, scene, runs):
     """Truth, depth complexity and each method's error map for one scene."""
     sdir = os.path.join(results_dir, "scenes", scene.replace(" ", "_"))
+    if not os.path.exists(os.path.join(sdir, "scene.json")):
+        return None, None, None  # results copied without their pictures: charts only
     meta = json.load(open(os.path.join(sdir, "scene.json")))
     w, h = meta["image_size"]
     shutil.copy(os.path.join(sdir, "truth.png"), os.path.join(rep.out, f"truth_{scene}.png"))
@@ -296,6 +302,8 @@ def maps(rep, results_dir, scene, runs):
     for ax in axes.flat:
         ax.axis("off")
     for ax, r in zip(axes.flat, shown):
+        if not os.path.exists(os.path.join(results_dir, r["error_map"])):
+            continue
         e = np.fromfile(os.path.join(results_dir, r["error_map"]), dtype=np.float32).reshape(h, w)
         ax.imshow(np.log10(np.maximum(e, 1e-7)), cmap="inferno", vmin=-7, vmax=0)
         ax.set_title(f"{label(r)}\nmax {e.max():.2g}", fontsize=8)

@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
   bench->add_option("matrix", matrix_file, "benchmark matrix (TOML)")->required();
   bench->add_option("-o,--output", bench_out, "results folder (default: out/bench)");
   bench->add_flag("--force", bench_options.force, "repeat entries already in the results");
+  bench->add_flag("--retry-failed", bench_options.retry_failed, "repeat the entries that failed");
   bench->add_option("--only", bench_options.only, "run only entries whose id contains this text");
 
   CLI11_PARSE(app, argc, argv);
