@@ -117,7 +117,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
 
   std::unique_ptr<VulkanContext> vulkan;
   try {
-    vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", false});
+    vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", false, {}, {}});
   } catch (const Error& e) {
     std::fprintf(stderr, "strata bench: no Vulkan device (%s); Vulkan methods will fail\n", e.what());
   }

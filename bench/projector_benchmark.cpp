@@ -44,11 +44,13 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   auto p = create_module<Projector>(projector, params, "bench", nullptr);
   std::size_t segments = 0;
   nlohmann::json report;
+  p->recycle(p->project(sc.mesh, sc.camera, sc.layout));  // warm-up: the steady state reuses a frame's memory
   for (auto _ : state) {
-    const SegmentLists lists = p->project(sc.mesh, sc.camera, sc.layout);
+    SegmentLists lists = p->project(sc.mesh, sc.camera, sc.layout);
     segments = lists.segments.size();
     benchmark::DoNotOptimize(lists.segments.data());
     report = p->report();
+    p->recycle(std::move(lists));
   }
   const double mesh_bytes = sc.mesh.positions.size() * sizeof(glm::vec3) + sc.mesh.tets.size() * sizeof(glm::uvec4) +
                             sc.mesh.scalars.size() * sizeof(float);

@@ -17,7 +17,7 @@ namespace strata::bench {
 namespace {
 
 VulkanContext& vulkan() {
-  static VulkanContext ctx(VulkanContext::Options{"auto", false});
+  static VulkanContext ctx(VulkanContext::Options{"auto", false, {}, {}});
   return ctx;
 }
 

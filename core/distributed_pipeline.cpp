@@ -109,7 +109,7 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
 
   // Global quantities over the whole mesh, never one part: bounds (the fitted camera), scalar range (the
   // default transfer function), cell count.
-  const MeshStats local = compute_stats(part);
+  const MeshStats local = compute_stats(part, false);
   const bool has = roles.projector && !part.tets.empty();
   double lo[4] = {has ? local.bounds_min.x : DBL_MAX, has ? local.bounds_min.y : DBL_MAX, has ? local.bounds_min.z : DBL_MAX,
                   has ? double(local.scalar_min) : DBL_MAX};
@@ -142,7 +142,7 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
     if (roles.projector)
       projector = create_module<Projector>(scene.projector.name, scene.projector.params, scene.projector.where, nullptr);
     if (roles.compositor) {
-      if (scene_needs_vulkan(scene)) vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{scene.device, scene.validation});
+      if (scene_needs_vulkan(scene)) vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{scene.device, scene.validation, {}, {}});
       stage = std::make_unique<ImageStage>(scene, vulkan.get());
     }
   } catch (const std::exception& e) {
@@ -185,15 +185,18 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
         send_seg_displ(roles.world, 0);
     std::vector<uint32_t> count_buf;
     std::vector<Segment> seg_buf;
+    // One process playing both roles composites its own lists as they are: nothing to exchange.
+    const bool alone = roles.world == 1;
+    SegmentLists own;
     if (roles.projector) {
       try {
         double s = now();
         injected("project");
-        const SegmentLists lists = projector->project(part, cam, layout);
+        SegmentLists lists = projector->project(part, cam, layout);
         ft.project = now() - s;
         ft.project_end = now();
         s = now();
-        for (int c = 0; c < roles.p; ++c) {
+        for (int c = 0; c < roles.p && !alone; ++c) {
           const int dest = roles.compositor_rank(c);
           send_count_displ[dest] = static_cast<int>(count_buf.size());
           send_seg_displ[dest] = static_cast<int>(seg_buf.size());
@@ -208,6 +211,8 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
           send_segs[dest] = static_cast<int>(seg_buf.size()) - send_seg_displ[dest];
         }
         ft.pack = now() - s;
+        if (alone) own = std::move(lists);
+        else projector->recycle(std::move(lists));
       } catch (const std::exception& e) {
         abort_run(roles.rank, role, e.what());
       }
@@ -216,8 +221,8 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
     ft.exchange_start = now();
     std::vector<int> recv_counts(roles.world, 0), recv_count_displ(roles.world, 0), recv_segs(roles.world, 0),
         recv_seg_displ(roles.world, 0);
-    if (roles.compositor)
-      for (int p = 0; p < roles.n; ++p) recv_counts[roles.world == 1 ? 0 : p] = static_cast<int>(pixels_of(roles.compositor_index));
+    if (roles.compositor && !alone)
+      for (int p = 0; p < roles.n; ++p) recv_counts[p] = static_cast<int>(pixels_of(roles.compositor_index));
     for (int r = 1; r < roles.world; ++r) recv_count_displ[r] = recv_count_displ[r - 1] + recv_counts[r - 1];
     std::vector<uint32_t> counts_in(static_cast<std::size_t>(recv_count_displ.back() + recv_counts.back()));
     MPI_Alltoallv(count_buf.data(), send_counts.data(), send_count_displ.data(), MPI_UINT32_T, counts_in.data(), recv_counts.data(),
@@ -242,18 +247,20 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
       injected("composite");
       // Each pixel's list: the N projection ranks' lists, in rank order.
       double s = now();
-      std::vector<uint32_t> totals(layout.pixel_count(), 0);
+      std::vector<uint32_t> totals(alone ? 0 : layout.pixel_count(), 0);
       const int c = roles.compositor_index;
-      for (int p = 0; p < roles.n; ++p) {
+      for (int p = 0; p < roles.n && !alone; ++p) {
         const int src = roles.world == 1 ? 0 : p;
         std::size_t k = recv_count_displ[src];
         for (int t : tiles_of[c])
           for (std::size_t list = layout.tile_begin(t); list < layout.tile_end(t); ++list) totals[list] += counts_in[k++];
       }
       SegmentLists lists;
-      lists.allocate(layout, totals);
-      std::vector<uint64_t> cursor(lists.offsets.begin(), lists.offsets.end() - 1);
-      for (int p = 0; p < roles.n; ++p) {
+      if (alone) lists = std::move(own);
+      else lists.allocate(layout, totals);
+      std::vector<uint64_t> cursor;
+      if (!alone) cursor.assign(lists.offsets.begin(), lists.offsets.end() - 1);
+      for (int p = 0; p < roles.n && !alone; ++p) {
         const int src = roles.world == 1 ? 0 : p;
         std::size_t k = recv_count_displ[src];
         const Segment* in = segs_in.data() + recv_seg_displ[src];
@@ -275,6 +282,7 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
       const ListStats ls = list_stats(lists);
       frame_stats[f] = {{"segments", ls.segments}, {"covered_pixels", ls.covered_pixels}, {"longest_list", ls.longest_list},
                         {"inversions", count_inversions(lists)}, {"batches", batches}};
+      if (alone) projector->recycle(std::move(lists));
 
       // Assembly: every compositor's tiles to compositor 0.
       s = now();

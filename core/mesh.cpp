@@ -125,7 +125,7 @@ std::size_t count_components(const Mesh& m) {
 
 }  // namespace
 
-MeshStats compute_stats(const Mesh& m) {
+MeshStats compute_stats(const Mesh& m, bool components) {
   MeshStats s;
   s.points = m.positions.size();
   s.tetrahedra = m.tets.size();
@@ -150,7 +150,7 @@ MeshStats compute_stats(const Mesh& m) {
     s.min_volume = std::min(s.min_volume, v);
     s.total_volume += v;
   }
-  s.components = count_components(m);
+  if (components) s.components = count_components(m);
   return s;
 }
 

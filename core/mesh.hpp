@@ -42,7 +42,9 @@ struct ValidationReport {
 // zero-volume cells and flips inverted ones so every cell has positive volume.
 ValidationReport validate_mesh(Mesh& mesh, const std::string& source);
 
-MeshStats compute_stats(const Mesh& mesh);
+// `components`: also count face-connected components (a sort of every face: skip it where only bounds
+// and ranges are wanted).
+MeshStats compute_stats(const Mesh& mesh, bool components = true);
 
 // Signed volume of tetrahedron (a, b, c, d); positive when (b−a, c−a, d−a) is right-handed.
 double signed_volume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d);

@@ -34,11 +34,11 @@ TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& st
 
 Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
   if (scene_needs_vulkan(scene_) && !vulkan_) {
-    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation});
+    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
     vulkan_ = own_vulkan_.get();
   }
   mesh_ = load_mesh(scene_.mesh, &mesh_info_);
-  mesh_stats_ = compute_stats(mesh_);
+  mesh_stats_ = compute_stats(mesh_, false);
   camera_ = make_camera(scene_.camera, scene_.width, scene_.height, mesh_stats_);
   tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, mesh_stats_));
   layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, 1, scene_.seed);
@@ -84,6 +84,7 @@ FrameResult Pipeline::render_frame() {
   t = Clock::now();
   r.image = assemble_image(layout_, rgba);
   r.phases.assemble = seconds_since(t);
+  projector_->recycle(std::move(lists));
   return r;
 }
 

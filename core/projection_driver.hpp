@@ -78,7 +78,7 @@ inline bool cell_pixels(const Mesh& mesh, const std::vector<glm::dvec3>& screen,
 template <class Kernel>
 SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera,
                            const std::vector<uint32_t>& order, const TileLayout& layout, int threads, int bin,
-                           ProjectionStats& stats, Kernel&& project_cell) {
+                           ProjectionStats& stats, SegmentLists&& spare, Kernel&& project_cell) {
   const std::size_t cells = mesh.tets.size(), pixels = layout.pixel_count();
   const int t_count = threads > 0 ? threads : hardware_threads();
   const int bx = (camera.width + bin - 1) / bin, by = (camera.height + bin - 1) / bin;
@@ -135,7 +135,19 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
       for (std::size_t k = b; k < e; ++k) {
         const int i = static_cast<int>(k % bx), j = static_cast<int>(k / bx);
         const Clip clip{i * bin, std::min(camera.width, (i + 1) * bin) - 1, j * bin, std::min(camera.height, (j + 1) * bin) - 1};
-        for (std::size_t n = bin_begin[k]; n < bin_begin[k + 1]; ++n) project_cell(bin_cells[n], clip, emit);
+        const std::size_t end = bin_begin[k + 1];
+        for (std::size_t n = bin_begin[k]; n < end; ++n) {
+          // A bin's cells lie all over the mesh arrays: fetch a few cells ahead, or every vertex read misses.
+          if (n + 16 < end) __builtin_prefetch(&mesh.tets[bin_cells[n + 16]]);
+          if (n + 8 < end) {
+            const glm::uvec4 t = mesh.tets[bin_cells[n + 8]];
+            for (int v = 0; v < 4; ++v) {
+              __builtin_prefetch(&screen[t[v]]);
+              __builtin_prefetch(&mesh.scalars[mesh.scalar_location == ScalarLocation::point ? t[v] : bin_cells[n + 8]]);
+            }
+          }
+          project_cell(bin_cells[n], clip, emit);
+        }
       }
     });
   };
@@ -144,7 +156,7 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
   over_bins(CountEmit{counts.data()});
   const auto t_counted = Clock::now();
   SegmentLists lists;
-  lists.allocate(layout, counts);
+  lists.allocate(layout, counts, std::move(spare));
   counts = {};
   std::vector<Segment*, BufferAllocator<Segment*>> cursor(pixels);
   for (std::size_t p = 0; p < pixels; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];

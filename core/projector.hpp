@@ -15,8 +15,14 @@ class Projector {
   static constexpr const char* kind = "projector";
   virtual ~Projector() = default;
   virtual SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) = 0;
+  // Hands a frame's lists back once they are no longer needed: the next frame reuses their memory rather
+  // than faulting in fresh pages, which on a virtual machine costs as much as writing the segments.
+  virtual void recycle(SegmentLists&& lists) { spare_ = std::move(lists); }
   // Module-specific figures for the run record (e.g. threads used).
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
+
+ protected:
+  SegmentLists spare_;
 };
 
 using ProjectorRegistry = Registry<Projector>;

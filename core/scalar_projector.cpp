@@ -116,7 +116,7 @@ class ScalarProjector final : public Projector {
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
     const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
-    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_,
+    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            project_cell(mesh, screen, camera, layout, c, clip, emit);
                          });

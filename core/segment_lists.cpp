@@ -15,6 +15,12 @@ void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& co
   segments.resize(offsets.back());
 }
 
+void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& counts, SegmentLists&& spare) {
+  offsets = std::move(spare.offsets);
+  segments = std::move(spare.segments);
+  allocate(l, counts);
+}
+
 ListStats list_stats(const SegmentLists& lists) {
   ListStats s;
   s.segments = lists.segments.size();

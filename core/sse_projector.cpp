@@ -69,7 +69,7 @@ class SseProjector final : public Projector {
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
     const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
     const span::ListMap lists(layout);
-    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_,
+    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            thread_local span::RowBuffer row;
                            span::project_cell<SseLanes>(mesh, screen, camera, lists, row, c, clip, emit);

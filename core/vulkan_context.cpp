@@ -57,12 +57,13 @@ bool has_device_extension(VkPhysicalDevice d, const char* name) {
   return false;
 }
 
-VkInstance make_instance(bool validation) {
+VkInstance make_instance(bool validation, const std::vector<std::string>& wanted = {}) {
   VkApplicationInfo app{};
   app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
   app.pApplicationName = "strata";
   app.apiVersion = VK_API_VERSION_1_2;
   std::vector<const char*> layers, extensions;
+  for (const auto& e : wanted) extensions.push_back(e.c_str());
   if (validation) {
     if (!has_layer("VK_LAYER_KHRONOS_validation"))
       throw Error("the Vulkan validation layer was asked for but is not installed (Debian: vulkan-validationlayers)");
@@ -122,7 +123,7 @@ std::vector<std::string> VulkanContext::last_messages() const {
 }
 
 VulkanContext::VulkanContext(const Options& options) : validation_(options.validation) {
-  instance_ = make_instance(options.validation);
+  instance_ = make_instance(options.validation, options.instance_extensions);
   try {
     if (options.validation) {
       VkDebugUtilsMessengerCreateInfoEXT mi{};
@@ -138,6 +139,7 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
       vk_check(create(instance_, &mi, nullptr, &messenger_), "vkCreateDebugUtilsMessengerEXT");
     }
 
+    if (options.make_surface) surface_ = options.make_surface(instance_);
     std::vector<VkPhysicalDevice> devices = physical_devices(instance_);
     if (devices.empty()) throw Error("no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)");
     std::vector<VkPhysicalDevice> usable;
@@ -190,11 +192,14 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     std::vector<VkQueueFamilyProperties> families(nq);
     vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, families.data());
     bool found = false;
-    for (uint32_t i = 0; i < nq && !found; ++i)
-      if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0) {
+    for (uint32_t i = 0; i < nq && !found; ++i) {
+      VkBool32 present = VK_TRUE;
+      if (surface_) vkGetPhysicalDeviceSurfaceSupportKHR(physical_, i, surface_, &present);
+      if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0 && present) {
         queue_family_ = i;
         found = true;
       }
+    }
     if (!found) throw Error("Vulkan device '" + name_of(physical_) + "' has no compute queue with timestamps");
 
     VkPhysicalDeviceVulkan12Features f12{};
@@ -223,14 +228,15 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     qi.queueFamilyIndex = queue_family_;
     qi.queueCount = 1;
     qi.pQueuePriorities = &priority;
-    const char* ext[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    std::vector<const char*> ext = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    if (surface_) ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
     VkDeviceCreateInfo di{};
     di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
     di.pNext = &want12;
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
-    di.enabledExtensionCount = 1;
-    di.ppEnabledExtensionNames = ext;
+    di.enabledExtensionCount = static_cast<uint32_t>(ext.size());
+    di.ppEnabledExtensionNames = ext.data();
     vk_check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
     vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
     push_descriptor_set_ =
@@ -260,6 +266,8 @@ void VulkanContext::release() {
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
+  if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
+  surface_ = VK_NULL_HANDLE;
   if (messenger_) {
     auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
         vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
@@ -310,6 +318,7 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
+  std::lock_guard lock(queue_mutex_);
   vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
   vk_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
   vk_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");

@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ class VulkanContext {
     // ("0", "1", ...) or a case-insensitive part of the device name ("llvmpipe", "h100").
     std::string device = "auto";
     bool validation = false;
+    // For a window: instance extensions the window system needs, and the surface to create once the
+    // instance exists (the queue must then be able to present to it, and the device gets swapchains).
+    std::vector<std::string> instance_extensions;
+    std::function<VkSurfaceKHR(VkInstance)> make_surface;
   };
 
   explicit VulkanContext(const Options& options);
@@ -33,6 +38,12 @@ class VulkanContext {
   VkDevice device() const { return device_; }
   VkPhysicalDevice physical_device() const { return physical_; }
   VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  VkInstance instance() const { return instance_; }
+  // The window's surface (owned here, destroyed before the instance), or null.
+  VkSurfaceKHR surface() const { return surface_; }
+  // Every submission to the one queue holds this: a viewer presents from one thread while another renders.
+  std::mutex& queue_mutex() const { return queue_mutex_; }
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
@@ -71,6 +82,8 @@ class VulkanContext {
 
   VkInstance instance_ = VK_NULL_HANDLE;
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
+  mutable std::mutex queue_mutex_;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;

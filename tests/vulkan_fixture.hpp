@@ -10,7 +10,7 @@
 namespace strata::testing_support {
 
 inline VulkanContext& vulkan() {
-  static std::unique_ptr<VulkanContext> ctx = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", true});
+  static std::unique_ptr<VulkanContext> ctx = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", true, {}, {}});
   return *ctx;
 }
 
