@@ -60,8 +60,8 @@ case $case in
       echo "ok: failure at $stage stopped every rank in ${elapsed}s"
     done ;;
   pipelining)
-    # Compositing (the reference, in double precision) slower than projection: projection of frame i+1
-    # must end before compositing of frame i does.
+    # Pipelined frames: projection of frame i+1 starts before compositing of frame i has finished (a
+    # pipeline that waited for the compositors would start it only after).
     run_mpi 3 render $(scene_args lattice) --set image.width=96 --set image.height=96 --set render.sorter=cpu \
       --set render.compositor=reference --set render.warmup=0 --projectors 2 --compositors 1 \
       --set parallel.frames=4 --set parallel.orbit=10 -o "$work/frames" > /dev/null
@@ -71,8 +71,9 @@ import json, sys
 r = json.load(open(sys.argv[1]))["parallel"]["ranks"]
 proj = [x for x in r if x["role"] == "projector"][0]["frames"]
 comp = [x for x in r if x["role"] == "compositor"][0]["frames"]
-overlaps = [i for i in range(len(comp) - 1) if proj[i + 1]["project_end"] < comp[i]["composite_end"]]
-assert overlaps, "no frame's projection overlapped the previous frame's compositing"
+starts = [f["project_end"] - f["project"] for f in proj]
+overlaps = [i for i in range(len(comp) - 1) if starts[i + 1] < comp[i]["composite_end"]]
+assert len(overlaps) == len(comp) - 1, f"projection waited for compositing: starts {starts}, composite ends {[f['composite_end'] for f in comp]}"
 print("ok: frames overlapping:", overlaps)
 PY
     ;;
