@@ -62,6 +62,7 @@ add_subdirectory(sorters)
 add_subdirectory(compositors)
 add_subdirectory(tests)
 add_subdirectory(bench)
+add_subdirectory(viewer)
 
 # The front end links every module; modules register themselves, so the CLI names none of them.
 add_executable(strata core/strata_main.cpp)

@@ -37,8 +37,25 @@ Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), v
     own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
     vulkan_ = own_vulkan_.get();
   }
-  mesh_ = load_mesh(scene_.mesh, &mesh_info_);
-  mesh_stats_ = compute_stats(mesh_, false);
+  mesh_ = std::make_shared<const Mesh>(load_mesh(scene_.mesh, &mesh_info_));
+  init();
+}
+
+Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan, std::shared_ptr<const Mesh> mesh, const MeshFileInfo& info)
+    : scene_(scene), vulkan_(vulkan), mesh_(std::move(mesh)), mesh_info_(info) {
+  if (scene_needs_vulkan(scene_) && !vulkan_) {
+    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+    vulkan_ = own_vulkan_.get();
+  }
+  init();
+}
+
+void Pipeline::set_camera(const CameraConfig& camera) { camera_ = make_camera(camera, scene_.width, scene_.height, mesh_stats_); }
+
+void Pipeline::set_transfer_function(const TransferFunction& tf) { tf_ = std::make_unique<TransferFunction>(tf); }
+
+void Pipeline::init() {
+  mesh_stats_ = compute_stats(*mesh_, false);
   camera_ = make_camera(scene_.camera, scene_.width, scene_.height, mesh_stats_);
   tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, mesh_stats_));
   layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, 1, scene_.seed);
@@ -62,11 +79,11 @@ FrameResult Pipeline::render(int warmup) {
 FrameResult Pipeline::render_frame() {
   FrameResult r;
   auto t = Clock::now();
-  SegmentLists lists = projector_->project(mesh_, camera_, layout_);
+  SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
   r.phases.project = seconds_since(t);
 
   const ListStats ls = list_stats(lists);
-  r.stats.tets = mesh_.tets.size();
+  r.stats.tets = mesh_->tets.size();
   r.stats.segments = ls.segments;
   r.stats.covered_pixels = ls.covered_pixels;
   r.stats.longest_list = ls.longest_list;
@@ -121,7 +138,7 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
                   {"background", {scene_.background.x, scene_.background.y, scene_.background.z}}};
   rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},
                  {"format", mesh_info_.format},
-                 {"scalar", mesh_.scalar_name},
+                 {"scalar", mesh_->scalar_name},
                  {"points", mesh_stats_.points},
                  {"notes", mesh_info_.notes}};
   rec["camera"] = {{"target", {camera_.target.x, camera_.target.y, camera_.target.z}},

@@ -37,6 +37,8 @@ class Pipeline {
  public:
   // `vulkan`: a context to share (tests share one); otherwise one is made when a module needs it.
   explicit Pipeline(const Scene& scene, VulkanContext* vulkan = nullptr);
+  // The same, over a mesh already loaded (an interactive viewer rebuilds pipelines, not meshes).
+  Pipeline(const Scene& scene, VulkanContext* vulkan, std::shared_ptr<const Mesh> mesh, const MeshFileInfo& info);
   ~Pipeline();
 
   // `warmup` untimed frames (the scene's, by default), then one timed frame.
@@ -47,24 +49,30 @@ class Pipeline {
   nlohmann::json run_record(const FrameResult& frame) const;
 
   const Scene& scene() const { return scene_; }
-  const Mesh& mesh() const { return mesh_; }
+  const Mesh& mesh() const { return *mesh_; }
+  std::shared_ptr<const Mesh> shared_mesh() const { return mesh_; }
+  const MeshFileInfo& mesh_info() const { return mesh_info_; }
   const MeshStats& mesh_stats() const { return mesh_stats_; }
   const Camera& camera() const { return camera_; }
   const TransferFunction& transfer_function() const { return *tf_; }
   const TileLayout& layout() const { return layout_; }
   // The Vulkan context in use, or null when every module runs on the host.
   VulkanContext* vulkan() const { return vulkan_; }
+  // A new view or transfer function for the next frames (the viewer's interaction).
+  void set_camera(const CameraConfig& camera);
+  void set_transfer_function(const TransferFunction& tf);
   // Keep each pixel's list length (depth complexity) in the frame result.
   void record_list_lengths(bool on) { record_lengths_ = on; }
 
  private:
   FrameResult render_frame();
+  void init();
 
   Scene scene_;
   std::unique_ptr<VulkanContext> own_vulkan_;
   VulkanContext* vulkan_ = nullptr;
   bool record_lengths_ = false;
-  Mesh mesh_;
+  std::shared_ptr<const Mesh> mesh_;
   MeshFileInfo mesh_info_;
   MeshStats mesh_stats_;
   Camera camera_;

@@ -42,3 +42,8 @@ foreach(case equivalence fault pipelining)
            ${CMAKE_BINARY_DIR}/test-out/mpi ${case})
   set_tests_properties(mpi.${case} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime" TIMEOUT 600)
 endforeach()
+
+# The viewer in a virtual X server.
+add_test(NAME viewer.scripted COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/viewer_test.sh $<TARGET_FILE:strata> $<TARGET_FILE:strata-view>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-out/viewer)
+set_tests_properties(viewer.scripted PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime" TIMEOUT 300)

@@ -1,0 +1,6 @@
+# strata-view, the interactive viewer: GLFW window, Vulkan swapchain, Dear ImGui panel (Debian's
+# libimgui-dev is a static library with the GLFW and Vulkan backends).
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+find_package(glfw3 REQUIRED)
+add_executable(strata-view main.cpp render_worker.cpp swapchain_window.cpp viewer_app.cpp)
+target_link_libraries(strata-view PRIVATE strata_core strata_modules PkgConfig::IMGUI PkgConfig::STB glfw CLI11::CLI11)
