@@ -37,6 +37,7 @@ add_library(strata_core OBJECT
   tile_layout.cpp
   timestamp_queries.cpp
   transfer_function.cpp
+  cell_split.cpp
   vtk_legacy_reader.cpp
   vtk_legacy_writer.cpp
   vulkan_buffer.cpp

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cctype>
 #include <charconv>
@@ -12,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "cell_split.hpp"
 #include "error.hpp"
 #include "mesh_reader.hpp"
 
@@ -62,6 +64,24 @@ constexpr DataType kUnsignedChar{"unsigned_char", Kind::unsigned_int, 1};
 constexpr DataType kFloat{"float", Kind::real, 4};
 
 constexpr int kTetra = 10;
+
+// The cell types drawn as tetrahedra: linear volume cells split, quadratic tetrahedra by their corners.
+struct VolumeCell {
+  int type;
+  std::uint64_t points;  // as stored
+  CellShape shape;
+  const char* name;
+  const char* plural_name;
+  std::array<int, 8> corners;  // stored position of each corner, in VTK's hexahedron/wedge/pyramid order
+};
+constexpr VolumeCell kVolumeCells[] = {
+    {10, 4, CellShape::tetrahedron, "tetrahedron", "tetrahedra", {0, 1, 2, 3}},
+    {11, 8, CellShape::hexahedron, "voxel", "voxels", {0, 1, 3, 2, 4, 5, 7, 6}},
+    {12, 8, CellShape::hexahedron, "hexahedron", "hexahedra", {0, 1, 2, 3, 4, 5, 6, 7}},
+    {13, 6, CellShape::wedge, "wedge", "wedges", {0, 1, 2, 3, 4, 5}},
+    {14, 5, CellShape::pyramid, "pyramid", "pyramids", {0, 1, 2, 3, 4}},
+    {24, 10, CellShape::tetrahedron, "quadratic tetrahedron", "quadratic tetrahedra", {0, 1, 2, 3}},
+};
 
 std::string_view cell_type_name(std::int64_t type) {
   switch (type) {
@@ -575,7 +595,7 @@ class Parser {
     return location == ScalarLocation::point ? 2 : 1;
   }
 
-  std::uint64_t section_size() const { return section_ == Section::point ? positions_.size() : cell_count_; }
+  std::uint64_t section_size() const { return section_ == Section::point ? point_count_ : cell_count_; }
   ScalarLocation section_location() const {
     return section_ == Section::point ? ScalarLocation::point : ScalarLocation::cell;
   }
@@ -647,7 +667,12 @@ class Parser {
   std::uint64_t cell_count_ = 0;
   std::vector<std::uint64_t> offsets_;  // cell i uses connectivity_[offsets_[i], offsets_[i + 1])
   std::vector<std::uint32_t> connectivity_;
+  std::uint64_t point_count_ = 0;  // as the file has them, before any cell centres were added
   std::vector<glm::uvec4> tets_;
+  bool any_split_ = false;
+  std::vector<std::uint32_t> tet_cell_;  // the file's cell of each tetrahedron, once any cell was split
+  std::vector<std::array<std::uint32_t, 8>> centre_corners_;  // the hexahedron of each added centre vertex
+  std::array<std::uint64_t, std::size(kVolumeCells)> cells_of_type_{};
 
   std::vector<ArrayDesc> arrays_;
   std::vector<std::string> notes_;
@@ -685,6 +710,7 @@ void Parser::parse_points(const Line& line) {
   if (n > std::numeric_limits<std::uint32_t>::max())
     fail(line.pos, "POINTS: " + std::to_string(n) + " points is more than 32-bit indices can address");
   positions_.resize(n);
+  point_count_ = n;
   read_reals(t, count, "POINTS", [&](std::uint64_t i, double v) { positions_[i / 3][i % 3] = to_float(v); });
   have_points_ = true;
   last_components_ = 3;
@@ -777,25 +803,46 @@ void Parser::parse_cells(const Line& line) {
 void Parser::parse_cell_types(const Line& line) {
   expect_tokens(line, 2, 2, "CELL_TYPES n");
   if (!have_cells_) fail(line.pos, "CELL_TYPES before CELLS");
+  if (!have_points_) fail(line.pos, "CELL_TYPES before POINTS");
   if (have_types_) fail(line.pos, "a second CELL_TYPES section");
   const std::uint64_t n = parse_count(line, 1, "cell count");
   if (n != cell_count_)
     fail(line.pos, "CELL_TYPES declares " + plural(n, "cell") + ", but CELLS has " + std::to_string(cell_count_));
   require_values(kInt32, n, "CELL_TYPES", line.pos);
-  tets_.resize(n);
+  tets_.reserve(n);
   read_ints(kInt32, n, "CELL_TYPES", [&](std::uint64_t i, std::int64_t type, std::size_t at) {
-    if (type != kTetra) {
+    const auto* cell = std::find_if(std::begin(kVolumeCells), std::end(kVolumeCells),
+                                    [&](const VolumeCell& c) { return c.type == type; });
+    if (cell == std::end(kVolumeCells)) {
       const std::string_view name = cell_type_name(type);
       fail(at, "cell " + std::to_string(i) + " has type " + std::to_string(type) +
                    (name.empty() ? std::string() : " (" + std::string(name) + ")") +
-                   "; only tetrahedra (type 10, VTK_TETRA) are supported");
+                   "; supported are tetrahedra (10, 24), voxels (11), hexahedra (12), wedges (13) and pyramids (14)");
     }
     const std::uint64_t begin = offsets_[i], points = offsets_[i + 1] - begin;
-    if (points != 4)
-      fail(at, "cell " + std::to_string(i) + " is a tetrahedron (type 10) with " + plural(points, "point") +
-                   " instead of 4");
-    const std::uint32_t* c = connectivity_.data() + begin;
-    tets_[i] = glm::uvec4(c[0], c[1], c[2], c[3]);
+    if (points != cell->points)
+      fail(at, "cell " + std::to_string(i) + " is a " + cell->name + " (type " + std::to_string(type) + ") with " +
+                   plural(points, "point") + " instead of " + std::to_string(cell->points));
+    ++cells_of_type_[static_cast<std::size_t>(cell - std::begin(kVolumeCells))];
+    std::array<std::uint32_t, 8> corners{};
+    const int corner_count = cell->shape == CellShape::hexahedron ? 8 : cell->shape == CellShape::wedge ? 6
+                             : cell->shape == CellShape::pyramid  ? 5
+                                                                  : 4;
+    for (int k = 0; k < corner_count; ++k) {
+      corners[k] = connectivity_[begin + cell->corners[k]];
+      if (corners[k] >= point_count_)
+        fail(at, "cell " + std::to_string(i) + " uses point " + std::to_string(corners[k]) + ", but POINTS has " +
+                     plural(point_count_, "point"));
+    }
+    const std::size_t before = tets_.size(), points_before = positions_.size();
+    split_cell(cell->shape, std::span(corners.data(), corner_count), tets_, positions_, nullptr);
+    if (positions_.size() != points_before) centre_corners_.push_back(corners);
+    if (!any_split_ && tets_.size() != i + 1) {
+      any_split_ = true;
+      tet_cell_.resize(before);
+      for (std::size_t k = 0; k < before; ++k) tet_cell_[k] = static_cast<std::uint32_t>(k);
+    }
+    if (any_split_) tet_cell_.resize(tets_.size(), static_cast<std::uint32_t>(i));
   });
   have_types_ = true;
   last_components_ = 1;
@@ -918,7 +965,7 @@ Mesh Parser::parse(MeshFileInfo* info) {
       if (point ? !have_points_ : !have_types_)
         fail(line->pos, std::string(key) + " before " + (point ? "POINTS" : "CELLS and CELL_TYPES"));
       const std::uint64_t n = parse_count(*line, 1, "count");
-      const std::uint64_t expected = point ? positions_.size() : cell_count_;
+      const std::uint64_t expected = point ? point_count_ : cell_count_;
       if (n != expected)
         fail(line->pos, std::string(key) + " " + std::to_string(n) + " does not match the " +
                             plural(expected, point ? "point" : "cell"));
@@ -948,10 +995,34 @@ Mesh Parser::parse(MeshFileInfo* info) {
     notes_.push_back("array '" + chosen_.desc.name + "' has " + std::to_string(chosen_.desc.components) +
                      " components; rendered as its magnitude");
 
+  for (std::size_t k = 0; k < std::size(kVolumeCells); ++k) {
+    const VolumeCell& cell = kVolumeCells[k];
+    if (cells_of_type_[k] == 0 || cell.type == kTetra) continue;
+    notes_.push_back(std::to_string(cells_of_type_[k]) + " " + (cells_of_type_[k] == 1 ? cell.name : cell.plural_name) +
+                     (cell.type != 24                ? " split into tetrahedra"
+                      : cells_of_type_[k] == 1 ? " drawn by its 4 corners"
+                                               : " drawn by their 4 corners"));
+  }
+  if (!centre_corners_.empty())
+    notes_.push_back(std::to_string(centre_corners_.size()) + (centre_corners_.size() == 1 ? " hexahedron" : " hexahedra") +
+                     " needed a centre vertex to split conformingly");
+  std::vector<float> values = std::move(chosen_.values);
+  if (chosen_.desc.location == ScalarLocation::cell && any_split_) {
+    std::vector<float> per_tet(tet_cell_.size());
+    for (std::size_t k = 0; k < per_tet.size(); ++k) per_tet[k] = values[tet_cell_[k]];
+    values = std::move(per_tet);
+  } else if (chosen_.desc.location == ScalarLocation::point) {
+    for (const auto& corners : centre_corners_) {
+      double sum = 0.0;
+      for (std::uint32_t c : corners) sum += values[c];
+      values.push_back(static_cast<float>(sum / 8.0));
+    }
+  }
+
   Mesh mesh;
   mesh.positions = std::move(positions_);
   mesh.tets = std::move(tets_);
-  mesh.scalars = std::move(chosen_.values);
+  mesh.scalars = std::move(values);
   mesh.scalar_location = chosen_.desc.location;
   mesh.scalar_name = chosen_.desc.name;
   if (info) {

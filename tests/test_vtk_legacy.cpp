@@ -11,9 +11,12 @@
 #include <fstream>
 #include <initializer_list>
 #include <limits>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <glm/geometric.hpp>
 
 #include "error.hpp"
 #include "mesh.hpp"
@@ -463,19 +466,148 @@ TEST_F(VtkLegacy, UnsupportedCellType) {
                            "8 0 1 2 3 4 5 6 7\n"
                            "CELL_TYPES 2\n"
                            "10\n"
-                           "12\n";
-  const fs::path p = write("hex.vtk", text);
+                           "25\n";
+  const fs::path p = write("quadratic_hex.vtk", text);
   const std::string err = read_error(p);
   EXPECT_THAT(err, HasSubstr(p.string()));
-  EXPECT_THAT(err, HasSubstr("cell 1 has type 12 (VTK_HEXAHEDRON)"));
+  EXPECT_THAT(err, HasSubstr("cell 1 has type 25 (VTK_QUADRATIC_HEXAHEDRON)"));
   EXPECT_THAT(err, HasSubstr("line 12"));
 
-  std::string triangle = text;
-  triangle.replace(triangle.find("CELL_TYPES 2\n10\n12"), 18, "CELL_TYPES 2\n10\n99");
-  EXPECT_THAT(read_error(write("unknown.vtk", triangle)), HasSubstr("cell 1 has type 99;"));
+  std::string unknown = text;
+  unknown.replace(unknown.find("CELL_TYPES 2\n10\n25"), 18, "CELL_TYPES 2\n10\n99");
+  EXPECT_THAT(read_error(write("unknown.vtk", unknown)), HasSubstr("cell 1 has type 99;"));
+
+  std::string short_hex = text;
+  short_hex.replace(short_hex.find("CELLS 2 14\n4 0 1 3 4\n8 0 1 2 3 4 5 6 7\nCELL_TYPES 2\n10\n25"), 60,
+                    "CELLS 2 13\n4 0 1 3 4\n7 0 1 2 3 4 5 6\nCELL_TYPES 2\n10\n12");
+  EXPECT_THAT(read_error(write("short_hex.vtk", short_hex)), HasSubstr("is a hexahedron (type 12) with 7 points instead of 8"));
 
   const std::string three_point_tet = std::string(kHeader51) + kTwoTetPoints + "CELLS 1 4\n3 0 1 2\nCELL_TYPES 1\n10\n";
   EXPECT_THAT(read_error(write("tri.vtk", three_point_tet)), HasSubstr("with 3 points instead of 4"));
+}
+
+double tet_volume(const strata::Mesh& m, const glm::uvec4& t) {
+  const glm::dvec3 a(m.positions[t[0]]), b(m.positions[t[1]]), c(m.positions[t[2]]), d(m.positions[t[3]]);
+  return std::abs(glm::dot(b - a, glm::cross(c - a, d - a))) / 6.0;
+}
+
+// One cell of each non-tetrahedral kind, with the cell's index as cell data: each must become tetrahedra
+// filling exactly its closed-form volume, and carry its own cell's value.
+TEST_F(VtkLegacy, SplitsVolumeCellsIntoTetrahedra) {
+  const std::string text = std::string(kHeader51) +
+                           "POINTS 37 float\n"
+                           // hexahedron, VTK order: bottom 0-3 counter-clockwise, top 4-7
+                           "0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1\n"
+                           // voxel at x + 2, VTK's voxel order (x fastest, then y, then z)
+                           "2 0 0 3 0 0 2 1 0 3 1 0 2 0 1 3 0 1 2 1 1 3 1 1\n"
+                           // wedge at x + 4: triangle (0,0) (1,0) (0,1) at z = 0 and z = 1
+                           "4 0 0 5 0 0 4 1 0 4 0 1 5 0 1 4 1 1\n"
+                           // pyramid at x + 6: unit square base, apex 1 above its corner
+                           "6 0 0 7 0 0 7 1 0 6 1 0 6 0 1\n"
+                           // quadratic tetrahedron at x + 8: corners, then mid-edge nodes, the last one
+                           // off its edge (a curved cell), which the linear rendering ignores
+                           "8 0 0 9 0 0 8 1 0 8 0 1 8.5 0 0 8.5 0.5 0 8 0.5 0 8 0 0.5 8.5 0 0.5 8 0.5 0.6\n"
+                           "CELLS 5 42\n"
+                           "8 0 1 2 3 4 5 6 7\n"
+                           "8 8 9 10 11 12 13 14 15\n"
+                           "6 16 17 18 19 20 21\n"
+                           "5 22 23 24 25 26\n"
+                           "10 27 28 29 30 31 32 33 34 35 36\n"
+                           "CELL_TYPES 5\n12 11 13 14 24\n"
+                           "CELL_DATA 5\nSCALARS cell float 1\nLOOKUP_TABLE default\n0 1 2 3 4\n";
+  strata::MeshFileInfo info;
+  const strata::Mesh m = read(write("cells.vtk", text), "", &info);
+  EXPECT_EQ(m.positions.size(), 37u) << "no cell here needs a centre vertex";
+  ASSERT_EQ(m.scalars.size(), m.tets.size());
+  const double expected[] = {1.0, 1.0, 0.5, 1.0 / 3.0, 1.0 / 6.0};
+  double volume[5] = {};
+  for (std::size_t i = 0; i < m.tets.size(); ++i) {
+    const auto cell = static_cast<int>(m.scalars[i]);
+    ASSERT_GE(cell, 0);
+    ASSERT_LT(cell, 5);
+    const double v = tet_volume(m, m.tets[i]);
+    EXPECT_GT(v, 1e-6) << "tetrahedron " << i << " of cell " << cell << " is degenerate";
+    volume[cell] += v;
+  }
+  for (int c = 0; c < 5; ++c) EXPECT_NEAR(volume[c], expected[c], 1e-6) << "cell " << c;
+  EXPECT_EQ(m.tets.size(), 6u + 6u + 3u + 2u + 1u);
+  const auto has_note = [&](const std::string& s) {
+    return std::any_of(info.notes.begin(), info.notes.end(), [&](const std::string& n) { return n.find(s) != n.npos; });
+  };
+  EXPECT_TRUE(has_note("1 hexahedron split into tetrahedra"));
+  EXPECT_TRUE(has_note("1 voxel split"));
+  EXPECT_TRUE(has_note("1 wedge split"));
+  EXPECT_TRUE(has_note("1 pyramid split"));
+  EXPECT_TRUE(has_note("1 quadratic tetrahedron drawn by its 4 corners"));
+}
+
+// Labelled so that no two opposite faces' lowest-index diagonals are parallel: no split on the corners
+// alone conforms, so a centre vertex is added, carrying the mean of a linear point field (exact there).
+TEST_F(VtkLegacy, HexahedronNeedingACentreVertex) {
+  const std::string text = std::string(kHeader51) +
+                           "POINTS 8 float\n"
+                           "0 0 0 1 1 0 1 0 0 0 1 0 1 0 1 0 0 1 1 1 1 0 1 1\n"
+                           "CELLS 1 9\n8 0 2 1 3 5 4 6 7\nCELL_TYPES 1\n12\n"
+                           "POINT_DATA 8\nSCALARS f float 1\nLOOKUP_TABLE default\n"
+                           // f = x + 2y + 3z
+                           "0 3 1 2 4 3 6 5\n";
+  strata::MeshFileInfo info;
+  const strata::Mesh m = read(write("centre.vtk", text), "", &info);
+  ASSERT_EQ(m.positions.size(), 9u);
+  EXPECT_EQ(m.positions[8], glm::vec3(0.5f));
+  ASSERT_EQ(m.scalars.size(), 9u);
+  EXPECT_FLOAT_EQ(m.scalars[8], 0.5f + 1.0f + 1.5f);
+  EXPECT_EQ(m.tets.size(), 12u);
+  double volume = 0.0;
+  for (const auto& t : m.tets) volume += tet_volume(m, t);
+  EXPECT_NEAR(volume, 1.0, 1e-6);
+  EXPECT_TRUE(std::any_of(info.notes.begin(), info.notes.end(),
+                          [](const std::string& n) { return n.find("centre vertex") != n.npos; }));
+}
+
+// Two hexahedra sharing a face, under many labellings: the split is conforming when every triangle is
+// either on the outer boundary (two per outer quad, 10 quads) or shared by exactly two tetrahedra.
+TEST_F(VtkLegacy, HexahedronSplitIsConforming) {
+  const glm::vec3 corners[12] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1},
+                                 {1, 1, 1}, {0, 1, 1}, {2, 0, 0}, {2, 1, 0}, {2, 0, 1}, {2, 1, 1}};
+  const int hexes[2][8] = {{0, 1, 2, 3, 4, 5, 6, 7}, {1, 8, 9, 2, 5, 10, 11, 6}};
+  std::mt19937 rng(7);
+  std::vector<int> label(12);
+  for (int trial = 0; trial < 40; ++trial) {
+    for (int i = 0; i < 12; ++i) label[i] = i;
+    std::shuffle(label.begin(), label.end(), rng);
+    std::vector<glm::vec3> at(12);
+    for (int i = 0; i < 12; ++i) at[label[i]] = corners[i];
+    std::string text = std::string(kHeader51) + "POINTS 12 float\n";
+    for (const auto& p : at) text += std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + "\n";
+    text += "CELLS 2 18\n";
+    for (const auto& h : hexes) {
+      text += "8";
+      for (int k : h) text += " " + std::to_string(label[k]);
+      text += "\n";
+    }
+    text += "CELL_TYPES 2\n12 12\nCELL_DATA 2\nSCALARS c float 1\nLOOKUP_TABLE default\n0 1\n";
+    const strata::Mesh m = read(write("pair" + std::to_string(trial) + ".vtk", text));
+    std::map<std::array<std::uint32_t, 3>, int> faces;
+    double volume = 0.0;
+    for (const auto& t : m.tets) {
+      volume += tet_volume(m, t);
+      for (int skip = 0; skip < 4; ++skip) {
+        std::array<std::uint32_t, 3> f{};
+        for (int k = 0, n = 0; k < 4; ++k)
+          if (k != skip) f[n++] = t[k];
+        std::sort(f.begin(), f.end());
+        ++faces[f];
+      }
+    }
+    int boundary = 0;
+    for (const auto& [f, count] : faces) {
+      EXPECT_LE(count, 2) << "trial " << trial;
+      boundary += count == 1;
+    }
+    EXPECT_EQ(boundary, 20) << "trial " << trial << ": the shared face is cut differently on its two sides";
+    EXPECT_NEAR(volume, 2.0, 1e-5) << "trial " << trial;
+  }
 }
 
 TEST_F(VtkLegacy, NanCoordinateIsLeftForValidation) {
@@ -582,7 +714,8 @@ TEST_F(VtkLegacy, MalformedInputNamesLineAndProblem) {
   EXPECT_THAT(read_error(file("does_not_exist.vtk")), HasSubstr("cannot open"));
 }
 
-TEST_F(VtkLegacy, IndexBeyondPointsIsCaughtByValidation) {
+// The reader refuses it itself, since splitting a hexahedron reads its corners' positions.
+TEST_F(VtkLegacy, IndexBeyondPointsIsRefused) {
   const std::string text = std::string(kHeader51) + kTwoTetPoints +
                            "CELLS 1 5\n4 0 1 2 7\nCELL_TYPES 1\n10\nPOINT_DATA 5\nSCALARS s float\n1 2 3 4 5\n";
   const fs::path p = write("index.vtk", text);
@@ -591,7 +724,7 @@ TEST_F(VtkLegacy, IndexBeyondPointsIsCaughtByValidation) {
     ADD_FAILURE() << "an out-of-range point index passed";
   } catch (const strata::Error& e) {
     EXPECT_THAT(e.what(), HasSubstr(p.string()));
-    EXPECT_THAT(e.what(), HasSubstr("refers to point 7"));
+    EXPECT_THAT(e.what(), HasSubstr("cell 0 uses point 7, but POINTS has 5 points"));
   }
 }
 
