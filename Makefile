@@ -49,6 +49,11 @@ bench-sorters: build
 	./$(BUILD_DIR)/bench/sorter_benchmark --benchmark_out=bench/results/sorters-$(BENCH_TAG).json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_sorters.py bench/results/sorters-$(BENCH_TAG).json > bench/results/sorters-$(BENCH_TAG).md
 
+.PHONY: bench-compositors
+bench-compositors: build
+	./$(BUILD_DIR)/bench/compositor_benchmark --benchmark_out=bench/results/compositors-$(BENCH_TAG).json --benchmark_out_format=json
+	/usr/bin/python3 bench/summarize_compositors.py bench/results/compositors-$(BENCH_TAG).json > bench/results/compositors-$(BENCH_TAG).md
+
 .PHONY: bench-projectors
 bench-projectors: build
 	./$(BUILD_DIR)/bench/projector_benchmark --benchmark_out=bench/results/projectors-cpu.json --benchmark_out_format=json

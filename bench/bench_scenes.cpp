@@ -33,8 +33,8 @@ std::vector<BenchScene> sorter_scenes() {
   return s;
 }
 
-const SegmentLists& scene_lists(const BenchScene& bs) {
-  static std::map<std::string, SegmentLists> cache;
+const ProjectedScene& projected_scene(const BenchScene& bs) {
+  static std::map<std::string, ProjectedScene> cache;
   auto it = cache.find(bs.name);
   if (it != cache.end()) return it->second;
   const bool is_default = bs.toml.rfind("__default", 0) == 0;
@@ -47,7 +47,8 @@ const SegmentLists& scene_lists(const BenchScene& bs) {
   toml::table params;
   if (bs.toml == "__default_centroid__") params.insert("order", "centroid");
   auto projector = create_module<Projector>("scalar", params, "bench", nullptr);
-  return cache.emplace(bs.name, projector->project(mesh, camera, layout)).first->second;
+  ProjectedScene projected{projector->project(mesh, camera, layout), scene_transfer_function(scene, stats)};
+  return cache.emplace(bs.name, std::move(projected)).first->second;
 }
 
 }  // namespace strata::bench

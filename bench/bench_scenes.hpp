@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "segment_lists.hpp"
+#include "transfer_function.hpp"
 
 namespace strata::bench {
 
@@ -15,7 +16,13 @@ struct BenchScene {
 // Lattices of rising depth complexity, the default scene, and the shared real meshes.
 std::vector<BenchScene> sorter_scenes();
 
-// The scene's lists from the reference projector, cached per scene name for the process.
-const SegmentLists& scene_lists(const BenchScene& scene);
+struct ProjectedScene {
+  SegmentLists lists;  // from the reference projector, in emission order
+  TransferFunction tf;  // the scene's own
+};
+
+// The scene projected once, cached per scene name for the process.
+const ProjectedScene& projected_scene(const BenchScene& scene);
+inline const SegmentLists& scene_lists(const BenchScene& scene) { return projected_scene(scene).lists; }
 
 }  // namespace strata::bench

@@ -1,10 +1,13 @@
 #!/usr/bin/python3
 """The benchmark report, from the results files alone: charts (PNG), index.md and a self-contained
-index.html. Usage: report.py RESULTS_DIR REPORT_DIR
+index.html. Usage: report.py RESULTS_DIR REPORT_DIR [SCALE_DIR]
 
 RESULTS_DIR is what `strata bench` wrote (results.json, scenes/, maps/), plus vtk.json from
-vtk_peer.py when it ran. Every chart is also a PNG file under REPORT_DIR."""
+vtk_peer.py when it ran. SCALE_DIR holds MPI run records (bench/scale_run.sh's; by default
+RESULTS_DIR/scale, else the committed bench/results/scale). Every chart is also a PNG file under
+REPORT_DIR."""
 import base64
+import glob
 import json
 import math
 import os
@@ -311,6 +314,63 @@ def maps(rep, results_dir, scene, runs):
     return f"truth_{scene}.png", depth_png, rep.save(fig, f"errors_{scene}.png")
 
 
+def scaling_chart(rep, scale_dir):
+    """Tets/s and parallel efficiency against processes (N projection + P compositing ranks), as the
+    paper's Table 1, from the run records `strata render` wrote under mpirun."""
+    records = []
+    for f in sorted(glob.glob(os.path.join(scale_dir, "*.json"))):
+        r = json.load(open(f))
+        if "parallel" in r and "phases" in r:
+            records.append(r)
+    if not records:
+        return None, ""
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    text = []
+    by_cells = {}
+    for r in records:
+        by_cells.setdefault(r["stats"]["tets"], []).append(r)
+    for cells, rs in sorted(by_cells.items()):
+        rs.sort(key=lambda r: (r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"]))
+        base = next((r for r in rs if r["parallel"]["world"] == 1), None)
+        names, frame_rate, project_rate, eff = [], [], [], []
+        for r in rs:
+            p = r["parallel"]
+            frame = sum(r["phases"].values())
+            names.append(f"N{p['projectors']} P{p['compositors']}")
+            frame_rate.append(cells / frame / 1e6)
+            project_rate.append(cells / r["phases"]["project"] / 1e6)
+            processes = p["projectors"] + p["compositors"] if p["world"] > 1 else 1
+            eff.append(frame_rate[-1] / (cells / sum(base["phases"].values()) / 1e6) / processes if base else float("nan"))
+        x = np.arange(len(rs))
+        axes[0].bar(x - 0.2, frame_rate, 0.4, label=f"{cells / 1e6:.1f} M cells: whole frame")
+        axes[0].bar(x + 0.2, project_rate, 0.4, label=f"{cells / 1e6:.1f} M cells: projection only")
+        axes[0].set_xticks(x, names)
+        axes[1].plot(x, eff, "o-", label=f"{cells / 1e6:.1f} M cells")
+        axes[1].set_xticks(x, names)
+        best = max(range(len(rs)), key=lambda i: frame_rate[i])
+        m = rs[0]["provenance"]
+        text.append(f"{cells:,} cells ({rs[0]['stats']['segments']:,} segments, {m['hardware_threads']} hardware threads, "
+                    f"{m['cpu']}): best {names[best]} at {frame_rate[best]:.2f} M tets/s per frame "
+                    f"({sum(rs[best]['phases'].values()):.1f} s), "
+                    + (f"{frame_rate[best] / frame_rate[0]:.2f}× the single process ({names[0]}, "
+                       f"{sum(rs[0]['phases'].values()):.1f} s); " if base else "")
+                    + "efficiency " + ", ".join(f"{n} {e:.0%}" for n, e in zip(names, eff) if not math.isnan(e)) + ".")
+    axes[0].set_ylabel("M tets/s")
+    axes[0].legend(fontsize=7)
+    axes[1].set_ylabel("efficiency (speedup over 1 process ÷ processes)")
+    axes[1].axhline(1.0, color="grey", lw=0.5)
+    axes[1].legend(fontsize=7)
+    for ax in axes:
+        ax.set_xlabel("ranks: N projection + P compositing")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle("MPI pipeline: throughput and efficiency against ranks (the paper's Table 1)")
+    text.append("Frame = project + sort + composite + assemble of the slowest ranks; the list exchange overlaps them. "
+                "Efficiency divides by processes, not cores: where processes outnumber cores they share them, and a "
+                "single process runs one thread per core, so efficiencies above 1/processes come from work that "
+                "shrinks when split (smaller lists per rank), not from more hardware.")
+    return rep.save(fig, "mpi_scaling.png"), " ".join(text)
+
+
 def table(runs):
     lines = ["| method | frame ms | project | sort | composite | M seg/s | RMSE | max error | PSNR | inversions |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
@@ -323,7 +383,7 @@ def table(runs):
     return "\n".join(lines)
 
 
-def main(results_dir, report_dir):
+def main(results_dir, report_dir, scale_dir=None):
     data, vtk = load(results_dir)
     runs = ok(data["runs"])
     failed = [r for r in data["runs"] if r.get("status") != "ok"]
@@ -371,13 +431,18 @@ def main(results_dir, report_dir):
         rep.add("Sorters against depth complexity", sorter_text, [sorter_png])
     fail_png, fail_text = failure_charts(rep, runs)
     rep.add("Where methods break", "\n".join("- " + t for t in fail_text), [fail_png])
-    mpi = [r for r in runs if r.get("ranks")]
-    if mpi:
-        rep.add("Scaling with ranks", "MPI runs present.", [])
+    if scale_dir is None:
+        here = os.path.join(results_dir, "scale")
+        committed = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "scale")
+        scale_dir = here if os.path.isdir(here) else committed
+    mpi_png, mpi_text = scaling_chart(rep, scale_dir)
+    if mpi_png:
+        rep.add("Scaling with ranks", f"From the run records in `{os.path.relpath(scale_dir)}` (bench/scale_run.sh). " + mpi_text,
+                [mpi_png])
     if failed:
         rep.add("Failed runs", "\n".join(f"- {r['id']}: {r.get('error', '')}" for r in failed))
     rep.write(header)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    main(sys.argv[1], sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else None)
