@@ -10,11 +10,13 @@ add_library(strata_core OBJECT
   batch.cpp
   camera.cpp
   cell_order.cpp
+  cell_split.cpp
   compute_kernel.cpp
   config.cpp
   coverage.cpp
   device_lists.cpp
   distributed_pipeline.cpp
+  gmsh_reader.cpp
   image.cpp
   image_stage.cpp
   lattice_generator.cpp
@@ -36,12 +38,14 @@ add_library(strata_core OBJECT
   sse_projector.cpp
   tile_layout.cpp
   timestamp_queries.cpp
+  tetgen_reader.cpp
   transfer_function.cpp
-  cell_split.cpp
   vtk_legacy_reader.cpp
   vtk_legacy_writer.cpp
   vulkan_buffer.cpp
   vulkan_context.cpp
+  vtu_reader.cpp
+  vtu_writer.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)
 # Each SIMD projector is compiled for its own instruction set (and picks it at run time); no contraction
@@ -52,4 +56,4 @@ set_source_files_properties(scalar_projector.cpp PROPERTIES COMPILE_OPTIONS "-ff
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core
   PUBLIC glm::glm Vulkan::Vulkan MPI::MPI_CXX tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE OpenEXR::OpenEXR PkgConfig::STB)
+  PRIVATE OpenEXR::OpenEXR PkgConfig::STB EXPAT::EXPAT ZLIB::ZLIB)

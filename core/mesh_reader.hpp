@@ -26,6 +26,21 @@ Mesh read_mesh(const std::filesystem::path& path, const MeshReadOptions& options
 // Not validated: read_mesh() does that for every format.
 Mesh read_vtk_legacy(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info);
 
+// VTK XML UnstructuredGrid (.vtu): ascii, base64 binary (inline), raw appended, zlib-compressed, as
+// ParaView writes. Hexahedra, wedges and pyramids split conformingly; quadratic tetrahedra keep their
+// corners.
+Mesh read_vtu(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info);
+
+// Gmsh .msh 2.2 and 4.1, ASCII or binary: tetrahedra (and hexahedra, prisms, pyramids split, second-order
+// tetrahedra by their corners); the scalar from a $NodeData (or $ElementData) view chosen by name.
+Mesh read_gmsh(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info);
+
+// TetGen .node/.ele pair (either path given): the scalar is a node attribute (`attr0`, `attr1`, ...).
+Mesh read_tetgen(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info);
+
+// VTU with the scalar as point or cell data, raw appended binary data.
+void write_vtu(const std::filesystem::path& path, const Mesh& mesh);
+
 enum class VtkEncoding { ascii, binary };
 enum class VtkLayout { classic, offsets };  // version 4.2 CELLS lists, or version 5.1 OFFSETS/CONNECTIVITY
 

@@ -1,5 +1,8 @@
 // The `strata` command: a thin front end over the pipeline and the module registries.
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -76,6 +79,30 @@ int cmd_info(const std::string& path, const std::string& scalar) {
   return 0;
 }
 
+// Any readable mesh to .vtu (VTK XML, raw appended) or .vtk (legacy binary 4.2), after the same reading,
+// splitting and validation as a render, so the output is exactly what strata draws.
+int cmd_convert(const std::string& in, const std::string& out, const std::string& scalar, bool ascii) {
+  MeshFileInfo info;
+  MeshReadOptions options;
+  options.scalar = scalar;
+  const Mesh mesh = read_mesh(in, options, &info);
+  std::string ext = std::filesystem::path(out).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".vtu") {
+    if (ascii) throw Error("--ascii applies to .vtk output only (.vtu is written as raw appended binary)");
+    write_vtu(out, mesh);
+  } else if (ext == ".vtk") {
+    write_vtk_legacy(out, mesh, ascii ? VtkEncoding::ascii : VtkEncoding::binary);
+  } else {
+    throw Error(out + ": unknown output format '" + ext + "' (write .vtu or .vtk)");
+  }
+  std::printf("%s (%s) -> %s: %zu points, %zu tetrahedra, scalar '%s' (%s)\n", in.c_str(), info.format.c_str(), out.c_str(),
+              mesh.positions.size(), mesh.tets.size(), mesh.scalar_name.c_str(),
+              mesh.scalar_location == ScalarLocation::point ? "point" : "cell");
+  for (const auto& n : info.notes) std::printf("note: %s\n", n.c_str());
+  return 0;
+}
+
 template <class Module>
 void list_registry(const char* title, const char* default_name) {
   std::printf("%s:\n", title);
@@ -133,6 +160,14 @@ int main(int argc, char** argv) {
   info->add_option("mesh", mesh_file, "mesh file")->required();
   info->add_option("--scalar", scalar, "array to report (default: the first)");
 
+  std::string convert_in, convert_out;
+  bool convert_ascii = false;
+  auto* convert = app.add_subcommand("convert", "convert a mesh (.vtk, .vtu, .msh, .node/.ele) to .vtu or .vtk");
+  convert->add_option("input", convert_in, "mesh file")->required();
+  convert->add_option("output", convert_out, "output file: .vtu or .vtk")->required();
+  convert->add_option("--scalar", scalar, "array to keep (default: the first point array, else the first cell array)");
+  convert->add_flag("--ascii", convert_ascii, "write legacy .vtk as ASCII (default binary)");
+
   auto* list = app.add_subcommand("list", "every registered module with its parameters and defaults");
   auto* devices = app.add_subcommand("devices", "the Vulkan devices this machine offers");
 
@@ -152,6 +187,7 @@ int main(int argc, char** argv) {
     if (compare->parsed()) return cmd_compare(image_a, image_b);
     if (info->parsed()) return cmd_info(mesh_file, scalar);
     if (list->parsed()) return cmd_list();
+    if (convert->parsed()) return cmd_convert(convert_in, convert_out, scalar, convert_ascii);
     if (bench->parsed()) {
       bench_options.out = bench_out;
       strata::bench::run_bench(strata::bench::load_matrix(matrix_file), bench_options);

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Installs the Debian packages in deps/debian-packages.txt that are not installed yet.
+# Installs the Debian packages in deps/debian-packages.txt (or the list given) that are not installed yet.
 # Fast and silent when everything is present; needs root or sudo otherwise.
 set -euo pipefail
-list="$(dirname "$0")/debian-packages.txt"
+list="${1:-$(dirname "$0")/debian-packages.txt}"
 mapfile -t wanted < <(grep -v -E '^\s*(#|$)' "$list")
 missing=()
 for p in "${wanted[@]}"; do

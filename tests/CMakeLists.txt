@@ -5,6 +5,7 @@ add_executable(strata_tests
   test_bitonic.cpp
   test_compositors.cpp
   test_config.cpp
+  test_gmsh_tetgen.cpp
   test_lattice.cpp
   test_optical_model.cpp
   test_pipeline.cpp
@@ -14,8 +15,9 @@ add_executable(strata_tests
   test_sorter_limits.cpp
   test_sorters.cpp
   test_tile_layout.cpp
-  test_vtk_legacy.cpp)
-target_link_libraries(strata_tests PRIVATE strata_core strata_modules strata_bench GTest::gtest GTest::gtest_main)
+  test_vtk_legacy.cpp
+  test_vtu.cpp)
+target_link_libraries(strata_tests PRIVATE strata_core strata_modules strata_bench GTest::gtest GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(strata_tests PRIVATE
   STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -33,8 +35,17 @@ set_tests_properties(cli.bad_key PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.bad_key_message COMMAND sh -c "$<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3 2>&1 | grep -q \"^strata: error: unknown key 'widht' in \\[image\\]\"")
 add_test(NAME cli.missing_mesh COMMAND sh -c "$<TARGET_FILE:strata> info /nonexistent.vtk 2>&1; test $? -ne 0")
 set_tests_properties(cli.missing_mesh PROPERTIES PASS_REGULAR_EXPRESSION "nonexistent.vtk: no such mesh file")
+# Conversion: Gmsh to VTU and on to legacy VTK, then what `info` reads back must be the same mesh.
+add_test(NAME cli.convert_chain COMMAND sh -c "set -e; d=${CMAKE_BINARY_DIR}/test-out/convert; mkdir -p $d; \
+  $<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/pulley.msh $d/pulley.vtu; \
+  $<TARGET_FILE:strata> convert $d/pulley.vtu $d/pulley.vtk; \
+  $<TARGET_FILE:strata> info ${CMAKE_CURRENT_SOURCE_DIR}/data/pulley.vtk | grep -v -E '^(file|format):' > $d/a.txt; \
+  $<TARGET_FILE:strata> info $d/pulley.vtk | grep -v -E '^(file|format):' > $d/b.txt; \
+  cmp $d/a.txt $d/b.txt && grep -q 'tetrahedra: 63767' $d/b.txt")
+add_test(NAME cli.convert_bad_extension COMMAND sh -c "$<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk /tmp/x.stl 2>&1; test $? -ne 0")
+set_tests_properties(cli.convert_bad_extension PROPERTIES PASS_REGULAR_EXPRESSION "unknown output format '.stl'")
 set_tests_properties(cli.render_default cli.info_elbow cli.list cli.bad_key cli.bad_key_message cli.missing_mesh
-                     PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
+                     cli.convert_chain cli.convert_bad_extension PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
 # The MPI pipeline under mpirun --oversubscribe (as root: --allow-run-as-root).
 foreach(case equivalence fault pipelining)
