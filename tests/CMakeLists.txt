@@ -5,6 +5,7 @@ add_executable(strata_tests
   test_bitonic.cpp
   test_compositors.cpp
   test_config.cpp
+  test_convert.cpp
   test_gmsh_tetgen.cpp
   test_lattice.cpp
   test_optical_model.cpp
@@ -20,7 +21,9 @@ add_executable(strata_tests
 target_link_libraries(strata_tests PRIVATE strata_core strata_modules strata_bench GTest::gtest GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(strata_tests PRIVATE
   STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  STRATA_EXE="$<TARGET_FILE:strata>")
+add_dependencies(strata_tests strata)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
 # The command line itself: exit status and one-line errors.
