@@ -13,6 +13,9 @@ add_executable(compositor_benchmark compositor_benchmark.cpp bench_scenes.cpp)
 target_link_libraries(compositor_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 target_compile_definitions(compositor_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(mesh_read_benchmark mesh_read_benchmark.cpp)
+target_link_libraries(mesh_read_benchmark PRIVATE strata_core)
+
 # The harness behind `strata bench` (linked by the strata command and the tests).
 add_library(strata_bench OBJECT bench_matrix.cpp bench_runner.cpp)
 target_link_libraries(strata_bench PUBLIC strata_core)

@@ -46,6 +46,7 @@ add_library(strata_core OBJECT
   vulkan_context.cpp
   vtu_reader.cpp
   vtu_writer.cpp
+  mapped_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)
 # Each SIMD projector is compiled for its own instruction set (and picks it at run time); no contraction

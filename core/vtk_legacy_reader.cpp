@@ -13,8 +13,11 @@
 #include <utility>
 #include <vector>
 
+#include <glm/gtc/type_ptr.hpp>
+
 #include "cell_split.hpp"
 #include "error.hpp"
+#include "mapped_file.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
@@ -288,6 +291,13 @@ std::uint64_t load_be(const char* p, std::size_t n) {
   return v;
 }
 
+template <std::size_t N>
+std::uint64_t load_be_n(const char* p) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < N; ++i) v = (v << 8) | static_cast<unsigned char>(p[i]);
+  return v;
+}
+
 std::int64_t sign_extend(std::uint64_t bits, std::size_t size) {
   const unsigned shift = static_cast<unsigned>(64 - 8 * size);
   return static_cast<std::int64_t>(bits << shift) >> shift;
@@ -335,10 +345,57 @@ struct Chosen {
 
 enum class Section { geometry, point, cell };
 
+// The CELLS section as read: connectivity in 16-byte words, so that a mesh of tetrahedra only (nearly
+// every file) becomes the mesh's tetrahedra without a copy; offsets kept only once cells differ in size.
+class CellTable {
+ public:
+  void reserve(std::uint64_t cells, std::uint64_t connectivity) {
+    words_.assign((connectivity + 3) / 4, glm::uvec4(0));
+    capacity_ = connectivity;
+    cells_ = cells;
+  }
+  std::uint32_t* connectivity() { return words_.empty() ? nullptr : glm::value_ptr(words_[0]); }
+  const std::uint32_t* connectivity() const { return words_.empty() ? nullptr : glm::value_ptr(words_[0]); }
+  std::uint64_t capacity() const { return capacity_; }
+
+  // Offset v of cell i's first point, for i = 0 .. cells (the last: the connectivity size).
+  void offset(std::uint64_t i, std::uint64_t v) {
+    if (!mixed_) {
+      if (i == 1) uniform_ = v;
+      if (i == 0 ? v == 0 : v == i * uniform_) return;
+      mixed_ = true;
+      offsets_.reserve(cells_ + 1);
+      for (std::uint64_t k = 0; k < i; ++k) offsets_.push_back(k * uniform_);
+    }
+    offsets_.push_back(v);
+  }
+  std::uint64_t begin(std::uint64_t i) const { return mixed_ ? offsets_[i] : i * uniform_; }
+  std::uint64_t points(std::uint64_t i) const { return mixed_ ? offsets_[i + 1] - offsets_[i] : uniform_; }
+  // Every cell has this many points (and 0 when they differ).
+  std::uint64_t uniform_points() const { return mixed_ ? 0 : uniform_; }
+
+  // The words as tetrahedra, when every cell has 4 points; the table is empty afterwards.
+  std::vector<glm::uvec4> take_as_tetrahedra() {
+    words_.resize(cells_);
+    clear();
+    return std::move(words_);
+  }
+  void clear() {
+    std::vector<std::uint64_t>().swap(offsets_);
+    capacity_ = 0;
+  }
+
+ private:
+  std::vector<glm::uvec4> words_;
+  std::vector<std::uint64_t> offsets_;
+  std::uint64_t capacity_ = 0, cells_ = 0, uniform_ = 0;
+  bool mixed_ = false;
+};
+
 class Parser {
  public:
-  Parser(std::string path, std::string data, const MeshReadOptions& options)
-      : path_(std::move(path)), buf_(std::move(data)), options_(options) {}
+  Parser(std::string path, const MappedFile& file, const MeshReadOptions& options)
+      : path_(std::move(path)), file_(file), buf_(file.bytes()), options_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
@@ -524,9 +581,39 @@ class Parser {
       pos_ += count / 8 + (count % 8 != 0);
       return;
     }
-    for (std::uint64_t i = 0; i < count; ++i) sink(i, decode_real(load_be(p + i * t.size, t.size), t));
+    switch (t.size) {
+      case 1: binary_reals<1>(p, count, t, sink); break;
+      case 2: binary_reals<2>(p, count, t, sink); break;
+      case 4: binary_reals<4>(p, count, t, sink); break;
+      default: binary_reals<8>(p, count, t, sink); break;
+    }
     pos_ += count * t.size;
+    file_.release_before(pos_);
   }
+
+  // Fixed-size decoding, so that the byte swaps compile to single instructions.
+  template <std::size_t N, class Sink>
+  void binary_reals(const char* p, std::uint64_t count, const DataType& t, Sink& sink) {
+    for (std::uint64_t i = 0; i < count; ++i) {
+      sink(i, decode_real(load_be_n<N>(p + i * N), t));
+      if ((i & kReleaseEvery) == kReleaseEvery) file_.release_before(static_cast<std::size_t>(p - buf_.data()) + i * N);
+    }
+  }
+  template <std::size_t N, class Sink>
+  void binary_ints(std::uint64_t count, const DataType& t, std::string_view label, Sink& sink) {
+    const std::size_t start = pos_;
+    const bool is_signed = t.kind == Kind::signed_int;
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const std::size_t at = start + i * N;
+      const std::uint64_t bits = load_be_n<N>(buf_.data() + at);
+      if (N == 8 && !is_signed && bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+        fail(at, std::string(label) + " value " + std::to_string(i) + " is out of range");
+      sink(i, is_signed ? sign_extend(bits, N) : static_cast<std::int64_t>(bits), at);
+      if ((i & kReleaseEvery) == kReleaseEvery) file_.release_before(at);
+    }
+  }
+  // Values between handing parsed pages back (about 4 MB of 4-byte values).
+  static constexpr std::uint64_t kReleaseEvery = (1u << 20) - 1;
 
   // Calls sink(i, value, position) for integer data, so that checks can name the offending value.
   template <class Sink>
@@ -542,15 +629,14 @@ class Parser {
       }
       return;
     }
-    const std::size_t start = pos_;
-    for (std::uint64_t i = 0; i < count; ++i) {
-      const std::size_t at = start + i * t.size;
-      const std::uint64_t bits = load_be(buf_.data() + at, t.size);
-      if (t.kind == Kind::unsigned_int && bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
-        fail(at, std::string(label) + " value " + std::to_string(i) + " is out of range");
-      sink(i, t.kind == Kind::signed_int ? sign_extend(bits, t.size) : static_cast<std::int64_t>(bits), at);
+    switch (t.size) {
+      case 1: binary_ints<1>(count, t, label, sink); break;
+      case 2: binary_ints<2>(count, t, label, sink); break;
+      case 4: binary_ints<4>(count, t, label, sink); break;
+      default: binary_ints<8>(count, t, label, sink); break;
     }
-    pos_ = start + count * t.size;
+    pos_ += count * t.size;
+    file_.release_before(pos_);
   }
 
   void skip_values(const DataType& t, std::uint64_t count, std::string_view label) {
@@ -652,7 +738,8 @@ class Parser {
   }
 
   const std::string path_;
-  const std::string buf_;
+  const MappedFile& file_;
+  const std::string_view buf_;
   const MeshReadOptions& options_;
   std::size_t pos_ = 0;
   std::size_t header_end_ = 0;
@@ -665,8 +752,7 @@ class Parser {
   Section section_ = Section::geometry;
   std::vector<glm::vec3> positions_;
   std::uint64_t cell_count_ = 0;
-  std::vector<std::uint64_t> offsets_;  // cell i uses connectivity_[offsets_[i], offsets_[i + 1])
-  std::vector<std::uint32_t> connectivity_;
+  CellTable cells_;
   std::uint64_t point_count_ = 0;  // as the file has them, before any cell centres were added
   std::vector<glm::uvec4> tets_;
   bool any_split_ = false;
@@ -735,22 +821,24 @@ void Parser::parse_cells(const Line& line) {
     if (n_offsets == 0 && n_connectivity != 0)
       fail(line.pos, "CELLS declares no offsets but " + std::to_string(n_connectivity) + " connectivity entries");
     require_values(ot, n_offsets, "OFFSETS", offsets_line->pos);
-    offsets_.resize(n_offsets);
+    cell_count_ = n_offsets == 0 ? 0 : n_offsets - 1;
+    cells_.reserve(cell_count_, n_connectivity);
     std::size_t last_at = offsets_line->pos;
+    std::uint64_t previous = 0;
     read_ints(ot, n_offsets, "OFFSETS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
-      const std::string what = "OFFSETS value " + std::to_string(i) + " (" + std::to_string(v) + ")";
-      if (i == 0 && v != 0) fail(at, what + ": the first offset must be 0");
+      const auto what = [&] { return "OFFSETS value " + std::to_string(i) + " (" + std::to_string(v) + ")"; };
+      if (i == 0 && v != 0) fail(at, what() + ": the first offset must be 0");
       if (v < 0 || static_cast<std::uint64_t>(v) > n_connectivity)
-        fail(at, what + " is out of range: CONNECTIVITY has " + std::to_string(n_connectivity) + " entries");
-      if (i > 0 && static_cast<std::uint64_t>(v) < offsets_[i - 1])
-        fail(at, what + " is less than the previous offset " + std::to_string(offsets_[i - 1]));
-      offsets_[i] = static_cast<std::uint64_t>(v);
+        fail(at, what() + " is out of range: CONNECTIVITY has " + std::to_string(n_connectivity) + " entries");
+      if (static_cast<std::uint64_t>(v) < previous)
+        fail(at, what() + " is less than the previous offset " + std::to_string(previous));
+      previous = static_cast<std::uint64_t>(v);
+      cells_.offset(i, previous);
       last_at = at;
     });
-    if (n_offsets > 0 && offsets_.back() != n_connectivity)
-      fail(last_at, "the last offset (" + std::to_string(offsets_.back()) + ") must equal the " +
+    if (n_offsets > 0 && previous != n_connectivity)
+      fail(last_at, "the last offset (" + std::to_string(previous) + ") must equal the " +
                         std::to_string(n_connectivity) + " CONNECTIVITY entries declared by CELLS");
-    cell_count_ = n_offsets == 0 ? 0 : n_offsets - 1;
     last_components_ = 1;
     const Line conn_line = require_line("CONNECTIVITY");
     if (!iequals(conn_line.tokens[0], "CONNECTIVITY"))
@@ -758,21 +846,21 @@ void Parser::parse_cells(const Line& line) {
     expect_tokens(conn_line, 2, 2, "CONNECTIVITY type");
     const DataType& ct = integer_type(conn_line, 1);
     require_values(ct, n_connectivity, "CONNECTIVITY", conn_line.pos);
-    connectivity_.resize(n_connectivity);
+    std::uint32_t* conn = cells_.connectivity();
     read_ints(ct, n_connectivity, "CONNECTIVITY", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
       check_index("CONNECTIVITY", i, v, at);
-      connectivity_[i] = static_cast<std::uint32_t>(v);
+      conn[i] = static_cast<std::uint32_t>(v);
     });
-    if (offsets_.empty()) offsets_.push_back(0);
+    if (n_offsets == 0) cells_.offset(0, 0);
   } else {
     // Classic layout: CELLS n size, each cell its point count followed by its indices, always 32-bit.
     const std::uint64_t n = first, size = second;
     if (n > size)
       fail(line.pos, "CELLS declares " + std::to_string(n) + " cells in only " + std::to_string(size) + " entries");
     require_values(kInt32, size, "CELLS", line.pos);
-    offsets_.assign(n + 1, 0);
-    connectivity_.reserve(size - n);
-    std::uint64_t cell = 0, left_in_cell = 0;
+    cells_.reserve(n, size - n);
+    std::uint32_t* conn = cells_.connectivity();
+    std::uint64_t cell = 0, left_in_cell = 0, used = 0;
     read_ints(kInt32, size, "CELLS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
       if (left_in_cell == 0) {
         if (cell == n)
@@ -781,19 +869,22 @@ void Parser::parse_cells(const Line& line) {
         if (v < 0 || static_cast<std::uint64_t>(v) > size - i - 1)
           fail(at, "cell " + std::to_string(cell) + " declares " + std::to_string(v) +
                        " points, more than the CELLS entries left");
-        offsets_[cell] = connectivity_.size();
+        cells_.offset(cell, used);
         left_in_cell = static_cast<std::uint64_t>(v);
         ++cell;
         return;
       }
       check_index("CELLS", i, v, at);
-      connectivity_.push_back(static_cast<std::uint32_t>(v));
+      if (used == cells_.capacity())
+        fail(line.pos, "CELLS declares " + plural(n, "cell") + " in " + std::to_string(size) + " entries, but the " +
+                           "entries hold " + std::to_string(cell) + " (the last incomplete)");
+      conn[used++] = static_cast<std::uint32_t>(v);
       --left_in_cell;
     });
     if (cell != n || left_in_cell != 0)
       fail(line.pos, "CELLS declares " + plural(n, "cell") + " in " + std::to_string(size) + " entries, but the " +
                          "entries hold " + std::to_string(cell) + (left_in_cell ? " (the last incomplete)" : ""));
-    offsets_[n] = connectivity_.size();
+    cells_.offset(n, used);
     cell_count_ = n;
     last_components_ = 1;
   }
@@ -809,7 +900,13 @@ void Parser::parse_cell_types(const Line& line) {
   if (n != cell_count_)
     fail(line.pos, "CELL_TYPES declares " + plural(n, "cell") + ", but CELLS has " + std::to_string(cell_count_));
   require_values(kInt32, n, "CELL_TYPES", line.pos);
-  tets_.reserve(n);
+  // First every cell is checked where the file says what it is, so errors can name the line or byte;
+  // then the tetrahedra are built (taken as they are when the file has nothing else, as most do).
+  const auto corner_count = [](const VolumeCell& c) {
+    return c.shape == CellShape::hexahedron ? 8 : c.shape == CellShape::wedge ? 6 : c.shape == CellShape::pyramid ? 5 : 4;
+  };
+  const std::uint32_t* conn = cells_.connectivity();
+  std::vector<std::uint8_t> kind(n);
   read_ints(kInt32, n, "CELL_TYPES", [&](std::uint64_t i, std::int64_t type, std::size_t at) {
     const auto* cell = std::find_if(std::begin(kVolumeCells), std::end(kVolumeCells),
                                     [&](const VolumeCell& c) { return c.type == type; });
@@ -819,35 +916,42 @@ void Parser::parse_cell_types(const Line& line) {
                    (name.empty() ? std::string() : " (" + std::string(name) + ")") +
                    "; supported are tetrahedra (10, 24), voxels (11), hexahedra (12), wedges (13) and pyramids (14)");
     }
-    const std::uint64_t begin = offsets_[i], points = offsets_[i + 1] - begin;
+    const std::uint64_t begin = cells_.begin(i), points = cells_.points(i);
     if (points != cell->points)
       fail(at, "cell " + std::to_string(i) + " is a " + cell->name + " (type " + std::to_string(type) + ") with " +
                    plural(points, "point") + " instead of " + std::to_string(cell->points));
-    ++cells_of_type_[static_cast<std::size_t>(cell - std::begin(kVolumeCells))];
-    std::array<std::uint32_t, 8> corners{};
-    const int corner_count = cell->shape == CellShape::hexahedron ? 8 : cell->shape == CellShape::wedge ? 6
-                             : cell->shape == CellShape::pyramid  ? 5
-                                                                  : 4;
-    for (int k = 0; k < corner_count; ++k) {
-      corners[k] = connectivity_[begin + cell->corners[k]];
-      if (corners[k] >= point_count_)
-        fail(at, "cell " + std::to_string(i) + " uses point " + std::to_string(corners[k]) + ", but POINTS has " +
+    for (int k = 0; k < corner_count(*cell); ++k) {
+      const std::uint32_t v = conn[begin + cell->corners[k]];
+      if (v >= point_count_)
+        fail(at, "cell " + std::to_string(i) + " uses point " + std::to_string(v) + ", but POINTS has " +
                      plural(point_count_, "point"));
     }
-    const std::size_t before = tets_.size(), points_before = positions_.size();
-    split_cell(cell->shape, std::span(corners.data(), corner_count), tets_, positions_, nullptr);
-    if (positions_.size() != points_before) centre_corners_.push_back(corners);
-    if (!any_split_ && tets_.size() != i + 1) {
-      any_split_ = true;
-      tet_cell_.resize(before);
-      for (std::size_t k = 0; k < before; ++k) tet_cell_[k] = static_cast<std::uint32_t>(k);
-    }
-    if (any_split_) tet_cell_.resize(tets_.size(), static_cast<std::uint32_t>(i));
+    kind[i] = static_cast<std::uint8_t>(cell - std::begin(kVolumeCells));
+    ++cells_of_type_[kind[i]];
   });
+  if (cells_of_type_[0] == n && cells_.uniform_points() == 4) {
+    tets_ = cells_.take_as_tetrahedra();
+  } else {
+    tets_.reserve(n);
+    for (std::uint64_t i = 0; i < n; ++i) {
+      const VolumeCell& cell = kVolumeCells[kind[i]];
+      std::array<std::uint32_t, 8> corners{};
+      const int count = corner_count(cell);
+      for (int k = 0; k < count; ++k) corners[k] = conn[cells_.begin(i) + cell.corners[k]];
+      const std::size_t before = tets_.size(), points_before = positions_.size();
+      split_cell(cell.shape, std::span(corners.data(), count), tets_, positions_, nullptr);
+      if (positions_.size() != points_before) centre_corners_.push_back(corners);
+      if (!any_split_ && tets_.size() != i + 1) {
+        any_split_ = true;
+        tet_cell_.resize(before);
+        for (std::size_t k = 0; k < before; ++k) tet_cell_[k] = static_cast<std::uint32_t>(k);
+      }
+      if (any_split_) tet_cell_.resize(tets_.size(), static_cast<std::uint32_t>(i));
+    }
+    cells_ = CellTable();
+  }
   have_types_ = true;
   last_components_ = 1;
-  std::vector<std::uint64_t>().swap(offsets_);
-  std::vector<std::uint32_t>().swap(connectivity_);
 }
 
 void Parser::parse_field(const Line& line) {
@@ -1033,21 +1137,11 @@ Mesh Parser::parse(MeshFileInfo* info) {
   return mesh;
 }
 
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path.string() + ": cannot open file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw Error(path.string() + ": cannot determine the file size");
-  std::string data(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(data.data(), size)) throw Error(path.string() + ": read error");
-  return data;
-}
-
 }  // namespace
 
 Mesh read_vtk_legacy(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info) {
-  Parser parser(path.string(), read_file(path), options);
+  const MappedFile file(path);
+  Parser parser(path.string(), file, options);
   return parser.parse(info);
 }
 
