@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
                         : ext == ".msh" ? strata::read_gmsh(path, {}, &info)
                                         : strata::read_vtk_legacy(path, {}, &info);
     const double read_s = seconds_since(t);
+    const double peak_after_read = peak_rss_bytes();
     t = std::chrono::steady_clock::now();
     strata::validate_mesh(mesh, path.string());
     const double validate_s = seconds_since(t);
@@ -72,6 +73,7 @@ int main(int argc, char** argv) {
                               {"mesh_bytes", mesh_bytes},
                               {"peak_rss_bytes", peak},
                               {"peak_rss_before_bytes", rss_before},
+                              {"peak_rss_after_read_bytes", peak_after_read},
                               {"peak_over_mesh", (peak - rss_before) / mesh_bytes}};
     std::printf("%s\n", j.dump().c_str());
   } catch (const strata::Error& e) {

@@ -16,6 +16,7 @@
 
 #include "cell_split.hpp"
 #include "error.hpp"
+#include "mapped_file.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
@@ -246,8 +247,8 @@ struct Chosen {
 
 class Parser {
  public:
-  Parser(std::string path, std::string data, const MeshReadOptions& options)
-      : path_(std::move(path)), buf_(std::move(data)), options_(options) {}
+  Parser(std::string path, std::string_view data, const MeshReadOptions& options)
+      : path_(std::move(path)), buf_(data), options_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
@@ -470,7 +471,7 @@ class Parser {
   Mesh finish(MeshFileInfo* info);
 
   const std::string path_;
-  const std::string buf_;
+  const std::string_view buf_;
   const MeshReadOptions& options_;
   std::size_t pos_ = 0;
   std::size_t last_at_ = 0;                                           // where the value read last started
@@ -986,21 +987,12 @@ Mesh Parser::parse(MeshFileInfo* info) {
   return finish(info);
 }
 
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path.string() + ": cannot open file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw Error(path.string() + ": cannot determine the file size");
-  std::string data(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(data.data(), size)) throw Error(path.string() + ": read error");
-  return data;
-}
 
 }  // namespace
 
 Mesh read_gmsh(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info) {
-  Parser parser(path.string(), read_file(path), options);
+  const MappedFile file(path);
+  Parser parser(path.string(), file.bytes(), options);
   return parser.parse(info);
 }
 

@@ -49,4 +49,12 @@ void MappedFile::release_before(std::size_t end) const {
   released_ = bytes;
 }
 
+void MappedFile::release(std::string_view part) const {
+  if (!data_ || part.data() < data_ || part.data() + part.size() > data_ + size_) return;
+  const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  const auto from = static_cast<std::size_t>(part.data() - data_);
+  const std::size_t first = (from + page - 1) / page * page, last = (from + part.size()) / page * page;
+  if (last > first) ::madvise(const_cast<char*>(data_) + first, last - first, MADV_DONTNEED);
+}
+
 }  // namespace strata

@@ -19,6 +19,8 @@ class MappedFile {
   std::string_view bytes() const { return {data_, size_}; }
   // Drops the resident pages wholly inside [0, end): they are read again from the page cache if touched.
   void release_before(std::size_t end) const;
+  // Drops the resident pages wholly inside `part` (a view into bytes(); others are ignored).
+  void release(std::string_view part) const;
 
  private:
   const char* data_ = nullptr;

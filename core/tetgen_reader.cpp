@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "error.hpp"
+#include "mapped_file.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
@@ -74,16 +75,6 @@ float to_float(double v) {
   return static_cast<float>(v);
 }
 
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path.string() + ": cannot open file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw Error(path.string() + ": cannot determine the file size");
-  std::string data(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(data.data(), size)) throw Error(path.string() + ": read error");
-  return data;
-}
 
 struct Noun {
   std::string_view one, many;
@@ -94,7 +85,7 @@ constexpr Noun kTetrahedron{"tetrahedron", "tetrahedra"};
 // One TetGen file, line by line, without comments ('#' to the end of the line) and blank lines.
 class File {
  public:
-  explicit File(const std::filesystem::path& path) : path_(path.string()), buf_(read_file(path)) {}
+  explicit File(const std::filesystem::path& path) : path_(path.string()), file_(path), buf_(file_.bytes()) {}
 
   [[noreturn]] void fail(const std::string& what) const {
     throw Error(path_ + ": line " + std::to_string(line_) + ": " + what);
@@ -166,7 +157,8 @@ class File {
 
  private:
   std::string path_;
-  std::string buf_;
+  MappedFile file_;
+  std::string_view buf_;
   std::size_t pos_ = 0;
   std::size_t line_ = 0;
 };

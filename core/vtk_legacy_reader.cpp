@@ -13,9 +13,8 @@
 #include <utility>
 #include <vector>
 
-#include <glm/gtc/type_ptr.hpp>
-
 #include "cell_split.hpp"
+#include "cell_table.hpp"
 #include "error.hpp"
 #include "mapped_file.hpp"
 #include "mesh_reader.hpp"
@@ -344,53 +343,6 @@ struct Chosen {
 };
 
 enum class Section { geometry, point, cell };
-
-// The CELLS section as read: connectivity in 16-byte words, so that a mesh of tetrahedra only (nearly
-// every file) becomes the mesh's tetrahedra without a copy; offsets kept only once cells differ in size.
-class CellTable {
- public:
-  void reserve(std::uint64_t cells, std::uint64_t connectivity) {
-    words_.assign((connectivity + 3) / 4, glm::uvec4(0));
-    capacity_ = connectivity;
-    cells_ = cells;
-  }
-  std::uint32_t* connectivity() { return words_.empty() ? nullptr : glm::value_ptr(words_[0]); }
-  const std::uint32_t* connectivity() const { return words_.empty() ? nullptr : glm::value_ptr(words_[0]); }
-  std::uint64_t capacity() const { return capacity_; }
-
-  // Offset v of cell i's first point, for i = 0 .. cells (the last: the connectivity size).
-  void offset(std::uint64_t i, std::uint64_t v) {
-    if (!mixed_) {
-      if (i == 1) uniform_ = v;
-      if (i == 0 ? v == 0 : v == i * uniform_) return;
-      mixed_ = true;
-      offsets_.reserve(cells_ + 1);
-      for (std::uint64_t k = 0; k < i; ++k) offsets_.push_back(k * uniform_);
-    }
-    offsets_.push_back(v);
-  }
-  std::uint64_t begin(std::uint64_t i) const { return mixed_ ? offsets_[i] : i * uniform_; }
-  std::uint64_t points(std::uint64_t i) const { return mixed_ ? offsets_[i + 1] - offsets_[i] : uniform_; }
-  // Every cell has this many points (and 0 when they differ).
-  std::uint64_t uniform_points() const { return mixed_ ? 0 : uniform_; }
-
-  // The words as tetrahedra, when every cell has 4 points; the table is empty afterwards.
-  std::vector<glm::uvec4> take_as_tetrahedra() {
-    words_.resize(cells_);
-    clear();
-    return std::move(words_);
-  }
-  void clear() {
-    std::vector<std::uint64_t>().swap(offsets_);
-    capacity_ = 0;
-  }
-
- private:
-  std::vector<glm::uvec4> words_;
-  std::vector<std::uint64_t> offsets_;
-  std::uint64_t capacity_ = 0, cells_ = 0, uniform_ = 0;
-  bool mixed_ = false;
-};
 
 class Parser {
  public:
@@ -822,7 +774,7 @@ void Parser::parse_cells(const Line& line) {
       fail(line.pos, "CELLS declares no offsets but " + std::to_string(n_connectivity) + " connectivity entries");
     require_values(ot, n_offsets, "OFFSETS", offsets_line->pos);
     cell_count_ = n_offsets == 0 ? 0 : n_offsets - 1;
-    cells_.reserve(cell_count_, n_connectivity);
+    cells_ = CellTable(cell_count_);
     std::size_t last_at = offsets_line->pos;
     std::uint64_t previous = 0;
     read_ints(ot, n_offsets, "OFFSETS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
@@ -846,6 +798,7 @@ void Parser::parse_cells(const Line& line) {
     expect_tokens(conn_line, 2, 2, "CONNECTIVITY type");
     const DataType& ct = integer_type(conn_line, 1);
     require_values(ct, n_connectivity, "CONNECTIVITY", conn_line.pos);
+    cells_.allocate(n_connectivity);
     std::uint32_t* conn = cells_.connectivity();
     read_ints(ct, n_connectivity, "CONNECTIVITY", [&](std::uint64_t i, std::int64_t v, std::size_t at) {
       check_index("CONNECTIVITY", i, v, at);
@@ -858,7 +811,8 @@ void Parser::parse_cells(const Line& line) {
     if (n > size)
       fail(line.pos, "CELLS declares " + std::to_string(n) + " cells in only " + std::to_string(size) + " entries");
     require_values(kInt32, size, "CELLS", line.pos);
-    cells_.reserve(n, size - n);
+    cells_ = CellTable(n);
+    cells_.allocate(size - n);
     std::uint32_t* conn = cells_.connectivity();
     std::uint64_t cell = 0, left_in_cell = 0, used = 0;
     read_ints(kInt32, size, "CELLS", [&](std::uint64_t i, std::int64_t v, std::size_t at) {

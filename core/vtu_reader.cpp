@@ -20,7 +20,9 @@
 #include <vector>
 
 #include "cell_split.hpp"
+#include "cell_table.hpp"
 #include "error.hpp"
+#include "mapped_file.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
@@ -64,7 +66,7 @@ constexpr VolumeCell kVolumeCells[] = {
     {13, 6, CellShape::wedge, "wedge", "wedges"},
     {14, 5, CellShape::pyramid, "pyramid", "pyramids"},
 };
-constexpr std::size_t kQuadraticIndex = 1, kVoxelIndex = 2;
+constexpr std::size_t kTetraIndex = 0, kQuadraticIndex = 1, kVoxelIndex = 2;
 
 // A voxel's corners in hexahedron order: its faces are axis-aligned, its vertices numbered row by row.
 constexpr std::size_t kVoxelToHexahedron[8] = {0, 1, 3, 2, 4, 5, 7, 6};
@@ -219,6 +221,13 @@ std::uint64_t load(const char* p, std::size_t n, bool big_endian) {
     const auto byte = static_cast<unsigned char>(p[big_endian ? i : n - 1 - i]);
     v = (v << 8) | byte;
   }
+  return v;
+}
+
+template <std::size_t N, bool BigEndian>
+std::uint64_t load_n(const char* p) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < N; ++i) v = (v << 8) | static_cast<unsigned char>(p[BigEndian ? i : N - 1 - i]);
   return v;
 }
 
@@ -385,8 +394,8 @@ enum class Elem { file, grid, piece, points, cells, point_data, cell_data, data_
 
 class Reader {
  public:
-  Reader(std::string path, std::string data, const MeshReadOptions& options)
-      : path_(std::move(path)), buf_(std::move(data)), options_(options) {}
+  Reader(std::string path, const MappedFile& file, const MeshReadOptions& options)
+      : path_(std::move(path)), file_(file), buf_(file.bytes()), options_(options) {}
 
   Mesh read(MeshFileInfo* info);
 
@@ -455,6 +464,9 @@ class Reader {
   void reals(const Payload& p, Sink&& sink) const;
   template <class Sink>
   void ints(const Payload& p, Sink&& sink) const;
+  template <std::size_t N, class Each>
+  void binary_values(const char* bytes, std::uint64_t count, Each&& each) const;
+  void release(const Payload& p) const;
 
   void read_points(const PieceElem& piece, std::vector<glm::vec3>& positions) const;
   void read_scalar(const ArrayElem& a, ScalarLocation location, std::uint64_t tuples, std::vector<float>& out) const;
@@ -465,7 +477,8 @@ class Reader {
   }
 
   const std::string path_;
-  const std::string buf_;
+  const MappedFile& file_;
+  const std::string_view buf_;
   const MeshReadOptions& options_;
 
   XML_Parser parser_ = nullptr;
@@ -510,8 +523,9 @@ void Reader::scan() {
   XML_SetElementHandler(parser_, on_start, on_end);
   XML_SetCharacterDataHandler(parser_, on_text);
 
-  // XML_Parse takes an int length.
-  constexpr std::size_t kChunk = std::size_t{1} << 30;
+  // Small pieces: when parsing stops at AppendedData, expat keeps a copy of the rest of the piece it was
+  // given (to resume), which for one large piece would be most of the file.
+  constexpr std::size_t kChunk = std::size_t{1} << 16;
   std::size_t pos = 0;
   XML_Status status = XML_STATUS_OK;
   for (;;) {
@@ -847,8 +861,12 @@ void Reader::reals(const Payload& p, Sink&& sink) const {
     return;
   }
   const char* bytes = p.bytes();
-  const std::size_t size = a.type->size;
-  for (std::uint64_t i = 0; i < p.count; ++i) sink(i, decode_real(load(bytes + i * size, size, big_endian_), *a.type));
+  switch (a.type->size) {
+    case 1: binary_values<1>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
+    case 2: binary_values<2>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
+    case 4: binary_values<4>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
+    default: binary_values<8>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
+  }
 }
 
 template <class Sink>
@@ -867,16 +885,38 @@ void Reader::ints(const Payload& p, Sink&& sink) const {
     if (tokens.next()) fail_array(a, "holds more than " + plural(p.count, "value"));
     return;
   }
-  const char* bytes = p.bytes();
   const std::size_t size = a.type->size;
-  for (std::uint64_t i = 0; i < p.count; ++i) {
-    const std::uint64_t bits = load(bytes + i * size, size, big_endian_);
-    if (a.type->kind == Kind::unsigned_int &&
-        bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+  const bool is_signed = a.type->kind == Kind::signed_int;
+  const auto each = [&](std::uint64_t i, std::uint64_t bits) {
+    if (!is_signed && bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
       fail_array(a, "value " + std::to_string(i) + " is out of range");
-    sink(i, a.type->kind == Kind::signed_int ? sign_extend(bits, size) : static_cast<std::int64_t>(bits));
+    sink(i, is_signed ? sign_extend(bits, size) : static_cast<std::int64_t>(bits));
+  };
+  switch (size) {
+    case 1: binary_values<1>(p.bytes(), p.count, each); break;
+    case 2: binary_values<2>(p.bytes(), p.count, each); break;
+    case 4: binary_values<4>(p.bytes(), p.count, each); break;
+    default: binary_values<8>(p.bytes(), p.count, each); break;
   }
 }
+
+// Fixed-size decoding, so that each value's byte order compiles to one instruction.
+// Pages of an array read straight from the file are handed back every few megabytes as it is decoded.
+template <std::size_t N, class Each>
+void Reader::binary_values(const char* bytes, std::uint64_t count, Each&& each) const {
+  constexpr std::uint64_t kChunk = std::uint64_t{1} << 20;
+  for (std::uint64_t start = 0; start < count; start += kChunk) {
+    const std::uint64_t end = std::min(count, start + kChunk);
+    if (big_endian_)
+      for (std::uint64_t i = start; i < end; ++i) each(i, load_n<N, true>(bytes + i * N));
+    else
+      for (std::uint64_t i = start; i < end; ++i) each(i, load_n<N, false>(bytes + i * N));
+    file_.release(std::string_view(bytes + start * N, (end - start) * N));
+  }
+}
+
+// Hands back the mapped pages of an array read straight from the file, once decoded.
+void Reader::release(const Payload& p) const { file_.release(p.file_bytes); }
 
 void Reader::read_points(const PieceElem& piece, std::vector<glm::vec3>& positions) const {
   if (piece.points == 0) return;
@@ -888,6 +928,7 @@ void Reader::read_points(const PieceElem& piece, std::vector<glm::vec3>& positio
   const std::size_t base = positions.size();
   positions.resize(base + static_cast<std::size_t>(piece.points));
   reals(p, [&](std::uint64_t i, double v) { positions[base + i / 3][static_cast<int>(i % 3)] = to_float(v); });
+  release(p);
 }
 
 void Reader::read_scalar(const ArrayElem& a, ScalarLocation location, std::uint64_t tuples,
@@ -940,39 +981,59 @@ void Reader::read_cells(std::size_t index, std::uint32_t base, const ArrayElem* 
                                  "; supported are tetrahedra (10, 24), voxels (11), hexahedra (12), wedges (13) and "
                                  "pyramids (14), and vertices, lines, triangles and quads (1, 3, 5, 9) are skipped");
   });
+  release(types_payload);
 
-  const Payload offsets_payload = open(*piece.offsets, piece.cells, cells_need);
-  std::vector<std::uint64_t> ends(static_cast<std::size_t>(piece.cells));
-  std::uint64_t previous = 0;
-  ints(offsets_payload, [&](std::uint64_t i, std::int64_t v) {
-    if (v < 0 || static_cast<std::uint64_t>(v) < previous)
-      fail_array(*piece.offsets, "offset " + std::to_string(i) + " (" + std::to_string(v) +
-                                     ") is less than the previous one (" + std::to_string(previous) + ")");
-    ends[i] = previous = static_cast<std::uint64_t>(v);
-  });
-
-  const Payload conn_payload = open(*piece.connectivity, ends.back(), "the offsets' " + plural(ends.back(), "entry"));
-  std::vector<std::uint32_t> conn(static_cast<std::size_t>(ends.back()));
-  ints(conn_payload, [&](std::uint64_t i, std::int64_t v) {
-    if (v < 0 || static_cast<std::uint64_t>(v) >= piece.points)
-      fail_array(*piece.connectivity, "entry " + std::to_string(i) + piece_label(index) + " refers to point " +
-                                          std::to_string(v) + ", but the piece has " + plural(piece.points, "point"));
-    conn[i] = base + static_cast<std::uint32_t>(v);
-  });
+  CellTable table(piece.cells);
+  {
+    // VTU offsets are where each cell ends.
+    const Payload offsets_payload = open(*piece.offsets, piece.cells, cells_need);
+    std::uint64_t previous = 0;
+    table.offset(0, 0);
+    ints(offsets_payload, [&](std::uint64_t i, std::int64_t v) {
+      if (v < 0 || static_cast<std::uint64_t>(v) < previous)
+        fail_array(*piece.offsets, "offset " + std::to_string(i) + " (" + std::to_string(v) +
+                                       ") is less than the previous one (" + std::to_string(previous) + ")");
+      previous = static_cast<std::uint64_t>(v);
+      table.offset(i + 1, previous);
+    });
+    release(offsets_payload);
+    const Payload conn_payload = open(*piece.connectivity, previous, "the offsets' " + plural(previous, "entry"));
+    table.allocate(previous);
+    std::uint32_t* conn = table.connectivity();
+    ints(conn_payload, [&](std::uint64_t i, std::int64_t v) {
+      if (v < 0 || static_cast<std::uint64_t>(v) >= piece.points)
+        fail_array(*piece.connectivity, "entry " + std::to_string(i) + piece_label(index) + " refers to point " +
+                                            std::to_string(v) + ", but the piece has " + plural(piece.points, "point"));
+      conn[i] = base + static_cast<std::uint32_t>(v);
+    });
+    release(conn_payload);
+  }
 
   std::vector<float> cell_values;
   if (cell_array) read_scalar(*cell_array, ScalarLocation::cell, piece.cells, cell_values);
   std::vector<float>* point_scalars = mesh.scalar_location == ScalarLocation::point ? &mesh.scalars : nullptr;
+
+  // A first piece of plain tetrahedra only becomes the mesh's tetrahedra as it is.
+  const bool tetrahedra_only =
+      table.uniform_points() == 4 &&
+      std::all_of(kinds.begin(), kinds.end(), [](std::uint8_t k) { return k == kTetraIndex; });
+  if (tetrahedra_only && mesh.tets.empty()) {
+    counts.volume[kTetraIndex] += piece.cells;
+    mesh.tets = table.take_as_tetrahedra();
+    if (cell_array) mesh.scalars = std::move(cell_values);
+    return;
+  }
 
   std::uint64_t bound = 0;
   for (std::uint8_t k : kinds)
     if (k < std::size(kVolumeCells)) bound += static_cast<std::uint64_t>(max_tetrahedra(kVolumeCells[k].shape));
   mesh.tets.reserve(mesh.tets.size() + static_cast<std::size_t>(bound));
 
+  const std::uint32_t* conn = table.connectivity();
   for (std::size_t c = 0; c < kinds.size(); ++c) {
-    const std::uint64_t begin = c == 0 ? 0 : ends[c - 1];
-    const std::uint64_t points = ends[c] - begin;
-    const std::uint32_t* v = conn.data() + begin;
+    const std::uint64_t begin = table.begin(c);
+    const std::uint64_t points = table.points(c);
+    const std::uint32_t* v = conn + begin;
     const std::size_t k = kinds[c];
     if (k >= std::size(kVolumeCells)) {
       ++counts.skipped[k - std::size(kVolumeCells)];
@@ -1090,21 +1151,12 @@ Mesh Reader::read(MeshFileInfo* info) {
   return mesh;
 }
 
-std::string read_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(path.string() + ": cannot open file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw Error(path.string() + ": cannot determine the file size");
-  std::string data(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(data.data(), size)) throw Error(path.string() + ": read error");
-  return data;
-}
 
 }  // namespace
 
 Mesh read_vtu(const std::filesystem::path& path, const MeshReadOptions& options, MeshFileInfo* info) {
-  Reader reader(path.string(), read_file(path), options);
+  const MappedFile file(path);
+  Reader reader(path.string(), file, options);
   return reader.read(info);
 }
 
