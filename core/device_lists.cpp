@@ -19,13 +19,16 @@ void DeviceLists::upload(const Batch& b) {
   segment_count_ = static_cast<uint32_t>(b.segment_count());
   ensure_capacity(ctx_, segments_, segment_count_ * sizeof(Segment), "segment buffer");
   ensure_capacity(ctx_, offsets_, (list_count_ + 1) * sizeof(uint32_t), "list offset buffer");
-  std::memcpy(segments_.data(), b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
+  // An empty batch (nothing covered) has no segment storage: memcpy from null is undefined even for 0 bytes.
+  if (segment_count_ > 0)
+    std::memcpy(segments_.data(), b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
   uint32_t* off = offsets_.as<uint32_t>();
   for (std::size_t i = 0; i <= b.list_count(); ++i)
     off[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);
 }
 
 void DeviceLists::download(const Batch& b) const {
+  if (segment_count_ == 0) return;
   std::memcpy(b.lists->segments.data() + b.segment_begin, segments_.data(), segment_count_ * sizeof(Segment));
 }
 

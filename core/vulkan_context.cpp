@@ -1,5 +1,7 @@
 #include "vulkan_context.hpp"
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -82,6 +84,12 @@ VkInstance make_instance(bool validation, const std::vector<std::string>& wanted
   if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
     throw Error("no Vulkan driver found (Debian: mesa-vulkan-drivers provides lavapipe, a CPU driver)");
   vk_check(r, "vkCreateInstance");
+#if defined(__SANITIZE_ADDRESS__)
+  // The loader unloads lavapipe when the instance goes; LeakSanitizer then cannot name the driver as the owner
+  // of the little it keeps for the process's life, and tests/lsan.supp (which suppresses by module) misses it.
+  // Pinning the driver, only in sanitizer builds, keeps its frames named.
+  dlopen("libvulkan_lvp.so", RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
   return instance;
 }
 
