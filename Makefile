@@ -66,6 +66,11 @@ bench-sorters: build
 	./$(BUILD_DIR)/bench/sorter_benchmark --benchmark_out=bench/results/sorters-$(BENCH_TAG).json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_sorters.py bench/results/sorters-$(BENCH_TAG).json > bench/results/sorters-$(BENCH_TAG).md
 
+.PHONY: bench-list-sort
+bench-list-sort: build
+	./$(BUILD_DIR)/bench/list_sort_benchmark --benchmark_out=bench/results/list-sort.json --benchmark_out_format=json
+	/usr/bin/python3 bench/summarize_list_sort.py bench/results/list-sort.json > bench/results/list-sort.md
+
 .PHONY: bench-compositors
 bench-compositors: build
 	./$(BUILD_DIR)/bench/compositor_benchmark --benchmark_out=bench/results/compositors-$(BENCH_TAG).json --benchmark_out_format=json

@@ -13,6 +13,9 @@ add_executable(compositor_benchmark compositor_benchmark.cpp bench_scenes.cpp)
 target_link_libraries(compositor_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 target_compile_definitions(compositor_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+add_executable(list_sort_benchmark list_sort_benchmark.cpp)
+target_link_libraries(list_sort_benchmark PRIVATE strata_core benchmark::benchmark)
+
 add_executable(mesh_read_benchmark mesh_read_benchmark.cpp)
 target_link_libraries(mesh_read_benchmark PRIVATE strata_core)
 

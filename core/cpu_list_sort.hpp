@@ -1,24 +1,108 @@
 #pragma once
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cstdint>
+#include <cstring>
 #include <span>
+#include <vector>
 
 #include "segment.hpp"
 
 namespace strata {
 
-// Sorts one list into visibility order on the CPU: insertion sort while it is short (lists arrive
-// nearly ordered more often than not, and short lists dominate), std::sort beyond.
-inline void sort_list_cpu(std::span<Segment> l, std::size_t insertion_limit = 32) {
-  if (l.size() <= insertion_limit) {
-    for (std::size_t k = 1; k < l.size(); ++k) {
-      const Segment v = l[k];
-      std::size_t j = k;
-      for (; j > 0 && visibility_before(v, l[j - 1]); --j) l[j] = l[j - 1];
-      l[j] = v;
+namespace detail {
+
+inline void insertion_sort_segments(std::span<Segment> l) {
+  for (std::size_t k = 1; k < l.size(); ++k) {
+    const Segment v = l[k];
+    std::size_t j = k;
+    for (; j > 0 && visibility_before(v, l[j - 1]); --j) l[j] = l[j - 1];
+    l[j] = v;
+  }
+}
+
+// Insertion sort that gives up once it has shifted `budget` elements, leaving a permutation of the list.
+inline bool insertion_sort_bounded(std::span<Segment> l, std::size_t budget) {
+  for (std::size_t k = 1; k < l.size(); ++k) {
+    const Segment v = l[k];
+    std::size_t j = k;
+    for (; j > 0 && visibility_before(v, l[j - 1]); --j) {
+      l[j] = l[j - 1];
+      if (--budget == 0) {
+        l[j - 1] = v;
+        return false;
+      }
     }
+    l[j] = v;
+  }
+  return true;
+}
+
+// An unsigned key that grows as z_back falls (back to front), with −0 and +0 one key as they compare equal.
+inline std::uint32_t back_to_front_key(float z) {
+  std::uint32_t u = std::bit_cast<std::uint32_t>(z);
+  if ((u & 0x7fffffffu) == 0) u = 0;
+  const std::uint32_t ascending = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+  return ~ascending;
+}
+
+// LSD radix sort by z_back (four 8-bit digits, a digit every key shares skipped: the depths of one pixel
+// seldom span the top byte), stable, then each run of equal z_back ordered by the rest of the visibility
+// order. Equal depths are rare, so the result is the comparison sort's at linear cost.
+inline void radix_sort_segments(std::span<Segment> l) {
+  thread_local std::vector<Segment> scratch;
+  const std::size_t n = l.size();
+  if (scratch.size() < n) scratch.resize(n);
+  std::array<std::array<std::uint32_t, 256>, 4> count{};
+  for (const Segment& s : l) {
+    const std::uint32_t k = back_to_front_key(s.z_back);
+    ++count[0][k & 0xff], ++count[1][(k >> 8) & 0xff], ++count[2][(k >> 16) & 0xff], ++count[3][k >> 24];
+  }
+  Segment* src = l.data();
+  Segment* dst = scratch.data();
+  const std::uint32_t first = back_to_front_key(l[0].z_back);
+  for (int d = 0; d < 4; ++d) {
+    const int shift = 8 * d;
+    auto& c = count[d];
+    if (c[(first >> shift) & 0xff] == n) continue;
+    std::uint32_t sum = 0;
+    for (auto& x : c) {
+      const std::uint32_t v = x;
+      x = sum, sum += v;
+    }
+    for (std::size_t i = 0; i < n; ++i) dst[c[(back_to_front_key(src[i].z_back) >> shift) & 0xff]++] = src[i];
+    std::swap(src, dst);
+  }
+  if (src != l.data()) std::memcpy(l.data(), src, n * sizeof(Segment));
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i + 1;
+    while (j < n && l[j].z_back == l[i].z_back) ++j;
+    if (j - i > 32)
+      std::sort(l.begin() + i, l.begin() + j, visibility_before);
+    else if (j - i > 1)
+      insertion_sort_segments(l.subspan(i, j - i));
+    i = j;
+  }
+}
+
+}  // namespace detail
+
+// Sorts one list into visibility order on the CPU. Short lists by insertion sort; longer ones by insertion
+// sort while they prove nearly ordered (as centroid-ordered emission gives: at most one element shift per
+// segment), otherwise by radix on the depth, which beats std::sort from about 24 segments up
+// (bench/results/list-sort.md). `comparison_sort` puts std::sort in radix's place, for comparison.
+// The result depends on neither choice: the visibility order is total.
+inline void sort_list_cpu(std::span<Segment> l, std::size_t insertion_limit = 32, bool comparison_sort = false) {
+  if (l.size() <= insertion_limit) {
+    detail::insertion_sort_segments(l);
     return;
   }
-  std::sort(l.begin(), l.end(), visibility_before);
+  if (detail::insertion_sort_bounded(l, l.size())) return;
+  if (comparison_sort)
+    std::sort(l.begin(), l.end(), visibility_before);
+  else
+    detail::radix_sort_segments(l);
 }
 
 }  // namespace strata

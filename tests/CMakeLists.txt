@@ -6,6 +6,7 @@ add_executable(strata_tests
   test_compositors.cpp
   test_config.cpp
   test_convert.cpp
+  test_cpu_list_sort.cpp
   test_gmsh_tetgen.cpp
   test_lattice.cpp
   test_optical_model.cpp

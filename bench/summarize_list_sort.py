@@ -1,0 +1,42 @@
+#!/usr/bin/python3
+"""Turns list_sort_benchmark's JSON into a Markdown table: M segments/s of each way of sorting one list,
+by list length, shuffled and nearly sorted, the fastest of each row in bold."""
+import json
+import sys
+from collections import defaultdict
+
+
+def main(path):
+    data = json.load(open(path))
+    ctx = data["context"]
+    speed = defaultdict(dict)
+    methods = []
+    for b in data["benchmarks"]:
+        method, length, order = b["name"].split("/")[:3]
+        if method not in methods:
+            methods.append(method)
+        speed[(int(order), int(length))][method] = b["items_per_second"] / 1e6
+    print("# Sorting one pixel's list on the CPU\n")
+    print(f"- cpu: {ctx.get('host_name')}, {ctx.get('num_cpus')} × {ctx.get('mhz_per_cpu')} MHz, one thread")
+    print(f"- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_avg')}")
+    print("- lists of 16-byte segments, depths uniform over a narrow range; M segments sorted per second")
+    print("- `chosen` is sort_list_cpu (insertion sort up to 32, then insertion sort while nearly ordered, else radix);")
+    print("  `chosen_comparison` the same with std::sort in radix's place\n")
+    for order, label in ((0, "shuffled"), (1, "nearly sorted (every fifth pair swapped)")):
+        print(f"## {label}\n")
+        print("| length | " + " | ".join(methods) + " |")
+        print("| ---: | " + " | ".join("---:" for _ in methods) + " |")
+        for (o, n), row in sorted(speed.items()):
+            if o != order:
+                continue
+            best = max(v for m, v in row.items() if not m.startswith("chosen"))
+            cells = []
+            for m in methods:
+                v = row.get(m)
+                cells.append("–" if v is None else (f"**{v:.0f}**" if v == best and not m.startswith("chosen") else f"{v:.0f}"))
+            print(f"| {n} | " + " | ".join(cells) + " |")
+        print()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
