@@ -329,7 +329,8 @@ def scaling_chart(rep, scale_dir):
     by_cells = {}
     for r in records:
         by_cells.setdefault(r["stats"]["tets"], []).append(r)
-    for cells, rs in sorted(by_cells.items()):
+    w = 0.8 / (2 * len(by_cells))
+    for g, (cells, rs) in enumerate(sorted(by_cells.items())):
         rs.sort(key=lambda r: (r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"]))
         base = next((r for r in rs if r["parallel"]["world"] == 1), None)
         names, frame_rate, project_rate, eff = [], [], [], []
@@ -342,8 +343,8 @@ def scaling_chart(rep, scale_dir):
             processes = p["projectors"] + p["compositors"] if p["world"] > 1 else 1
             eff.append(frame_rate[-1] / (cells / sum(base["phases"].values()) / 1e6) / processes if base else float("nan"))
         x = np.arange(len(rs))
-        axes[0].bar(x - 0.2, frame_rate, 0.4, label=f"{cells / 1e6:.1f} M cells: whole frame")
-        axes[0].bar(x + 0.2, project_rate, 0.4, label=f"{cells / 1e6:.1f} M cells: projection only")
+        axes[0].bar(x - 0.4 + w * (2 * g + 0.5), frame_rate, w, label=f"{cells / 1e6:.1f} M cells: whole frame")
+        axes[0].bar(x - 0.4 + w * (2 * g + 1.5), project_rate, w, label=f"{cells / 1e6:.1f} M cells: projection only")
         axes[0].set_xticks(x, names)
         axes[1].plot(x, eff, "o-", label=f"{cells / 1e6:.1f} M cells")
         axes[1].set_xticks(x, names)

@@ -2,7 +2,10 @@
 # The paper's dataset sizes (§5): lattices of 15.7 M and 51.2 M cells at 1024², through the MPI pipeline
 # with N + P ≤ 4 ranks, the native CPU compositor (fused sort, exact) and the SSE projector. The same
 # script runs on a cluster (set HOSTFILE, raise the rank counts). Writes bench/results/scale/*.json and a
-# summary scale.md. Usage: bench/scale_run.sh [STRATA] [CELLS...]
+# summary scale.md. Each image is compared bit for bit with the (1, 1) one of the same mesh, then only its PNG
+# is kept. CONFIGS="1 1,2 2" picks (N, P) pairs. OpenMPI binds each process to one core when it starts at
+# most two, which would leave a lone process's second thread without a core: --bind-to none.
+# Usage: bench/scale_run.sh [STRATA] [CELLS...]
 set -euo pipefail
 strata=${1:-build/strata}
 shift || true
@@ -10,23 +13,30 @@ cells=("${@:-138 [204, 204, 205]}")
 [ $# -gt 0 ] && cells=("$@") || cells=(138 "[204, 204, 205]")
 out=bench/results/scale
 mkdir -p "$out"
+images=$(mktemp -d)
+trap 'rm -rf "$images"' EXIT
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
 hosts=${HOSTFILE:+--hostfile $HOSTFILE}
 for c in "${cells[@]}"; do
   tag=$(echo "$c" | tr -d '[], ' | cut -c1-12)
-  for np in "1 1" "2 1" "1 2" "2 2" "3 1"; do
+  IFS=, read -ra configs <<< "${CONFIGS:-1 1,2 1,1 2,2 2,3 1}"
+  for np in "${configs[@]}"; do
     set -- $np
     world=$(( $1 + $2 ))
     threads=$(( 2 / world > 0 ? 2 / world : 1 ))
     [ "$1" = 1 ] && [ "$2" = 1 ] && world=1 && threads=0
     name="$out/lattice$tag-N$1-P$2"
     echo "== cells $c, N=$1 P=$2 ($world processes)" >&2
-    /usr/bin/time -v mpirun --oversubscribe --allow-run-as-root $hosts -np $world "$strata" render configs/default.toml \
+    /usr/bin/time -v mpirun --oversubscribe --bind-to none --allow-run-as-root $hosts -np $world "$strata" render configs/default.toml \
       --set "mesh.cells=$c" --set image.width=1024 --set image.height=1024 --set "render.tiles=[8, 8]" \
       --set render.projector.name=sse --set render.projector.threads=$threads \
       --set render.compositor.name=cpu --set render.compositor.fused=true --set render.compositor.threads=$threads \
       --set render.sorter=cpu --set render.warmup=0 --projectors "$1" --compositors "$2" -o "$name" 2> "$name.time" | tail -1
     grep -E "Maximum resident|Elapsed" "$name.time" >&2
+    mv "$name.exr" "$images/$tag-N$1-P$2.exr"
+    if [ ! -e "$images/$tag-N1-P1.exr" ]; then rm -f "$name.check"
+    elif cmp -s "$images/$tag-N$1-P$2.exr" "$images/$tag-N1-P1.exr"; then echo same > "$name.check"
+    else echo differs > "$name.check"; fi
   done
 done
 /usr/bin/python3 - "$out" <<'PY'
@@ -43,15 +53,17 @@ for f in sorted(glob.glob(os.path.join(out, "*.json"))):
     wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", t).group(1)
     ex = max(fr["exchange"] for rk in p["ranks"] for fr in rk["frames"])
     rows.append((r["stats"]["tets"], p["projectors"], p["compositors"], frame, ph["project"], ex, ph["composite"], ph["assemble"],
-                 r["stats"]["segments"], r["stats"]["tets"] / frame, rss, wall))
+                 r["stats"]["segments"], r["stats"]["tets"] / frame, rss, wall,
+                 open(f[:-5] + ".check").read().strip() if os.path.exists(f[:-5] + ".check") else "–"))
 with open(os.path.join(out, "scale.md"), "w") as md:
     md.write("# Scale runs (this machine: 2 cores, 24 GiB)\n\n")
     md.write("Frame = project + sort + composite + assemble of the slowest ranks (exchange overlaps them); peak RSS is the\n"
-             "largest rank's (GNU time of mpirun's children).\n\n")
-    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | segments | M tets/s | peak RSS MiB (largest rank) | wall |\n")
-    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n")
+             "largest rank's (GNU time of mpirun's children). Every rank shares the same cores: on a 2-core machine the\n"
+             "split changes how the work is cut and copied, not how much hardware does it. Wall includes generating the mesh.\n\n")
+    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) |\n")
+    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |\n")
     for row in rows:
         md.write(f"| {row[0]:,} | {row[1]} | {row[2]} | {row[3]:.2f} | {row[4]:.2f} | {row[5]:.2f} | {row[6]:.2f} | {row[7]:.2f} | "
-                 f"{row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} |\n")
+                 f"{row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} | {row[12]} |\n")
 print(open(os.path.join(out, "scale.md")).read())
 PY
