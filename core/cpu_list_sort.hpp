@@ -13,15 +13,6 @@ namespace strata {
 
 namespace detail {
 
-inline void insertion_sort_segments(std::span<Segment> l) {
-  for (std::size_t k = 1; k < l.size(); ++k) {
-    const Segment v = l[k];
-    std::size_t j = k;
-    for (; j > 0 && visibility_before(v, l[j - 1]); --j) l[j] = l[j - 1];
-    l[j] = v;
-  }
-}
-
 // Insertion sort that gives up once it has shifted `budget` elements, leaving a permutation of the list.
 inline bool insertion_sort_bounded(std::span<Segment> l, std::size_t budget) {
   for (std::size_t k = 1; k < l.size(); ++k) {
@@ -38,6 +29,8 @@ inline bool insertion_sort_bounded(std::span<Segment> l, std::size_t budget) {
   }
   return true;
 }
+
+inline void insertion_sort_segments(std::span<Segment> l) { insertion_sort_bounded(l, SIZE_MAX); }
 
 // An unsigned key that grows as z_back falls (back to front), with −0 and +0 one key as they compare equal.
 inline std::uint32_t back_to_front_key(float z) {
