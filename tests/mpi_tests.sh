@@ -21,7 +21,7 @@ scene_args() {
 
 same() {  # compare two EXRs: every figure zero
   local out; out=$("$strata" compare "$1" "$2")
-  echo "$out" | grep -q '"max_abs": 0.0' || { echo "images differ: $1 $2"; echo "$out"; exit 1; }
+  [[ $out == *'"max_abs": 0.0,'* ]] || { echo "images differ: $1 $2"; echo "$out"; exit 1; }
 }
 
 case $case in
@@ -55,7 +55,7 @@ case $case in
       elapsed=$(( $(date +%s) - start ))
       [ $status -ne 0 ] || { echo "a failing rank must fail the run ($stage)"; exit 1; }
       [ $elapsed -le 10 ] || { echo "took ${elapsed}s to stop ($stage)"; exit 1; }
-      echo "$msg" | grep -q "rank $rank.*injected failure at stage '$stage'" || { echo "no clear message ($stage): $msg"; exit 1; }
+      [[ $msg =~ rank\ $rank.*injected\ failure\ at\ stage\ \'$stage\' ]] || { echo "no clear message ($stage): $msg"; exit 1; }
       [ "$(echo "$msg" | grep -c "strata: error")" -eq 1 ] || { echo "the error must be printed once ($stage): $msg"; exit 1; }
       echo "ok: failure at $stage stopped every rank in ${elapsed}s"
     done ;;
