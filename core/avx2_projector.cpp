@@ -50,23 +50,21 @@ struct Avx2Lanes {
     for (int k = 0; k < n; ++k) _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
   }
 
+  // zbuf and sbuf hold 8 readable entries even where n < 8 (the row buffer's slack).
   static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
                       double zhi, float slo, float shi, Segment* const* out) {
-    alignas(32) double za_t[8] = {};
-    alignas(32) float sa_t[8] = {};
-    for (int k = 0; k < n; ++k) za_t[k] = zbuf[k], sa_t[k] = sbuf[k];
     const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);
     const __m256d zf03 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(3, 2, 1, 0)));
     const __m256d zf47 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(7, 6, 5, 4)));
     const __m256 sf =
         _mm256_add_ps(_mm256_set1_ps(float(s0)), _mm256_mul_ps(_mm256_set1_ps(float(sx)), _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0)));
-    const __m256 sa = _mm256_load_ps(sa_t);
+    const __m256 sa = _mm256_loadu_ps(sbuf);
     const __m256d lo = _mm256_set1_pd(zlo), hi = _mm256_set1_pd(zhi);
     const __m128 smin = _mm_set1_ps(slo), smax = _mm_set1_ps(shi);
-    four(_mm256_load_pd(za_t), zf03, _mm256_castps256_ps128(sa), _mm256_castps256_ps128(sf), lo, hi, smin, smax,
+    four(_mm256_loadu_pd(zbuf), zf03, _mm256_castps256_ps128(sa), _mm256_castps256_ps128(sf), lo, hi, smin, smax,
          std::min(n, 4), out);
     if (n > 4)
-      four(_mm256_load_pd(za_t + 4), zf47, _mm256_extractf128_ps(sa, 1), _mm256_extractf128_ps(sf, 1), lo, hi, smin, smax,
+      four(_mm256_loadu_pd(zbuf + 4), zf47, _mm256_extractf128_ps(sa, 1), _mm256_extractf128_ps(sf, 1), lo, hi, smin, smax,
            n - 4, out + 4);
   }
 };

@@ -167,7 +167,10 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
   const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
   const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
   const int width = xs.last - xs.first + 1;
-  if (row.z.size() < static_cast<std::size_t>(width)) row.z.resize(width), row.s.resize(width);
+  // L::width entries of slack: combine loads whole lanes past a span's end (lanes beyond n are computed and
+  // dropped), where copying n values into a temporary first stalled every step on store forwarding.
+  const std::size_t padded = static_cast<std::size_t>(width) + L::width;
+  if (row.z.size() < padded) row.z.resize(padded), row.s.resize(padded);
 
   // A face's span on the current row, in local columns.
   auto span_of = [&](const Face& f) {

@@ -29,15 +29,13 @@ struct SseLanes {
     for (int k = 0; k < n; ++k) zd[k] = tz[k], sd[k] = ts[k];
   }
 
+  // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack).
   static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
                       double zhi, float slo, float shi, Segment* const* out) {
-    alignas(16) double za_t[4] = {0, 0, 0, 0};
-    alignas(16) float sa_t[4] = {0, 0, 0, 0};
-    for (int k = 0; k < n; ++k) za_t[k] = zbuf[k], sa_t[k] = sbuf[k];
-    const __m128d za01 = _mm_load_pd(za_t), za23 = _mm_load_pd(za_t + 2);
+    const __m128d za01 = _mm_loadu_pd(zbuf), za23 = _mm_loadu_pd(zbuf + 2);
     const __m128d zf01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
     const __m128d zf23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
-    const __m128 sa = _mm_load_ps(sa_t);
+    const __m128 sa = _mm_loadu_ps(sbuf);
     const __m128 sf = _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0)));
     // The buffered fragment is the exit where its depth is the larger one (ties go to it, as in the reference).
     const __m128 a_back = _mm_shuffle_ps(_mm_castpd_ps(_mm_cmpge_pd(za01, zf01)), _mm_castpd_ps(_mm_cmpge_pd(za23, zf23)),
