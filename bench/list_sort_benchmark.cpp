@@ -50,7 +50,7 @@ void comparison(benchmark::State& s) {
 }
 void radix(benchmark::State& s) { run(s, detail::radix_sort_segments); }
 void chosen(benchmark::State& s) { run(s, [](std::span<Segment> l) { sort_list_cpu(l); }); }
-void chosen_comparison(benchmark::State& s) { run(s, [](std::span<Segment> l) { sort_list_cpu(l, 32, true); }); }
+void chosen_comparison(benchmark::State& s) { run(s, [](std::span<Segment> l) { sort_list_cpu(l, {.comparison_sort = true}); }); }
 
 void lengths(benchmark::internal::Benchmark* b, long longest) {
   for (long order : {0, 1})

@@ -20,7 +20,7 @@ def main(path):
     print(f"- cpu: {ctx.get('host_name')}, {ctx.get('num_cpus')} × {ctx.get('mhz_per_cpu')} MHz, one thread")
     print(f"- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_avg')}")
     print("- lists of 16-byte segments, depths uniform over a narrow range; M segments sorted per second")
-    print("- `chosen` is sort_list_cpu (insertion sort up to 32, then insertion sort while nearly ordered, else radix);")
+    print("- `chosen` is sort_list_cpu (insertion sort up to 32, then insertion sort while it shifts at most 4 per segment, else radix);")
     print("  `chosen_comparison` the same with std::sort in radix's place\n")
     for order, label in ((0, "shuffled"), (1, "nearly sorted (every fifth pair swapped)")):
         print(f"## {label}\n")

@@ -19,11 +19,12 @@ inline bool insertion_sort_bounded(std::span<Segment> l, std::size_t budget) {
     const Segment v = l[k];
     std::size_t j = k;
     for (; j > 0 && visibility_before(v, l[j - 1]); --j) {
-      l[j] = l[j - 1];
-      if (--budget == 0) {
-        l[j - 1] = v;
+      if (budget == 0) {
+        l[j] = v;  // the hole the shifts left
         return false;
       }
+      --budget;
+      l[j] = l[j - 1];
     }
     l[j] = v;
   }
@@ -81,18 +82,24 @@ inline void radix_sort_segments(std::span<Segment> l) {
 
 }  // namespace detail
 
-// Sorts one list into visibility order on the CPU. Short lists by insertion sort; longer ones by insertion
-// sort while they prove nearly ordered (as centroid-ordered emission gives: at most one element shift per
-// segment), otherwise by radix on the depth, which beats std::sort from about 24 segments up
-// (bench/results/list-sort.md). `comparison_sort` puts std::sort in radix's place, for comparison.
-// The result depends on neither choice: the visibility order is total.
-inline void sort_list_cpu(std::span<Segment> l, std::size_t insertion_limit = 32, bool comparison_sort = false) {
-  if (l.size() <= insertion_limit) {
+// How sort_list_cpu chooses, per list: lists up to `insertion_limit` by insertion sort; longer ones by
+// insertion sort while it has shifted at most `shift_budget` elements per segment (nearly ordered lists,
+// as incoming order on lattices and centroid order give), else by radix on the depth, which beats
+// std::sort from about 24 segments up (bench/results/list-sort.md), or by std::sort with
+// `comparison_sort`. The result depends on none of them: the visibility order is total.
+struct ListSortChoice {
+  std::size_t insertion_limit = 32;
+  std::size_t shift_budget = 4;
+  bool comparison_sort = false;
+};
+
+inline void sort_list_cpu(std::span<Segment> l, const ListSortChoice& how = {}) {
+  if (l.size() <= how.insertion_limit) {
     detail::insertion_sort_segments(l);
     return;
   }
-  if (detail::insertion_sort_bounded(l, l.size())) return;
-  if (comparison_sort)
+  if (detail::insertion_sort_bounded(l, how.shift_budget * l.size())) return;
+  if (how.comparison_sort)
     std::sort(l.begin(), l.end(), visibility_before);
   else
     detail::radix_sort_segments(l);

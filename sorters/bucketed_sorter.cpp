@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <optional>
 #include <random>
 
 #include "bitonic_network.hpp"
@@ -71,7 +72,8 @@ class BucketedSorter final : public Sorter {
     nlohmann::json j = {{"seconds", seconds_},
                         {"placement", placement_},
                         {"placement_measured_s", measured_},
-                        {"insertion_limit", insertion_limit_},
+                        {"insertion_limit", how_ ? int64_t(how_->insertion_limit) : -1},
+                        {"shift_budget", how_ ? int64_t(how_->shift_budget) : -1},
                         {"lists_per_class", {{"small", classes_[0]}, {"medium", classes_[1]}, {"large", classes_[2]}}}};
     gpu_.add_to(j);
     return j;
@@ -80,31 +82,43 @@ class BucketedSorter final : public Sorter {
  private:
   void sort_on_host(Batch& batch) {
     SegmentLists& lists = *batch.lists;
-    if (insertion_limit_ < 0) insertion_limit_ = measure_insertion_limit(batch);
-    const std::size_t limit = static_cast<std::size_t>(insertion_limit_);
+    if (!how_) how_ = measure_list_sort(batch);
     for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) ++classes_[class_of(lists.list_size(i))];
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), limit);
+      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), *how_);
     });
   }
 
-  // Among insertion-sort thresholds, the fastest on a sample of this batch's own lists (copies).
-  int measure_insertion_limit(const Batch& batch) {
+  // Among insertion-sort limits and shift budgets, the fastest on a sample of this batch's own lists
+  // (copies): lists spread over the whole batch, as the order in which segments arrive differs from one
+  // part of the image (and one part of the mesh) to another.
+  ListSortChoice measure_list_sort(const Batch& batch) {
     const SegmentLists& lists = *batch.lists;
-    std::size_t end = batch.list_begin, taken = 0;
-    while (end < batch.list_end && taken < 200000) taken += lists.list_size(end++);
-    int best = 32;
-    double best_time = INFINITY;
-    for (int limit : {8, 16, 32, 64, 128, 256}) {
-      std::vector<Segment> copy(lists.segments.begin() + lists.offsets[batch.list_begin],
-                                lists.segments.begin() + lists.offsets[end]);
-      const auto t = Clock::now();
-      for (std::size_t i = batch.list_begin; i < end; ++i)
-        sort_list_cpu(std::span<Segment>(copy.data() + (lists.offsets[i] - lists.offsets[batch.list_begin]), lists.list_size(i)),
-                      static_cast<std::size_t>(limit));
-      const double s = since(t);
-      if (s < best_time) best_time = s, best = limit;
+    const std::size_t stride = std::max<std::size_t>(1, batch.segment_count() / 200000);
+    std::vector<Segment> sample;
+    std::vector<std::size_t> starts{0};
+    for (std::size_t i = batch.list_begin; i < batch.list_end; i += stride) {
+      const auto l = lists.list(i);
+      sample.insert(sample.end(), l.begin(), l.end());
+      starts.push_back(sample.size());
     }
+    ListSortChoice best;
+    double best_time = INFINITY;
+    std::vector<Segment> copy;
+    for (std::size_t limit : {16, 32, 64})
+      for (std::size_t budget : {1, 4, 16}) {
+        const ListSortChoice how{limit, budget, false};
+        // The best of three: one timing of a few milliseconds is at the mercy of a shared machine.
+        double s = INFINITY;
+        for (int rep = 0; rep < 3; ++rep) {
+          copy = sample;
+          const auto t = Clock::now();
+          for (std::size_t k = 0; k + 1 < starts.size(); ++k)
+            sort_list_cpu(std::span<Segment>(copy.data() + starts[k], starts[k + 1] - starts[k]), how);
+          s = std::min(s, since(t));
+        }
+        if (s < best_time) best_time = s, best = how;
+      }
     return best;
   }
 
@@ -178,9 +192,9 @@ class BucketedSorter final : public Sorter {
       }
       return best;
     };
-    const int saved = insertion_limit_;
+    const std::optional<ListSortChoice> saved = how_;
     measured_ = {{"host", time(false)}, {"device", time(true)}};
-    insertion_limit_ = saved;
+    how_ = saved;
     classes_ = {};
     gpu_ = {};
     return measured_["device"].get<double>() < measured_["host"].get<double>() ? "device" : "host";
@@ -190,7 +204,7 @@ class BucketedSorter final : public Sorter {
   uint32_t small_, medium_;
   int threads_;
   std::string placement_;
-  int insertion_limit_ = -1;  // measured on the first batch
+  std::optional<ListSortChoice> how_;  // measured on the first batch the host sorts
   std::unique_ptr<ComputeKernel> insertion_;
   std::unique_ptr<BitonicNetwork> network_;
   std::unique_ptr<RunMerger> merger_;

@@ -13,8 +13,8 @@ class CpuSorter final : public Sorter {
  public:
   explicit CpuSorter(const ModuleParams& p)
       : threads_(static_cast<int>(p.integer("threads"))),
-        insertion_(static_cast<std::size_t>(p.integer("insertion_limit"))),
-        comparison_(p.text("long_lists") == "std_sort") {}
+        how_{static_cast<std::size_t>(p.integer("insertion_limit")), static_cast<std::size_t>(p.integer("shift_budget")),
+             p.text("long_lists") == "std_sort"} {}
 
   Residence residence() const override { return Residence::host; }
   bool exact() const override { return true; }
@@ -25,21 +25,20 @@ class CpuSorter final : public Sorter {
     SegmentLists& lists = *batch.lists;
     // Grains of lists rather than single lists: most lists are short, and per-task overhead would dominate.
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), insertion_, comparison_);
+      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), how_);
     });
     lists_ += batch.list_count();
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   nlohmann::json report() const override {
-    return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}, {"long_lists", comparison_ ? "std_sort" : "radix"}, {"passes", 1}, {"dispatches", 0},
+    return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}, {"long_lists", how_.comparison_sort ? "std_sort" : "radix"}, {"passes", 1}, {"dispatches", 0},
             {"device_seconds", 0.0}};
   }
 
  private:
   int threads_;
-  std::size_t insertion_;
-  bool comparison_;
+  ListSortChoice how_;
   double seconds_ = 0.0;
   std::size_t lists_ = 0;
 };
@@ -49,6 +48,8 @@ class CpuSorter final : public Sorter {
      "the lists sorted on the CPU: insertion sort for short or nearly ordered lists, radix beyond, threaded (exact)",
      {{"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0},
       {"insertion_limit", int64_t{32}, "lists up to this length use insertion sort", {}, 0.0, 4096.0},
+      {"shift_budget", int64_t{4}, "longer lists stay with insertion sort while it shifts at most this many per segment",
+       {}, 0.0, 1e6},
       {"long_lists", std::string("radix"), "longer lists that are not nearly ordered: radix on the depth, or std::sort",
        {"radix", "std_sort"}}},
      [](const ModuleEnv& env) { return std::make_unique<CpuSorter>(env.params); }});

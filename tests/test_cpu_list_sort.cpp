@@ -67,11 +67,13 @@ TEST(CpuListSort, LimitsDoNotChangeTheResult) {
   const std::vector<Segment> input = tricky_list(700, rng);
   const std::vector<Segment> want = expected(input);
   for (std::size_t insertion : {0, 16, 4096})
-    for (bool comparison : {false, true}) {
-      auto l = input;
-      sort_list_cpu(l, insertion, comparison);
-      expect_same(l, want, "insertion limit " + std::to_string(insertion) + (comparison ? ", std::sort" : ", radix"));
-    }
+    for (std::size_t budget : {0, 1, 4, 100000})
+      for (bool comparison : {false, true}) {
+        auto l = input;
+        sort_list_cpu(l, {insertion, budget, comparison});
+        expect_same(l, want, "insertion limit " + std::to_string(insertion) + ", shift budget " + std::to_string(budget) +
+                                 (comparison ? ", std::sort" : ", radix"));
+      }
 }
 
 // Nearly ordered lists stay with insertion sort until one element has travelled too far: both the list
