@@ -18,10 +18,13 @@
 #include "error.hpp"
 #include "mapped_file.hpp"
 #include "mesh_reader.hpp"
+#include "reader_text.hpp"
 
 namespace strata {
 
 namespace {
+
+using namespace reader_text;
 
 enum class Shape : std::uint8_t { point, line, triangle, quadrangle, tetrahedron, hexahedron, prism, pyramid };
 
@@ -144,78 +147,6 @@ int corner_count(CellShape s) {
   return 0;
 }
 
-bool is_space(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-// Tokens from a damaged or binary file go into one-line messages, so they are shortened and made printable.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    out += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
-  }
-  if (s.size() > kMax) out += "...";
-  return out + "'";
-}
-
-// `many`: an irregular plural; empty: `one` + "s".
-std::string plural(std::uint64_t n, std::string_view one, std::string_view many = {}) {
-  if (n == 1) return "1 " + std::string(one);
-  return std::to_string(n) + " " + (many.empty() ? std::string(one) + "s" : std::string(many));
-}
-
-// Plain from_chars rejects a leading '+', which some writers emit.
-std::string_view without_plus(std::string_view tok) {
-  if (tok.size() > 1 && tok.front() == '+') tok.remove_prefix(1);
-  return tok;
-}
-
-bool parse_uint(std::string_view tok, std::uint64_t& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
-
-bool parse_int(std::string_view tok, std::int64_t& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
-
-bool parse_real(std::string_view tok, double& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  if (ptr != end) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // As strtod would: infinity or zero, so that validate_mesh reports a non-finite value rather than
-    // the reader a syntax error.
-    const std::size_t e = tok.find_first_of("eE");
-    const bool tiny = e != std::string_view::npos && e + 1 < tok.size() && tok[e + 1] == '-';
-    const bool negative = tok.front() == '-';
-    out = tiny ? (negative ? -0.0 : 0.0)
-               : (negative ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
-    return true;
-  }
-  return ec == std::errc();
-}
-
-// Narrowing a double beyond float's range is undefined behaviour, not infinity.
-float to_float(double v) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (v > kMax) return std::numeric_limits<float>::infinity();
-  if (v < -kMax) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
-}
-
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 struct View {
@@ -303,7 +234,7 @@ class Parser {
   std::uint64_t header_count(std::string_view what, std::size_t& at) {
     const std::string_view line = header_line(what, at);
     std::uint64_t n = 0;
-    if (!parse_uint(line, n)) fail(at, "expected " + std::string(what) + ", found " + quote(line));
+    if (!parse_integer(line, n)) fail(at, "expected " + std::string(what) + ", found " + quote(line));
     return n;
   }
 
@@ -341,7 +272,7 @@ class Parser {
     if (binary_) return load<std::uint64_t>(take(8, what));
     const std::string_view tok = token(what);
     std::uint64_t v = 0;
-    if (!parse_uint(tok, v)) fail(last_at_, std::string(what) + ": expected an unsigned integer, found " + quote(tok));
+    if (!parse_integer(tok, v)) fail(last_at_, std::string(what) + ": expected an unsigned integer, found " + quote(tok));
     return v;
   }
 
@@ -350,7 +281,7 @@ class Parser {
     if (binary_) return load<std::int32_t>(take(4, what));
     const std::string_view tok = token(what);
     std::int64_t v = 0;
-    if (!parse_int(tok, v)) fail(last_at_, std::string(what) + ": expected an integer, found " + quote(tok));
+    if (!parse_integer(tok, v)) fail(last_at_, std::string(what) + ": expected an integer, found " + quote(tok));
     return v;
   }
 
@@ -527,7 +458,7 @@ void Parser::parse_format() {
   else if (tokens[1] != "0")
     fail(at, "file type " + quote(tokens[1]) + " is neither 0 (ASCII) nor 1 (binary)");
   std::uint64_t data_size = 0;
-  if (!parse_uint(tokens[2], data_size)) fail(at, "data size " + quote(tokens[2]) + " is not a number");
+  if (!parse_integer(tokens[2], data_size)) fail(at, "data size " + quote(tokens[2]) + " is not a number");
   if (binary_) {
     if (data_size != 8)
       fail(at, "data size " + std::to_string(data_size) + " is not supported (binary reals must be 8-byte doubles)");
@@ -749,7 +680,7 @@ DataHeader Parser::parse_data_header(std::string_view section) {
   for (std::uint64_t i = 0; i < ints; ++i) {
     const std::string_view line = header_line("the integer tags of " + s, at);
     std::int64_t v = 0;
-    if (!parse_int(line, v)) fail(at, s + ": integer tag " + quote(line) + " is not an integer");
+    if (!parse_integer(line, v)) fail(at, s + ": integer tag " + quote(line) + " is not an integer");
     if (i < 3) values[i] = v;
     if (i == 2) h.count_at = at;
   }
@@ -986,7 +917,6 @@ Mesh Parser::parse(MeshFileInfo* info) {
   }
   return finish(info);
 }
-
 
 }  // namespace
 

@@ -11,70 +11,13 @@
 #include "error.hpp"
 #include "mapped_file.hpp"
 #include "mesh_reader.hpp"
+#include "reader_text.hpp"
 
 namespace strata {
 
 namespace {
 
-bool is_space(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
-// Tokens from a damaged file go into one-line messages, so they are shortened and made printable.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    out += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
-  }
-  if (s.size() > kMax) out += "...";
-  return out + "'";
-}
-
-std::string plural(std::uint64_t n, std::string_view one, std::string_view many = {}) {
-  if (n == 1) return "1 " + std::string(one);
-  return std::to_string(n) + " " + (many.empty() ? std::string(one) + "s" : std::string(many));
-}
-
-// Plain from_chars rejects a leading '+', which some writers emit.
-std::string_view without_plus(std::string_view tok) {
-  if (tok.size() > 1 && tok.front() == '+') tok.remove_prefix(1);
-  return tok;
-}
-
-template <class T>
-bool parse_integer(std::string_view tok, T& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
-
-bool parse_real(std::string_view tok, double& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  if (ptr != end) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // As strtod would: infinity or zero, so that validate_mesh reports a non-finite value rather than
-    // the reader a syntax error.
-    const std::size_t e = tok.find_first_of("eE");
-    const bool tiny = e != std::string_view::npos && e + 1 < tok.size() && tok[e + 1] == '-';
-    const bool negative = tok.front() == '-';
-    out = tiny ? (negative ? -0.0 : 0.0)
-               : (negative ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
-    return true;
-  }
-  return ec == std::errc();
-}
-
-// Narrowing a double beyond float's range is undefined behaviour, not infinity.
-float to_float(double v) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (v > kMax) return std::numeric_limits<float>::infinity();
-  if (v < -kMax) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
-}
-
+using namespace reader_text;
 
 struct Noun {
   std::string_view one, many;

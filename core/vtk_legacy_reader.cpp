@@ -18,10 +18,13 @@
 #include "error.hpp"
 #include "mapped_file.hpp"
 #include "mesh_reader.hpp"
+#include "reader_text.hpp"
 
 namespace strata {
 
 namespace {
+
+using namespace reader_text;
 
 enum class Kind { signed_int, unsigned_int, real, bit, text };
 
@@ -192,8 +195,6 @@ std::string_view cell_type_name(std::int64_t type) {
   }
 }
 
-bool is_space(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -201,24 +202,6 @@ bool iequals(std::string_view a, std::string_view b) {
     if (std::tolower(ca) != std::tolower(cb)) return false;
   }
   return true;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-// Tokens from a damaged or binary file go into one-line messages, so they are shortened and made printable.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    out += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
-  }
-  if (s.size() > kMax) out += "...";
-  return out + "'";
 }
 
 // VTK writes names with spaces, '%', '"' and non-ASCII bytes as %XX.
@@ -239,49 +222,6 @@ std::string decode_name(std::string_view s) {
     }
   }
   return out;
-}
-
-// Plain from_chars rejects a leading '+', which some writers emit.
-std::string_view without_plus(std::string_view tok) {
-  if (tok.size() > 1 && tok.front() == '+') tok.remove_prefix(1);
-  return tok;
-}
-
-template <class T>
-bool parse_real(std::string_view tok, double& out) {
-  tok = without_plus(tok);
-  T value{};
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, value);
-  if (ptr != end) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // Out-of-range literals become infinity or zero, as strtod would make them, so that
-    // validate_mesh reports them as the non-finite values they are rather than as syntax errors.
-    const std::size_t e = tok.find_first_of("eE");
-    const bool tiny = e != std::string_view::npos && e + 1 < tok.size() && tok[e + 1] == '-';
-    const bool negative = tok.front() == '-';
-    out = tiny ? (negative ? -0.0 : 0.0)
-               : (negative ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
-    return true;
-  }
-  if (ec != std::errc()) return false;
-  out = static_cast<double>(value);
-  return true;
-}
-
-bool parse_int(std::string_view tok, std::int64_t& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
-
-// Narrowing a double beyond float's range is undefined behaviour, not infinity.
-float to_float(double v) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (v > kMax) return std::numeric_limits<float>::infinity();
-  if (v < -kMax) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
 }
 
 std::uint64_t load_be(const char* p, std::size_t n) {
@@ -312,10 +252,6 @@ double decode_real(std::uint64_t bits, const DataType& t) {
     default:
       return static_cast<double>(bits);
   }
-}
-
-std::string plural(std::uint64_t n, std::string_view word) {
-  return std::to_string(n) + " " + std::string(word) + (n == 1 ? "" : "s");
 }
 
 struct Line {
@@ -575,7 +511,7 @@ class Parser {
         std::size_t at = 0;
         const std::string_view tok = next_token(label, i, count, at);
         std::int64_t v = 0;
-        if (!parse_int(tok, v))
+        if (!parse_integer(tok, v))
           fail(at, std::string(label) + " value " + std::to_string(i) + ": " + quote(tok) + " is not an integer");
         sink(i, v, at);
       }

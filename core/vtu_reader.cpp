@@ -24,10 +24,13 @@
 #include "error.hpp"
 #include "mapped_file.hpp"
 #include "mesh_reader.hpp"
+#include "reader_text.hpp"
 
 namespace strata {
 
 namespace {
+
+using namespace reader_text;
 
 enum class Kind { signed_int, unsigned_int, real };
 
@@ -143,77 +146,6 @@ std::string cell_type_label(std::int64_t type) {
 // The deflate format cannot expand data more than this (258-byte matches coded in 2 bits), so a block
 // header claiming more is refused before its output is allocated.
 constexpr std::uint64_t kMaxInflateRatio = 1032;
-
-bool is_space(char c) { return c == ' ' || c == '\n' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-// Tokens from a damaged file go into one-line messages, so they are shortened and made printable.
-std::string quote(std::string_view s) {
-  constexpr std::size_t kMax = 40;
-  std::string out = "'";
-  for (std::size_t i = 0; i < s.size() && i < kMax; ++i) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    out += (c >= 32 && c < 127) ? static_cast<char>(c) : '?';
-  }
-  if (s.size() > kMax) out += "...";
-  return out + "'";
-}
-
-std::string plural(std::uint64_t n, std::string_view word) {
-  return std::to_string(n) + " " + std::string(word) + (n == 1 ? "" : "s");
-}
-
-std::string count_of(std::uint64_t n, std::string_view singular, std::string_view many) {
-  return std::to_string(n) + " " + std::string(n == 1 ? singular : many);
-}
-
-// Plain from_chars rejects a leading '+', which some writers emit.
-std::string_view without_plus(std::string_view tok) {
-  if (tok.size() > 1 && tok.front() == '+') tok.remove_prefix(1);
-  return tok;
-}
-
-template <class T>
-bool parse_real(std::string_view tok, double& out) {
-  tok = without_plus(tok);
-  T value{};
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, value);
-  if (ptr != end) return false;
-  if (ec == std::errc::result_out_of_range) {
-    // Out-of-range literals become infinity or zero, as strtod would make them, so that validate_mesh
-    // reports them as the non-finite values they are rather than as syntax errors.
-    const std::size_t e = tok.find_first_of("eE");
-    const bool tiny = e != std::string_view::npos && e + 1 < tok.size() && tok[e + 1] == '-';
-    const bool negative = tok.front() == '-';
-    out = tiny ? (negative ? -0.0 : 0.0)
-               : (negative ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
-    return true;
-  }
-  if (ec != std::errc()) return false;
-  out = static_cast<double>(value);
-  return true;
-}
-
-bool parse_int(std::string_view tok, std::int64_t& out) {
-  tok = without_plus(tok);
-  const char* end = tok.data() + tok.size();
-  auto [ptr, ec] = std::from_chars(tok.data(), end, out);
-  return ec == std::errc() && ptr == end;
-}
-
-// Narrowing a double beyond float's range is undefined behaviour, not infinity.
-float to_float(double v) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  if (v > kMax) return std::numeric_limits<float>::infinity();
-  if (v < -kMax) return -std::numeric_limits<float>::infinity();
-  return static_cast<float>(v);
-}
 
 std::uint64_t load(const char* p, std::size_t n, bool big_endian) {
   std::uint64_t v = 0;
@@ -879,7 +811,7 @@ void Reader::ints(const Payload& p, Sink&& sink) const {
       const std::optional<std::string_view> tok = tokens.next();
       if (!tok) fail_array(a, "holds only " + std::to_string(i) + " of " + plural(p.count, "value"));
       std::int64_t v = 0;
-      if (!parse_int(*tok, v)) fail_array(a, "value " + std::to_string(i) + ": " + quote(*tok) + " is not an integer");
+      if (!parse_integer(*tok, v)) fail_array(a, "value " + std::to_string(i) + ": " + quote(*tok) + " is not an integer");
       sink(i, v);
     }
     if (tokens.next()) fail_array(a, "holds more than " + plural(p.count, "value"));
@@ -1115,23 +1047,23 @@ Mesh Reader::read(MeshFileInfo* info) {
     notes_.push_back("array '" + chosen->name + "' has " + std::to_string(chosen->components) +
                      " components; rendered as its magnitude");
   if (const std::uint64_t n = counts.volume[kQuadraticIndex])
-    notes_.push_back(count_of(n, kVolumeCells[kQuadraticIndex].name, kVolumeCells[kQuadraticIndex].plural_name) +
+    notes_.push_back(plural(n, kVolumeCells[kQuadraticIndex].name, kVolumeCells[kQuadraticIndex].plural_name) +
                      (n == 1 ? " drawn by its 4 corners" : " drawn by their 4 corners"));
   std::vector<std::string> split;
   for (std::size_t k = kVoxelIndex; k < std::size(kVolumeCells); ++k)
     if (counts.volume[k])
-      split.push_back(count_of(counts.volume[k], kVolumeCells[k].name, kVolumeCells[k].plural_name));
+      split.push_back(plural(counts.volume[k], kVolumeCells[k].name, kVolumeCells[k].plural_name));
   if (!split.empty()) {
     std::string list;
     for (std::size_t i = 0; i < split.size(); ++i)
       list += (i == 0 ? "" : i + 1 == split.size() ? " and " : ", ") + split[i];
-    notes_.push_back(list + " split into " + count_of(counts.split_tets, "tetrahedron", "tetrahedra"));
+    notes_.push_back(list + " split into " + plural(counts.split_tets, "tetrahedron", "tetrahedra"));
   }
   std::string skipped;
   for (std::size_t k = 0; k < std::size(kSkippedCells); ++k)
     if (counts.skipped[k])
       skipped += (skipped.empty() ? "" : ", ") +
-                 count_of(counts.skipped[k], kSkippedCells[k].name, kSkippedCells[k].plural_name);
+                 plural(counts.skipped[k], kSkippedCells[k].name, kSkippedCells[k].plural_name);
   if (!skipped.empty()) notes_.push_back(skipped + " skipped (cells without volume)");
 
   if (info) {
@@ -1150,7 +1082,6 @@ Mesh Reader::read(MeshFileInfo* info) {
   }
   return mesh;
 }
-
 
 }  // namespace
 
