@@ -15,8 +15,10 @@
 #include <nlohmann/json.hpp>
 
 #include "camera.hpp"
+#include "cell_order.hpp"
 #include "coverage.hpp"
 #include "mesh.hpp"
+#include "module_params.hpp"
 #include "parallel_for.hpp"
 #include "segment_lists.hpp"
 
@@ -52,6 +54,22 @@ struct FillEmit {
   Segment** cursor;  // per list: where its next segment goes
   Segment* slot(std::size_t list) const { return cursor[list]++; }
   void operator()(std::size_t list, const Segment& s) const { *slot(list) = s; }
+};
+
+// The parameters every projector takes, and their values.
+inline std::vector<ParamSpec> projector_params() {
+  return {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
+           {"incoming", "centroid"}},
+          {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
+          {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {},
+           4.0, 4096.0}};
+}
+struct ProjectorSettings {
+  explicit ProjectorSettings(const ModuleParams& p)
+      : order(parse_cell_order(p.text("order"))), threads(static_cast<int>(p.integer("threads"))),
+        bin(static_cast<int>(p.integer("bin"))) {}
+  CellOrder order;
+  int threads, bin;
 };
 
 // Every cell's screen-space vertices (x, y in pixels, depth), computed once per frame.

@@ -109,14 +109,12 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
 
 class ScalarProjector final : public Projector {
  public:
-  explicit ScalarProjector(const ModuleParams& p)
-      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))),
-        bin_(static_cast<int>(p.integer("bin"))) {}
+  explicit ScalarProjector(const ModuleParams& p) : settings_(p) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
-    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
-    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_, std::move(spare_),
+    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
+    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            project_cell(mesh, screen, camera, layout, c, clip, emit);
                          });
@@ -124,24 +122,19 @@ class ScalarProjector final : public Projector {
 
   nlohmann::json report() const override {
     nlohmann::json j = stats_.to_json();
-    j["order"] = to_string(order_);
+    j["order"] = to_string(settings_.order);
     return j;
   }
 
  private:
-  CellOrder order_;
-  int threads_, bin_;
+  ProjectorSettings settings_;
   ProjectionStats stats_;
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"scalar",
      "reference projector: plain C++, pixel by pixel against exact edge functions (top-left rule)",
-     {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
-       {"incoming", "centroid"}},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
-      {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {}, 4.0, 4096.0}},
-     [](const ModuleEnv& env) { return std::make_unique<ScalarProjector>(env.params); }});
+     projector_params(), [](const ModuleEnv& env) { return std::make_unique<ScalarProjector>(env.params); }});
 
 }  // namespace
 }  // namespace strata

@@ -21,6 +21,7 @@
 #include "coverage.hpp"
 #include "mesh.hpp"
 #include "projection_driver.hpp"
+#include "projector.hpp"
 #include "tile_layout.hpp"
 
 namespace strata::span {
@@ -310,5 +311,34 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   if (small) rasterise<L, int64_t>(q, from, to, faces, rows, p, s, lists, row, emit);
   else rasterise<L, i128>(q, from, to, faces, rows, p, s, lists, row, emit);
 }
+
+// The `sse` and `avx2` modules: the driver around project_cell with lane policy L.
+template <class L>
+class SpanProjector final : public Projector {
+ public:
+  explicit SpanProjector(const ModuleParams& p) : settings_(p) {}
+
+  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
+    const ListMap lists(layout);
+    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
+                         [&](std::size_t c, const Clip& clip, const auto& emit) {
+                           thread_local RowBuffer row;
+                           project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit);
+                         });
+  }
+
+  nlohmann::json report() const override {
+    nlohmann::json j = stats_.to_json();
+    j["order"] = to_string(settings_.order);
+    j["lanes"] = L::width;
+    return j;
+  }
+
+ private:
+  ProjectorSettings settings_;
+  ProjectionStats stats_;
+};
 
 }  // namespace strata::span

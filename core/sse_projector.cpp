@@ -3,8 +3,6 @@
 // float precision. Built with -msse4.1.
 #include <immintrin.h>
 
-#include "cell_order.hpp"
-#include "projector.hpp"
 #include "span_projector.hpp"
 
 namespace strata {
@@ -57,45 +55,11 @@ struct SseLanes {
   }
 };
 
-class SseProjector final : public Projector {
- public:
-  explicit SseProjector(const ModuleParams& p)
-      : order_(parse_cell_order(p.text("order"))), threads_(static_cast<int>(p.integer("threads"))),
-        bin_(static_cast<int>(p.integer("bin"))) {}
-
-  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> order = cell_order(mesh, camera, order_);
-    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, threads_);
-    const span::ListMap lists(layout);
-    return project_cells(mesh, screen, camera, order, layout, threads_, bin_, stats_, std::move(spare_),
-                         [&](std::size_t c, const Clip& clip, const auto& emit) {
-                           thread_local span::RowBuffer row;
-                           span::project_cell<SseLanes>(mesh, screen, camera, lists, row, c, clip, emit);
-                         });
-  }
-
-  nlohmann::json report() const override {
-    nlohmann::json j = stats_.to_json();
-    j["order"] = to_string(order_);
-    j["lanes"] = SseLanes::width;
-    return j;
-  }
-
- private:
-  CellOrder order_;
-  int threads_, bin_;
-  ProjectionStats stats_;
-};
-
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"sse",
      "the paper's SIMD rasteriser (SSE, 4 pixels per step): exact span ends, back faces into a row buffer, "
      "front faces against it",
-     {{"order", std::string("incoming"), "cell visiting order: as stored, or back to front by centroid depth",
-       {"incoming", "centroid"}},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
-      {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {}, 4.0, 4096.0}},
-     [](const ModuleEnv& env) { return std::make_unique<SseProjector>(env.params); }});
+     projector_params(), [](const ModuleEnv& env) { return std::make_unique<span::SpanProjector<SseLanes>>(env.params); }});
 
 }  // namespace
 }  // namespace strata
