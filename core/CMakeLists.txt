@@ -49,10 +49,10 @@ add_library(strata_core OBJECT
   mapped_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)
-# Each SIMD projector is compiled for its own instruction set (and picks it at run time); no contraction
-# into FMAs anywhere in the projectors, so scalar and SIMD code round alike.
-set_source_files_properties(sse_projector.cpp PROPERTIES COMPILE_OPTIONS "-msse4.1;-ffp-contract=off")
-set_source_files_properties(avx2_projector.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+# The SIMD projectors mark only their lane functions for SSE4.1 / AVX2 (gnu::target; avx2 checks the CPU
+# at run time); no contraction into FMAs anywhere in the projectors, so scalar and SIMD code round alike.
+set_source_files_properties(sse_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(avx2_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_source_files_properties(scalar_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core

@@ -1,6 +1,6 @@
 // The paper's §4.2 rasteriser with AVX2: eight pixels per step (span_projector.hpp), depths in double
-// precision four lanes at a time. Built with -mavx2; refuses to run, with a clear message, on a CPU
-// without AVX2.
+// precision four lanes at a time. The lane functions are compiled for AVX2 (gnu::target); the projector
+// refuses to run, with a clear message, on a CPU without it.
 #include <immintrin.h>
 
 #include "error.hpp"
@@ -12,6 +12,7 @@ namespace {
 struct Avx2Lanes {
   static constexpr int width = 8;
 
+  [[gnu::target("avx2")]]
   static void fill(double z0, double zx, double s0, double sx, int n, double* zd, float* sd) {
     const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);
     const __m256d z03 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(3, 2, 1, 0)));
@@ -31,6 +32,7 @@ struct Avx2Lanes {
   }
 
   // Four pixels: depths of the buffered (a) and this face's (f) fragments, scalars likewise.
+  [[gnu::target("avx2")]]
   static void four(__m256d za, __m256d zf, __m128 sa, __m128 sf, __m256d lo, __m256d hi, __m128 smin, __m128 smax, int n,
                    Segment* const* out) {
     const __m256d ge = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
@@ -49,6 +51,7 @@ struct Avx2Lanes {
   }
 
   // zbuf and sbuf hold 8 readable entries even where n < 8 (the row buffer's slack).
+  [[gnu::target("avx2")]]
   static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
                       double zhi, float slo, float shi, Segment* const* out) {
     const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);

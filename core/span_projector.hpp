@@ -1,8 +1,9 @@
 #pragma once
-// The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which includes
-// this file from a translation unit compiled for its instruction set and instantiates it with its lane
-// policy. Everything here is a template on that policy, so the two instantiations never share a symbol
-// (an inline function compiled for AVX2 must not be picked by the linker for the SSE projector).
+// The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which
+// instantiates it with its lane policy. Only the policy's functions are compiled for the instruction set
+// (gnu::target): the translation units themselves are built for the baseline, so no inline function or
+// template the linker merges across units (from this file, glm or the standard library) can carry AVX2
+// instructions into code that runs on a CPU without them.
 //
 // Per cell: project the 4 vertices, reject the cell if its box misses the image, classify the faces by
 // the sign of their snapped area, then scanline by scanline: rasterise the faces of one orientation into a

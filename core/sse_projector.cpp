@@ -1,8 +1,9 @@
 // The paper's §4.2 rasteriser with SSE: four pixels per step (span_projector.hpp). Depths are stepped in
 // double precision (two lanes of two), scalars in single, so that each segment is the reference's to
-// float precision. Built with -msse4.1.
+// float precision. The lane functions are compiled for SSE4.1 (gnu::target).
 #include <immintrin.h>
 
+#include "error.hpp"
 #include "span_projector.hpp"
 
 namespace strata {
@@ -11,6 +12,7 @@ namespace {
 struct SseLanes {
   static constexpr int width = 4;
 
+  [[gnu::target("sse4.1")]]
   static void fill(double z0, double zx, double s0, double sx, int n, double* zd, float* sd) {
     const __m128d z01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
     const __m128d z23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
@@ -28,6 +30,7 @@ struct SseLanes {
   }
 
   // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack).
+  [[gnu::target("sse4.1")]]
   static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
                       double zhi, float slo, float shi, Segment* const* out) {
     const __m128d za01 = _mm_loadu_pd(zbuf), za23 = _mm_loadu_pd(zbuf + 2);
@@ -59,7 +62,12 @@ struct SseLanes {
     {"sse",
      "the paper's SIMD rasteriser (SSE, 4 pixels per step): exact span ends, back faces into a row buffer, "
      "front faces against it",
-     projector_params(), [](const ModuleEnv& env) { return std::make_unique<span::SpanProjector<SseLanes>>(env.params); }});
+     projector_params(), [](const ModuleEnv& env) {
+       __builtin_cpu_init();
+       if (!__builtin_cpu_supports("sse4.1"))
+         throw Error("render.projector (sse): this CPU has no SSE4.1; use the scalar projector");
+       return std::make_unique<span::SpanProjector<SseLanes>>(env.params);
+     }});
 
 }  // namespace
 }  // namespace strata
