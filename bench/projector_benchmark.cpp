@@ -4,13 +4,12 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
-#include <cstdio>
 #include <map>
 
 #include "mesh_source.hpp"
 #include "pipeline.hpp"
 #include "projector.hpp"
-#include "provenance.hpp"
+#include "benchmark_main.hpp"
 
 namespace strata::bench {
 namespace {
@@ -79,12 +78,5 @@ void register_all() {
 }  // namespace strata::bench
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  strata::bench::register_all();
-  benchmark::AddCustomContext("cpu", strata::cpu_model());
-  benchmark::AddCustomContext("load_average_at_start", std::to_string(strata::load_average_1min()));
-  benchmark::AddCustomContext("git_commit", strata::build_info().git_commit);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  std::fprintf(stderr, "load average at end: %.2f\n", strata::load_average_1min());
+  return strata::bench::run_benchmarks(argc, argv, strata::bench::register_all);
 }

@@ -5,11 +5,10 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
-#include <cstdio>
 
 #include "bench_scenes.hpp"
 #include "device_lists.hpp"
-#include "provenance.hpp"
+#include "benchmark_main.hpp"
 #include "sorter.hpp"
 #include "vulkan_context.hpp"
 
@@ -87,14 +86,5 @@ void register_all() {
 }  // namespace strata::bench
 
 int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  strata::bench::register_all();
-  const auto dev = strata::bench::vulkan().describe();
-  benchmark::AddCustomContext("vulkan_device", dev["name"].get<std::string>() + " / " + dev["driver"].get<std::string>());
-  benchmark::AddCustomContext("cpu", strata::cpu_model());
-  benchmark::AddCustomContext("load_average_at_start", std::to_string(strata::load_average_1min()));
-  benchmark::AddCustomContext("git_commit", strata::build_info().git_commit);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  std::fprintf(stderr, "load average at end: %.2f\n", strata::load_average_1min());
+  return strata::bench::run_benchmarks(argc, argv, strata::bench::register_all, &strata::bench::vulkan());
 }
