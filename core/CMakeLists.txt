@@ -17,6 +17,7 @@ add_library(strata_core OBJECT
   device_lists.cpp
   distributed_pipeline.cpp
   gmsh_reader.cpp
+  halfspace_projector.cpp
   image.cpp
   image_stage.cpp
   lattice_generator.cpp
@@ -53,6 +54,7 @@ add_dependencies(strata_core strata_build_info)
 # at run time); no contraction into FMAs anywhere in the projectors, so scalar and SIMD code round alike.
 set_source_files_properties(sse_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_source_files_properties(avx2_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(halfspace_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 set_source_files_properties(scalar_projector.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_include_directories(strata_core PUBLIC ${PROJECT_SOURCE_DIR}/core ${PROJECT_SOURCE_DIR})
 target_link_libraries(strata_core

@@ -1,74 +1,11 @@
-// The paper's §4.2 rasteriser with AVX2: eight pixels per step (span_projector.hpp), depths in double
-// precision four lanes at a time. The lane functions are compiled for AVX2 (gnu::target); the projector
-// refuses to run, with a clear message, on a CPU without it.
-#include <immintrin.h>
-
+// The paper's §4.2 rasteriser with AVX2: eight pixels per step (span_projector.hpp, avx2_lanes.hpp). The
+// projector refuses to run, with a clear message, on a CPU without AVX2.
+#include "avx2_lanes.hpp"
 #include "error.hpp"
 #include "span_projector.hpp"
 
 namespace strata {
 namespace {
-
-struct Avx2Lanes {
-  static constexpr int width = 8;
-
-  [[gnu::target("avx2")]]
-  static void fill(double z0, double zx, double s0, double sx, int n, double* zd, float* sd) {
-    const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);
-    const __m256d z03 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(3, 2, 1, 0)));
-    const __m256d z47 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(7, 6, 5, 4)));
-    const __m256 sv =
-        _mm256_add_ps(_mm256_set1_ps(float(s0)), _mm256_mul_ps(_mm256_set1_ps(float(sx)), _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0)));
-    if (n == 8) {
-      _mm256_storeu_pd(zd, z03);
-      _mm256_storeu_pd(zd + 4, z47);
-      _mm256_storeu_ps(sd, sv);
-      return;
-    }
-    alignas(32) double tz[8];
-    alignas(32) float ts[8];
-    _mm256_store_pd(tz, z03), _mm256_store_pd(tz + 4, z47), _mm256_store_ps(ts, sv);
-    for (int k = 0; k < n; ++k) zd[k] = tz[k], sd[k] = ts[k];
-  }
-
-  // Four pixels: depths of the buffered (a) and this face's (f) fragments, scalars likewise.
-  [[gnu::target("avx2")]]
-  static void four(__m256d za, __m256d zf, __m128 sa, __m128 sf, __m256d lo, __m256d hi, __m128 smin, __m128 smax, int n,
-                   Segment* const* out) {
-    const __m256d ge = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
-    const __m128 a_back = _mm256_castps256_ps128(
-        _mm256_permutevar8x32_ps(_mm256_castpd_ps(ge), _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
-    const __m256d b = _mm256_min_pd(_mm256_max_pd(_mm256_max_pd(za, zf), lo), hi);
-    const __m256d f = _mm256_min_pd(_mm256_max_pd(_mm256_min_pd(za, zf), lo), hi);
-    const __m128 zero = _mm_setzero_ps();
-    __m128 z_back = _mm_add_ps(_mm256_cvtpd_ps(b), zero);
-    __m128 length = _mm_add_ps(_mm256_cvtpd_ps(_mm256_sub_pd(b, f)), zero);
-    __m128 s_back = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sf, sa, a_back), smin), smax), zero);
-    __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
-    _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
-    const __m128 seg[4] = {z_back, length, s_front, s_back};
-    for (int k = 0; k < n; ++k) _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
-  }
-
-  // zbuf and sbuf hold 8 readable entries even where n < 8 (the row buffer's slack).
-  [[gnu::target("avx2")]]
-  static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
-                      double zhi, float slo, float shi, Segment* const* out) {
-    const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);
-    const __m256d zf03 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(3, 2, 1, 0)));
-    const __m256d zf47 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(7, 6, 5, 4)));
-    const __m256 sf =
-        _mm256_add_ps(_mm256_set1_ps(float(s0)), _mm256_mul_ps(_mm256_set1_ps(float(sx)), _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0)));
-    const __m256 sa = _mm256_loadu_ps(sbuf);
-    const __m256d lo = _mm256_set1_pd(zlo), hi = _mm256_set1_pd(zhi);
-    const __m128 smin = _mm_set1_ps(slo), smax = _mm_set1_ps(shi);
-    four(_mm256_loadu_pd(zbuf), zf03, _mm256_castps256_ps128(sa), _mm256_castps256_ps128(sf), lo, hi, smin, smax,
-         std::min(n, 4), out);
-    if (n > 4)
-      four(_mm256_loadu_pd(zbuf + 4), zf47, _mm256_extractf128_ps(sa, 1), _mm256_extractf128_ps(sf, 1), lo, hi, smin, smax,
-           n - 4, out + 4);
-  }
-};
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"avx2",

@@ -21,7 +21,15 @@ constexpr int64_t kSubpixel = int64_t{1} << kSubpixelBits;
 // __int128.
 constexpr double kMaxScreenCoordinate = 1073741824.0;
 
-inline int64_t snap(double pixel_coordinate) { return std::llround(pixel_coordinate * kSubpixel); }
+// std::llround's rounding (half away from zero), inline: the library call cost the projectors a few
+// percent, as each visit of a cell snaps its four vertices. Below 2^52, v − trunc(v) is exact.
+inline int64_t snap(double pixel_coordinate) {
+  const double v = pixel_coordinate * kSubpixel;
+  if (!(std::fabs(v) < 4503599627370496.0)) return std::llround(v);
+  const int64_t t = static_cast<int64_t>(v);
+  const double f = v - static_cast<double>(t);
+  return t + (f >= 0.5) - (f <= -0.5);
+}
 inline int64_t pixel_centre(int i) { return int64_t{i} * kSubpixel + kSubpixel / 2; }
 
 // The pixels whose centres lie in [lo, hi] (snapped units), clamped to 0..size−1; empty when last < first.

@@ -29,18 +29,19 @@ namespace strata::span {
 
 using i128 = __int128;
 
-// floor(a / b) for b > 0. For 64-bit operands below 2^52 a double quotient is within one of the truth
-// and one multiply fixes it: far cheaper than an integer division, which the setup of every cell needs
-// twelve of.
+// floor(a / b) for b > 0. For 64-bit operands below 2^52 a truncated double quotient is within two of
+// the truth and a multiply fixes it: far cheaper than an integer division, which the setup of every cell
+// needs twelve of.
 template <class T>
 T floor_div(T a, T b) {
   if constexpr (sizeof(T) == 8) {
     constexpr int64_t kExact = int64_t{1} << 52;
     if (a > -kExact && a < kExact && b < kExact) {
-      T q = static_cast<T>(std::floor(static_cast<double>(a) / static_cast<double>(b)));
-      const T r = a - q * b;
-      if (r < 0) --q;
-      else if (r >= b) ++q;
+      // Truncation, not std::floor, which is a library call at this file's baseline ISA.
+      T q = static_cast<T>(static_cast<double>(a) / static_cast<double>(b));
+      T r = a - q * b;
+      while (r < 0) --q, r += b;
+      while (r >= b) ++q, r -= b;
       return q;
     }
   }
@@ -194,15 +195,30 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
   for (int j = ys.first; j <= ys.last; ++j) {
     const double y = j + 0.5;
     if constexpr (!Emit::counting) {
-      // Back buffer: the positive faces' fragments along the row.
-      for (int k = 0; k < rows.npos; ++k) {
-        const PixelSpan sp = span_of(faces[k]);
+      // Back buffer: the positive faces' fragments along the row. Each step stores whole lanes, its
+      // excess landing past the span's end, so the faces' spans (disjoint, adjacent) go left to right and
+      // the next span overwrites it; lanes past the last span are never used.
+      auto fill = [&](const Face& f, PixelSpan sp) {
         for (int i = sp.first; i <= sp.last; i += L::width) {
-          const int n = std::min(L::width, sp.last - i + 1);
           const double x = xs.first + i + 0.5;
-          L::fill(faces[k].z.at(x, y), faces[k].z.vx, faces[k].s.at(x, y), faces[k].s.vx, n, row.z.data() + i, row.s.data() + i);
+          L::fill(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, row.z.data() + i, row.s.data() + i);
         }
-      }
+      };
+      // At most three faces: a compare-exchange network in registers (std::sort's spills stalled on
+      // store forwarding).
+      PixelSpan a = span_of(faces[0]), b{1, 0}, c{1, 0};
+      const Face *fa = &faces[0], *fb = fa, *fc = fa;
+      if (rows.npos > 1) b = span_of(faces[1]), fb = &faces[1];
+      if (rows.npos > 2) c = span_of(faces[2]), fc = &faces[2];
+      auto order = [](PixelSpan& u, const Face*& fu, PixelSpan& v, const Face*& fv) {
+        if (v.first < u.first) std::swap(u, v), std::swap(fu, fv);
+      };
+      order(a, fa, b, fb);
+      order(b, fb, c, fc);
+      order(a, fa, b, fb);
+      fill(*fa, a);
+      fill(*fb, b);
+      fill(*fc, c);
     }
     for (int k = 4 - rows.nneg; k < 4; ++k) {
       const PixelSpan sp = span_of(faces[k]);
@@ -218,8 +234,14 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
       } else {
         for (int i = sp.first; i <= sp.last; i += L::width) {
           const int n = std::min(L::width, sp.last - i + 1);
+          // Within a tile, consecutive pixels' lists are consecutive.
           Segment* out[L::width];
-          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(xs.first + i + m, j));
+          const int x0 = xs.first + i;
+          Segment** cursor = emit.cursor + lists.list(x0, j);
+          if (lists.tile_end(x0) >= x0 + n)
+            for (int m = 0; m < n; ++m) out[m] = cursor[m]++;
+          else
+            for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(x0 + m, j));
           static_assert(L::width <= 8);
           const double x = xs.first + i + 0.5;
           L::combine(faces[k].z.at(x, y), faces[k].z.vx, faces[k].s.at(x, y), faces[k].s.vx, n, row.z.data() + i,

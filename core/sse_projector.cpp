@@ -12,21 +12,12 @@ namespace {
 struct SseLanes {
   static constexpr int width = 4;
 
+  // Whole lanes: zd and sd have slack past the span (see rasterise).
   [[gnu::target("sse4.1")]]
-  static void fill(double z0, double zx, double s0, double sx, int n, double* zd, float* sd) {
-    const __m128d z01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
-    const __m128d z23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
-    const __m128 sv = _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0)));
-    if (n == 4) {
-      _mm_storeu_pd(zd, z01);
-      _mm_storeu_pd(zd + 2, z23);
-      _mm_storeu_ps(sd, sv);
-      return;
-    }
-    alignas(16) double tz[4];
-    alignas(16) float ts[4];
-    _mm_store_pd(tz, z01), _mm_store_pd(tz + 2, z23), _mm_store_ps(ts, sv);
-    for (int k = 0; k < n; ++k) zd[k] = tz[k], sd[k] = ts[k];
+  static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
+    _mm_storeu_pd(zd, _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0))));
+    _mm_storeu_pd(zd + 2, _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0))));
+    _mm_storeu_ps(sd, _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0))));
   }
 
   // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack).
@@ -54,7 +45,12 @@ struct SseLanes {
     __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
     _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
     const __m128 seg[4] = {z_back, length, s_front, s_back};
-    for (int k = 0; k < n; ++k) _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
+    // Each list's next cache line is fetched for writing long before its next segment arrives (else the
+    // read-for-ownership of every fresh line stalls the store).
+    for (int k = 0; k < n; ++k) {
+      _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
+      _mm_prefetch(reinterpret_cast<const char*>(out[k] + 4), _MM_HINT_ET0);
+    }
   }
 };
 

@@ -106,7 +106,7 @@ TEST_P(SimdProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
   EXPECT_LT(count_inversions(b.lists), count_inversions(a.lists)) << "back-to-front cell order leaves lists more nearly sorted";
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2"),
+INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2", "halfspace"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

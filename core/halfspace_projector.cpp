@@ -1,0 +1,266 @@
+// A half-space rasteriser (as GPUs rasterise triangles), for the small cells of large meshes: every pixel
+// centre of a cell's box is tested against the cell's six edge functions at once, four pixels per AVX2
+// step, in exact 64-bit integers. Each edge's test decides both faces that share it (the top-left rule
+// gives a point on the edge to exactly one side), so a face covers a pixel where its three edge bits
+// agree with its orientation, and a covered pixel takes its values from the one face of each orientation
+// that covers it. Coverage is bit for bit the scalar reference's; values come from the faces' planes as
+// in the span rasteriser. Per cell this costs a few integer products and no divisions, where the span
+// rasteriser's exact span ends cost twelve; per row it costs no span bookkeeping. Cells whose box is too
+// large for 64-bit edge values go to the avx2 span rasteriser, which handles any size.
+#include <immintrin.h>
+
+#include "avx2_lanes.hpp"
+#include "error.hpp"
+#include "span_projector.hpp"
+
+namespace strata {
+namespace {
+
+// Edge values stay below 2^62 over the box where (W + 8)·H + W·(H + 8) < 2^61 in snapped units.
+bool fits_int64(int64_t wq, int64_t hq) {
+  const double w = static_cast<double>(wq), h = static_cast<double>(hq), m = 8.0 * kSubpixel;
+  return w * (h + m) + h * (w + m) < 0x1p61;
+}
+
+template <class Emit>
+[[gnu::target("avx2")]]
+void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const span::ListMap& lists,
+              span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
+  static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  // kFaceEdges[f][k]: the local edge joining kFaces[f][k] and kFaces[f][k + 1].
+  static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
+  const glm::uvec4 t = mesh.tets[c];
+  std::array<glm::dvec3, 4> p;
+  for (int k = 0; k < 4; ++k) p[k] = screen[t[k]];
+  double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
+  for (int k = 1; k < 4; ++k) {
+    xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
+    ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
+  }
+  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
+  check_screen_range(c, xmin, xmax, ymin, ymax);
+  std::array<SnappedPoint, 4> q;
+  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
+  int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
+  for (int k = 1; k < 4; ++k) {
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
+    qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+  }
+  PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
+  ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
+  if (xs.last < xs.first || ys.last < ys.first) return;
+  if (!fits_int64(qx1 - qx0, qy1 - qy0)) {
+    span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
+    return;
+  }
+
+  // Local coordinates with the first pixel centre at the origin: edge functions are unchanged by an
+  // integer translation, and pixel (xs.first + i, ys.first + j) is the point (i, j)·kSubpixel.
+  const int64_t ox = pixel_centre(xs.first), oy = pixel_centre(ys.first);
+  for (auto& v : q) v = {v.x - ox, v.y - oy};
+
+  // Edge e, canonical (lower global vertex id first) a → b: E(P) = dx·(P.y − a.y) − dy·(P.x − a.x), the
+  // reference's orient2d. Its + side holds P where E > 0, or E = 0 and the top-left rule gives the point
+  // to that side: E > thr with thr = −1 then, 0 otherwise.
+  std::array<int, 6> from, to;
+  std::array<int64_t, 6> e0, ex, ey, thr;
+  for (int e = 0; e < 6; ++e) {
+    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
+    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
+    const SnappedPoint a = q[from[e]], b = q[to[e]];
+    const int64_t dx = b.x - a.x, dy = b.y - a.y;
+    e0[e] = dy * a.x - dx * a.y;
+    ex[e] = -dy * kSubpixel;
+    ey[e] = dx * kSubpixel;
+    thr[e] = (dy < 0 || (dy == 0 && dx > 0)) ? -1 : 0;
+  }
+
+  // A face covers P where each of its edges' + bit equals "its orientation is + along the canonical edge".
+  struct Face {
+    std::array<int, 3> edge;
+    std::array<bool, 3> minus;
+    span::Plane z, s;
+  };
+  std::array<Face, 4> faces;
+  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
+  const bool point_data = mesh.scalar_location == ScalarLocation::point;
+  std::array<double, 4> s;
+  for (int k = 0; k < 4; ++k) s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+  for (int fi = 0; fi < 4; ++fi) {
+    const auto& f = kFaces[fi];
+    const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];
+    const int64_t area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+    if (area == 0) continue;
+    const int sign = area > 0 ? 1 : -1;
+    Face face;
+    for (int k = 0; k < 3; ++k) {
+      const int e = kFaceEdges[fi][k];
+      face.edge[k] = e;
+      face.minus[k] = (from[e] == f[k] ? sign : -sign) < 0;
+    }
+    if constexpr (!Emit::counting)
+      std::tie(face.z, face.s) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+    if (sign > 0) faces[npos++] = face;
+    else faces[3 - nneg++] = face;
+  }
+  if (npos == 0 || nneg == 0) return;
+
+  // Plain arrays and no lambdas below: a lambda would not inherit this function's target.
+  const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+  __m256i offset[6], step[6], threshold[6];
+  for (int e = 0; e < 6; ++e) {
+    offset[e] = _mm256_setr_epi64x(0, ex[e], 2 * ex[e], 3 * ex[e]);
+    step[e] = _mm256_set1_epi64x(4 * ex[e]);
+    threshold[e] = _mm256_set1_epi64x(thr[e]);
+  }
+  const __m256i all = _mm256_set1_epi64x(-1);
+  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
+  const double slo = std::min({s[0], s[1], s[2], s[3]}), shi = std::max({s[0], s[1], s[2], s[3]});
+  const int width = xs.last - xs.first + 1;
+  std::array<int64_t, 6> row_e = e0;
+  for (int j = ys.first; j <= ys.last; ++j) {
+    __m256i v[6];
+    for (int e = 0; e < 6; ++e) v[e] = _mm256_add_epi64(_mm256_set1_epi64x(row_e[e]), offset[e]);
+    // Per face on this row: its values at the row's first pixel and their step per pixel.
+    std::array<double, 4> z0, s0;
+    if constexpr (!Emit::counting)
+      for (int k = 0; k < 4; ++k)
+        if (k < npos || k >= 4 - nneg) {
+          z0[k] = faces[k].z.at(xs.first + 0.5, j + 0.5);
+          s0[k] = faces[k].s.at(xs.first + 0.5, j + 0.5);
+        }
+    bool started = false;
+    for (int i = 0; i < width; i += 4) {
+      __m256i bits[6];
+      for (int e = 0; e < 6; ++e) {
+        bits[e] = _mm256_cmpgt_epi64(v[e], threshold[e]);
+        v[e] = _mm256_add_epi64(v[e], step[e]);
+      }
+      __m256i mask[4], pos = _mm256_setzero_si256(), neg = pos;
+      for (int k = 0; k < 4; ++k) {
+        if (k >= npos && k < 4 - nneg) continue;
+        __m256i fm = all;
+        for (int n = 0; n < 3; ++n) {
+          const __m256i b = bits[faces[k].edge[n]];
+          fm = _mm256_and_si256(fm, faces[k].minus[n] ? _mm256_xor_si256(b, all) : b);
+        }
+        mask[k] = fm;
+        if (k < npos) pos = _mm256_or_si256(pos, fm);
+        else neg = _mm256_or_si256(neg, fm);
+      }
+      __m256i covered = _mm256_and_si256(pos, neg);
+      if (width - i < 4) covered = _mm256_and_si256(covered, _mm256_cmpgt_epi64(_mm256_set1_epi64x(width - i), lane));
+      unsigned m = static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(covered)));
+      // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
+      if (m == 0) {
+        if (started) break;
+        continue;
+      }
+      started = true;
+      const int x0 = xs.first + i;
+      if constexpr (Emit::counting) {
+        if (x0 + 3 <= clip.x1 && lists.tile_end(x0) >= x0 + 4) {
+          // Four consecutive lists of this thread's bin: add the lane masks (−1 where covered) at once.
+          uint32_t* count = emit.count + lists.list(x0, j);
+          const __m128i c32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(covered, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(count),
+                           _mm_sub_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(count)), c32));
+        } else {
+          for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
+        }
+      } else {
+        const bool one_tile = lists.tile_end(x0) > x0 + 31 - __builtin_clz(m);
+        // The covering face of each orientation, per lane: its plane evaluated at the lane's pixel.
+        const __m256d px = _mm256_add_pd(_mm256_set1_pd(i), _mm256_setr_pd(0, 1, 2, 3));
+        // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
+        __m256d pick[2][2];
+        for (int side = 0; side < 2; ++side) {
+          const int k0 = side == 0 ? 0 : 4 - nneg, k1 = side == 0 ? npos : 4;
+          __m256d zb = _mm256_set1_pd(z0[k0]), zg = _mm256_set1_pd(faces[k0].z.vx);
+          __m256d sb = _mm256_set1_pd(s0[k0]), sg = _mm256_set1_pd(faces[k0].s.vx);
+          for (int k = k0 + 1; k < k1; ++k) {
+            const __m256d sel = _mm256_castsi256_pd(mask[k]);
+            zb = _mm256_blendv_pd(zb, _mm256_set1_pd(z0[k]), sel);
+            zg = _mm256_blendv_pd(zg, _mm256_set1_pd(faces[k].z.vx), sel);
+            sb = _mm256_blendv_pd(sb, _mm256_set1_pd(s0[k]), sel);
+            sg = _mm256_blendv_pd(sg, _mm256_set1_pd(faces[k].s.vx), sel);
+          }
+          pick[side][0] = _mm256_add_pd(zb, _mm256_mul_pd(zg, px));
+          pick[side][1] = _mm256_add_pd(sb, _mm256_mul_pd(sg, px));
+        }
+        const __m256d za = pick[0][0], sa = pick[0][1], zf = pick[1][0], sf = pick[1][1];
+        // The positive face's fragment is the exit where its depth is the larger (ties go to it).
+        const __m256d a_back = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
+        const __m256d lo = _mm256_set1_pd(zlo), hi = _mm256_set1_pd(zhi);
+        const __m256d smin = _mm256_set1_pd(slo), smax = _mm256_set1_pd(shi);
+        const __m256d back = _mm256_min_pd(_mm256_max_pd(_mm256_max_pd(za, zf), lo), hi);
+        const __m256d front = _mm256_min_pd(_mm256_max_pd(_mm256_min_pd(za, zf), lo), hi);
+        const __m256d s_back = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sf, sa, a_back), smin), smax);
+        const __m256d s_front = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sa, sf, a_back), smin), smax);
+        const __m128 zero = _mm_setzero_ps();
+        __m128 r0 = _mm_add_ps(_mm256_cvtpd_ps(back), zero), r1 = _mm_add_ps(_mm256_cvtpd_ps(_mm256_sub_pd(back, front)), zero);
+        __m128 r2 = _mm_add_ps(_mm256_cvtpd_ps(s_front), zero), r3 = _mm_add_ps(_mm256_cvtpd_ps(s_back), zero);
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        const __m128 seg[4] = {r0, r1, r2, r3};
+        if (one_tile) {
+          Segment** cursor = emit.cursor + lists.list(x0, j);
+          for (; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
+            // The list's next cache line, long before its next segment arrives: without this, the
+            // read-for-ownership of every fresh line stalls the store (a third of the fill's time).
+            __builtin_prefetch(cursor[l]++ + 4, 1);
+          }
+        } else {
+          for (; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
+          }
+        }
+      }
+    }
+    for (int e = 0; e < 6; ++e) row_e[e] += ey[e];
+  }
+}
+
+class HalfspaceProjector final : public Projector {
+ public:
+  explicit HalfspaceProjector(const ModuleParams& p) : settings_(p) {}
+
+  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
+    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
+    const span::ListMap lists(layout);
+    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
+                         [&](std::size_t c, const Clip& clip, const auto& emit) {
+                           thread_local span::RowBuffer row;
+                           box_cell(mesh, screen, camera, lists, row, c, clip, emit);
+                         });
+  }
+
+  nlohmann::json report() const override {
+    nlohmann::json j = stats_.to_json();
+    j["order"] = to_string(settings_.order);
+    return j;
+  }
+
+ private:
+  ProjectorSettings settings_;
+  ProjectionStats stats_;
+};
+
+[[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
+    {"halfspace",
+     "half-space rasteriser (AVX2, 4 pixels per step): each pixel of a cell's box against its six exact edge "
+     "functions; large cells go to the avx2 span rasteriser",
+     projector_params(), [](const ModuleEnv& env) {
+       __builtin_cpu_init();
+       if (!__builtin_cpu_supports("avx2"))
+         throw Error("render.projector (halfspace): this CPU has no AVX2; use the sse or scalar projector");
+       return std::make_unique<HalfspaceProjector>(env.params);
+     }});
+
+}  // namespace
+}  // namespace strata
