@@ -37,6 +37,9 @@ std::vector<Case> cases() {
       // Flattened cells: slivers.
       {"slivers", "[mesh]\ngenerate = \"lattice\"\ncells = [6, 6, 30]\nbox = [[-1, -1, -0.02], [1, 1, 0.02]]\njitter = 0.2\n" + img +
                       "[camera]\ndirection = [0.3, 0.9, -0.2]\n"},
+      // Cells of about a hundred pixels: most are too large for the halfspace projector's 64-bit edge
+      // values and go to the span rasteriser, a few stay with it (checked when the case was chosen).
+      {"large_cells", "[mesh]\ngenerate = \"lattice\"\ncells = 2\njitter = 0.2\nseed = 5\n[image]\nwidth = 300\nheight = 281\n"},
       {"elbow", "[mesh]\npath = \"" + (kData / "elbow.vtk").string() + "\"\n" + img},
       {"pulley", "[mesh]\npath = \"" + (kData / "pulley.vtk").string() + "\"\n[image]\nwidth = 96\nheight = 96\n"},
   };
@@ -81,7 +84,7 @@ TEST_P(SimdProjector, SameSegmentsAsTheReferenceOnEveryScene) {
 }
 
 TEST_P(SimdProjector, ThreadCountDoesNotChangeABit) {
-  for (const Case& c : {cases()[1], cases()[8]}) {
+  for (const Case& c : {cases()[1], cases()[8], cases()[9]}) {
     SCOPED_TRACE(c.name);
     const Projected one = project(c, GetParam(), "threads = 1");
     for (int t : {2, 3, 8}) {
