@@ -77,14 +77,13 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
     thr[e] = (dy < 0 || (dy == 0 && dx > 0)) ? -1 : 0;
   }
 
-  // A face covers P where each of its edges' + bit equals "its orientation is + along the canonical edge".
-  struct Face {
-    std::array<int, 3> edge;
-    std::array<bool, 3> minus;
-    span::Plane z, s;
-  };
-  std::array<Face, 4> faces;
-  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
+  // A face covers P where each of its edges' + bit equals "its orientation is + along the canonical edge":
+  // flip[f][k] is all ones where it is −. Faces keep their fixed slots, so the edge bits they read are
+  // known at compile time and stay in registers; a face seen edge-on covers nothing (both roles off).
+  const __m256i all = _mm256_set1_epi64x(-1), none = _mm256_setzero_si256();
+  __m256i flip[4][3], is_pos[4], is_neg[4];
+  span::Plane zp[4]{}, sp[4]{};
+  int pos_face[3], neg_face[3], npos = 0, nneg = 0;
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
   std::array<double, 4> s;
   for (int k = 0; k < 4; ++k) s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
@@ -92,18 +91,17 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
     const auto& f = kFaces[fi];
     const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];
     const int64_t area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
-    if (area == 0) continue;
-    const int sign = area > 0 ? 1 : -1;
-    Face face;
+    const int sign = (area > 0) - (area < 0);
     for (int k = 0; k < 3; ++k) {
       const int e = kFaceEdges[fi][k];
-      face.edge[k] = e;
-      face.minus[k] = (from[e] == f[k] ? sign : -sign) < 0;
+      flip[fi][k] = (from[e] == f[k] ? sign : -sign) < 0 ? all : none;
     }
+    is_pos[fi] = sign > 0 ? all : none;
+    is_neg[fi] = sign < 0 ? all : none;
+    if (sign > 0) pos_face[npos++] = fi;
+    if (sign < 0) neg_face[nneg++] = fi;
     if constexpr (!Emit::counting)
-      std::tie(face.z, face.s) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
-    if (sign > 0) faces[npos++] = face;
-    else faces[3 - nneg++] = face;
+      if (sign != 0) std::tie(zp[fi], sp[fi]) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
   }
   if (npos == 0 || nneg == 0) return;
 
@@ -115,22 +113,20 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
     step[e] = _mm256_set1_epi64x(4 * ex[e]);
     threshold[e] = _mm256_set1_epi64x(thr[e]);
   }
-  const __m256i all = _mm256_set1_epi64x(-1);
   const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
   const double slo = std::min({s[0], s[1], s[2], s[3]}), shi = std::max({s[0], s[1], s[2], s[3]});
   const int width = xs.last - xs.first + 1;
   std::array<int64_t, 6> row_e = e0;
+  // Per face: its values at the current row's first pixel, stepped down the rows.
+  double z0[4], s0[4];
+  if constexpr (!Emit::counting)
+    for (int fi = 0; fi < 4; ++fi) {
+      z0[fi] = zp[fi].at(xs.first + 0.5, ys.first + 0.5);
+      s0[fi] = sp[fi].at(xs.first + 0.5, ys.first + 0.5);
+    }
   for (int j = ys.first; j <= ys.last; ++j) {
     __m256i v[6];
     for (int e = 0; e < 6; ++e) v[e] = _mm256_add_epi64(_mm256_set1_epi64x(row_e[e]), offset[e]);
-    // Per face on this row: its values at the row's first pixel and their step per pixel.
-    std::array<double, 4> z0, s0;
-    if constexpr (!Emit::counting)
-      for (int k = 0; k < 4; ++k)
-        if (k < npos || k >= 4 - nneg) {
-          z0[k] = faces[k].z.at(xs.first + 0.5, j + 0.5);
-          s0[k] = faces[k].s.at(xs.first + 0.5, j + 0.5);
-        }
     bool started = false;
     for (int i = 0; i < width; i += 4) {
       __m256i bits[6];
@@ -138,17 +134,13 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
         bits[e] = _mm256_cmpgt_epi64(v[e], threshold[e]);
         v[e] = _mm256_add_epi64(v[e], step[e]);
       }
-      __m256i mask[4], pos = _mm256_setzero_si256(), neg = pos;
-      for (int k = 0; k < 4; ++k) {
-        if (k >= npos && k < 4 - nneg) continue;
-        __m256i fm = all;
-        for (int n = 0; n < 3; ++n) {
-          const __m256i b = bits[faces[k].edge[n]];
-          fm = _mm256_and_si256(fm, faces[k].minus[n] ? _mm256_xor_si256(b, all) : b);
-        }
-        mask[k] = fm;
-        if (k < npos) pos = _mm256_or_si256(pos, fm);
-        else neg = _mm256_or_si256(neg, fm);
+      __m256i mask[4], pos = none, neg = none;
+      for (int fi = 0; fi < 4; ++fi) {
+        mask[fi] = _mm256_and_si256(_mm256_and_si256(_mm256_xor_si256(bits[kFaceEdges[fi][0]], flip[fi][0]),
+                                                     _mm256_xor_si256(bits[kFaceEdges[fi][1]], flip[fi][1])),
+                                    _mm256_xor_si256(bits[kFaceEdges[fi][2]], flip[fi][2]));
+        pos = _mm256_or_si256(pos, _mm256_and_si256(mask[fi], is_pos[fi]));
+        neg = _mm256_or_si256(neg, _mm256_and_si256(mask[fi], is_neg[fi]));
       }
       __m256i covered = _mm256_and_si256(pos, neg);
       if (width - i < 4) covered = _mm256_and_si256(covered, _mm256_cmpgt_epi64(_mm256_set1_epi64x(width - i), lane));
@@ -177,15 +169,17 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
         // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
         __m256d pick[2][2];
         for (int side = 0; side < 2; ++side) {
-          const int k0 = side == 0 ? 0 : 4 - nneg, k1 = side == 0 ? npos : 4;
-          __m256d zb = _mm256_set1_pd(z0[k0]), zg = _mm256_set1_pd(faces[k0].z.vx);
-          __m256d sb = _mm256_set1_pd(s0[k0]), sg = _mm256_set1_pd(faces[k0].s.vx);
-          for (int k = k0 + 1; k < k1; ++k) {
-            const __m256d sel = _mm256_castsi256_pd(mask[k]);
-            zb = _mm256_blendv_pd(zb, _mm256_set1_pd(z0[k]), sel);
-            zg = _mm256_blendv_pd(zg, _mm256_set1_pd(faces[k].z.vx), sel);
-            sb = _mm256_blendv_pd(sb, _mm256_set1_pd(s0[k]), sel);
-            sg = _mm256_blendv_pd(sg, _mm256_set1_pd(faces[k].s.vx), sel);
+          const int* face = side == 0 ? pos_face : neg_face;
+          const int n = side == 0 ? npos : nneg;
+          __m256d zb = _mm256_set1_pd(z0[face[0]]), zg = _mm256_set1_pd(zp[face[0]].vx);
+          __m256d sb = _mm256_set1_pd(s0[face[0]]), sg = _mm256_set1_pd(sp[face[0]].vx);
+          for (int k = 1; k < n; ++k) {
+            const int fi = face[k];
+            const __m256d sel = _mm256_castsi256_pd(mask[fi]);
+            zb = _mm256_blendv_pd(zb, _mm256_set1_pd(z0[fi]), sel);
+            zg = _mm256_blendv_pd(zg, _mm256_set1_pd(zp[fi].vx), sel);
+            sb = _mm256_blendv_pd(sb, _mm256_set1_pd(s0[fi]), sel);
+            sg = _mm256_blendv_pd(sg, _mm256_set1_pd(sp[fi].vx), sel);
           }
           pick[side][0] = _mm256_add_pd(zb, _mm256_mul_pd(zg, px));
           pick[side][1] = _mm256_add_pd(sb, _mm256_mul_pd(sg, px));
@@ -222,6 +216,8 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
       }
     }
     for (int e = 0; e < 6; ++e) row_e[e] += ey[e];
+    if constexpr (!Emit::counting)
+      for (int fi = 0; fi < 4; ++fi) z0[fi] += zp[fi].vy, s0[fi] += sp[fi].vy;
   }
 }
 
