@@ -82,7 +82,7 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
   // known at compile time and stay in registers; a face seen edge-on covers nothing (both roles off).
   const __m256i all = _mm256_set1_epi64x(-1), none = _mm256_setzero_si256();
   __m256i flip[4][3], is_pos[4], is_neg[4];
-  span::Plane zp[4]{}, sp[4]{};
+  span::Plane zp[4], sp[4];
   int pos_face[3], neg_face[3], npos = 0, nneg = 0;
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
   std::array<double, 4> s;
@@ -100,8 +100,10 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
     is_neg[fi] = sign < 0 ? all : none;
     if (sign > 0) pos_face[npos++] = fi;
     if (sign < 0) neg_face[nneg++] = fi;
-    if constexpr (!Emit::counting)
+    if constexpr (!Emit::counting) {
       if (sign != 0) std::tie(zp[fi], sp[fi]) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+      else zp[fi] = sp[fi] = span::Plane{};
+    }
   }
   if (npos == 0 || nneg == 0) return;
 
