@@ -110,16 +110,28 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
   const std::size_t runs = static_cast<std::size_t>(t_count);
   auto run_of = [&](std::size_t r) { return std::pair<std::size_t, std::size_t>{cells * r / runs, cells * (r + 1) / runs}; };
   std::vector<std::vector<uint32_t>> per_run(runs, std::vector<uint32_t>(bins + 1, 0));
+  // Each cell's bin rectangle, found once for both binning passes (bin columns and rows fit 16 bits: an
+  // image side is at most 32768 pixels); a cell that misses the image gets an empty one.
+  std::vector<uint64_t, BufferAllocator<uint64_t>> rect(cells);
   auto for_bins = [&](std::size_t c, auto&& f) {
-    PixelSpan xs, ys;
-    if (!cell_pixels(mesh, screen, camera, c, xs, ys)) return;
-    for (int j = ys.first / bin; j <= ys.last / bin; ++j)
-      for (int i = xs.first / bin; i <= xs.last / bin; ++i) f(static_cast<std::size_t>(j) * bx + i);
+    const uint64_t r = rect[c];
+    const int i0 = static_cast<int>(r & 0xffff), i1 = static_cast<int>(r >> 16 & 0xffff);
+    const int j0 = static_cast<int>(r >> 32 & 0xffff), j1 = static_cast<int>(r >> 48);
+    for (int j = j0; j < j1; ++j)
+      for (int i = i0; i < i1; ++i) f(static_cast<std::size_t>(j) * bx + i);
   };
   parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t r = b; r < e; ++r) {
       auto [c0, c1] = run_of(r);
-      for (std::size_t n = c0; n < c1; ++n) for_bins(cell_at(n), [&](std::size_t k) { ++per_run[r][k]; });
+      for (std::size_t n = c0; n < c1; ++n) {
+        const std::size_t c = cell_at(n);
+        PixelSpan xs, ys;
+        rect[c] = 0;
+        if (cell_pixels(mesh, screen, camera, c, xs, ys))
+          rect[c] = static_cast<uint64_t>(xs.first / bin) | static_cast<uint64_t>(xs.last / bin + 1) << 16 |
+                    static_cast<uint64_t>(ys.first / bin) << 32 | static_cast<uint64_t>(ys.last / bin + 1) << 48;
+        for_bins(c, [&](std::size_t k) { ++per_run[r][k]; });
+      }
     }
   });
   std::vector<std::size_t> bin_begin(bins + 1, 0);
@@ -147,6 +159,8 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
   });
   per_run.clear();
   per_run.shrink_to_fit();
+  const std::size_t rect_bytes = rect.size() * sizeof(uint64_t);
+  rect = {};
 
   auto over_bins = [&](auto&& emit) {
     parallel_for(bins, t_count, 1, [&](std::size_t b, std::size_t e) {
@@ -197,9 +211,11 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
     if (stats.histogram.size() <= bucket) stats.histogram.resize(bucket + 1, 0);
     ++stats.histogram[bucket];
   }
+  // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
   stats.peak_bytes = screen.size() * sizeof(glm::dvec3) + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
-                     bin_begin.size() * sizeof(std::size_t) + pixels * sizeof(Segment*) +
-                     lists.offsets.size() * sizeof(uint64_t) + lists.segments.size() * sizeof(Segment);
+                     bin_begin.size() * sizeof(std::size_t) +
+                     std::max(rect_bytes, pixels * sizeof(Segment*) + lists.offsets.size() * sizeof(uint64_t) +
+                                              lists.segments.size() * sizeof(Segment));
   return lists;
 }
 
