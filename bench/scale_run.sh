@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The paper's dataset sizes (§5): lattices of 15.7 M and 51.2 M cells at 1024², through the MPI pipeline
-# with N + P ≤ 4 ranks, the native CPU compositor (fused sort, exact) and the SSE projector. The same
+# with N + P ≤ 4 ranks, the native CPU compositor (fused sort, exact) and the halfspace projector (the
+# fastest here; PROJECTOR=sse for the paper's). Each run renders one warm-up frame first and times the
+# second, the steady state of a sequence (the first frame also faults in every buffer). The same
 # script runs on a cluster (set HOSTFILE, raise the rank counts). Writes bench/results/scale/*.json and a
 # summary scale.md. Each image is compared bit for bit with the (1, 1) one of the same mesh, then only its PNG
 # is kept. CONFIGS="1 1,2 2" picks (N, P) pairs. OpenMPI binds each process to one core when it starts at
@@ -29,9 +31,9 @@ for c in "${cells[@]}"; do
     echo "== cells $c, N=$1 P=$2 ($world processes)" >&2
     /usr/bin/time -v mpirun --oversubscribe --bind-to none --allow-run-as-root $hosts -np $world "$strata" render configs/default.toml \
       --set "mesh.cells=$c" --set image.width=1024 --set image.height=1024 --set "render.tiles=[8, 8]" \
-      --set render.projector.name=sse --set render.projector.threads=$threads \
+      --set render.projector.name=${PROJECTOR:-halfspace} --set render.projector.threads=$threads \
       --set render.compositor.name=cpu --set render.compositor.fused=true --set render.compositor.threads=$threads \
-      --set render.sorter=cpu --set render.warmup=0 --projectors "$1" --compositors "$2" -o "$name" 2> "$name.time" | tail -1
+      --set render.sorter=cpu --set render.warmup=1 --projectors "$1" --compositors "$2" -o "$name" 2> "$name.time" | tail -1
     grep -E "Maximum resident|Elapsed" "$name.time" >&2
     mv "$name.exr" "$images/$tag-N$1-P$2.exr"
     if [ ! -e "$images/$tag-N1-P1.exr" ]; then rm -f "$name.check"
@@ -54,12 +56,15 @@ for f in sorted(glob.glob(os.path.join(out, "*.json"))):
     ex = max(fr["exchange"] for rk in p["ranks"] for fr in rk["frames"])
     rows.append((r["stats"]["tets"], p["projectors"], p["compositors"], frame, ph["project"], ex, ph["composite"], ph["assemble"],
                  r["stats"]["segments"], r["stats"]["tets"] / frame, rss, wall,
-                 open(f[:-5] + ".check").read().strip() if os.path.exists(f[:-5] + ".check") else "–"))
+                 open(f[:-5] + ".check").read().strip() if os.path.exists(f[:-5] + ".check") else "–",
+                 r["modules"]["projector"]["name"]))
 with open(os.path.join(out, "scale.md"), "w") as md:
     md.write("# Scale runs (this machine: 2 cores, 24 GiB)\n\n")
     md.write("Frame = project + sort + composite + assemble of the slowest ranks (exchange overlaps them); peak RSS is the\n"
              "largest rank's (GNU time of mpirun's children). Every rank shares the same cores: on a 2-core machine the\n"
-             "split changes how the work is cut and copied, not how much hardware does it. Wall includes generating the mesh.\n\n")
+             "split changes how the work is cut and copied, not how much hardware does it. Times are of the second frame (the\n"
+             "first, a warm-up, also faults in every buffer); wall is the whole run, mesh generation and both frames included.\n"
+             "Projector: " + rows[0][13] + ".\n\n")
     md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) |\n")
     md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |\n")
     for row in rows:

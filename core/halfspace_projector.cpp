@@ -223,30 +223,13 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
   }
 }
 
-class HalfspaceProjector final : public Projector {
- public:
-  explicit HalfspaceProjector(const ModuleParams& p) : settings_(p) {}
-
-  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
-    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
-    const span::ListMap lists(layout);
-    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
-                         [&](std::size_t c, const Clip& clip, const auto& emit) {
-                           thread_local span::RowBuffer row;
-                           box_cell(mesh, screen, camera, lists, row, c, clip, emit);
-                         });
+struct BoxKernel {
+  static constexpr int lanes = 4;
+  template <class Emit>
+  static void project(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const span::ListMap& lists,
+                      span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+    box_cell(mesh, screen, camera, lists, row, c, clip, emit);
   }
-
-  nlohmann::json report() const override {
-    nlohmann::json j = stats_.to_json();
-    j["order"] = to_string(settings_.order);
-    return j;
-  }
-
- private:
-  ProjectorSettings settings_;
-  ProjectionStats stats_;
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
@@ -257,7 +240,7 @@ class HalfspaceProjector final : public Projector {
        __builtin_cpu_init();
        if (!__builtin_cpu_supports("avx2"))
          throw Error("render.projector (halfspace): this CPU has no AVX2; use the sse or scalar projector");
-       return std::make_unique<HalfspaceProjector>(env.params);
+       return std::make_unique<span::CellProjector<BoxKernel>>(env.params);
      }});
 
 }  // namespace

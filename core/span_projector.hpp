@@ -1,6 +1,7 @@
 #pragma once
 // The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which
-// instantiates it with its lane policy. Only the policy's functions are compiled for the instruction set
+// instantiates it with its lane policy; and CellProjector, the module around any cell kernel (these two
+// and `halfspace`). Only the policy's functions are compiled for the instruction set
 // (gnu::target): the translation units themselves are built for the baseline, so no inline function or
 // template the linker merges across units (from this file, glm or the standard library) can carry AVX2
 // instructions into code that runs on a CPU without them.
@@ -335,11 +336,12 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   else rasterise<L, i128>(q, from, to, faces, rows, p, s, lists, row, emit);
 }
 
-// The `sse` and `avx2` modules: the driver around project_cell with lane policy L.
-template <class L>
-class SpanProjector final : public Projector {
+// A projector module around a cell kernel: Kernel::project(mesh, screen, camera, lists, row, cell, clip,
+// emit) rasterises one cell clipped to one bin; Kernel::lanes (pixels per step) goes into the run record.
+template <class Kernel>
+class CellProjector final : public Projector {
  public:
-  explicit SpanProjector(const ModuleParams& p) : settings_(p) {}
+  explicit CellProjector(const ModuleParams& p) : settings_(p) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
@@ -348,14 +350,14 @@ class SpanProjector final : public Projector {
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            thread_local RowBuffer row;
-                           project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit);
+                           Kernel::project(mesh, screen, camera, lists, row, c, clip, emit);
                          });
   }
 
   nlohmann::json report() const override {
     nlohmann::json j = stats_.to_json();
     j["order"] = to_string(settings_.order);
-    j["lanes"] = L::width;
+    j["lanes"] = Kernel::lanes;
     return j;
   }
 
@@ -363,5 +365,18 @@ class SpanProjector final : public Projector {
   ProjectorSettings settings_;
   ProjectionStats stats_;
 };
+
+// The `sse` and `avx2` modules: project_cell with lane policy L.
+template <class L>
+struct SpanKernel {
+  static constexpr int lanes = L::width;
+  template <class Emit>
+  static void project(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const ListMap& lists,
+                      RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+    project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit);
+  }
+};
+template <class L>
+using SpanProjector = CellProjector<SpanKernel<L>>;
 
 }  // namespace strata::span
