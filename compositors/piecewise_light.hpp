@@ -18,17 +18,19 @@ T opacity_of(T x) {
 }
 
 // Ψ(p, q) − e^(−(p + q)) for a thin piece (p + q ≤ 0.1), from the Taylor series of e^(−T) integrated
-// term by term up to T⁴: the error, below T⁵/120 < 1e−7, is far smaller than quadrature's cost.
+// term by term up to T⁴: the error, below T⁵/120 < 1e−7, is far smaller than quadrature's cost. With
+// Ψ = 1 − i1 + i2/2 − i3/6 + i4/24, i_k = ∫₀¹ (p·x + q·x²)^k dx, and e^(−t) = 1 − t + t²/2 − t³/6 + t⁴/24,
+// the ones cancel and what is left is the polynomial below, its coefficients folded into constants: the
+// quotients by 3, 5, 7 and 9 of the term-by-term form were a third of the CPU compositor's time.
 template <class T>
 T thin_tail(T p, T q) {
-  const T t = p + q;
-  const T i1 = p / 2 + q / 3;
-  const T i2 = p * p / 3 + p * q / 2 + q * q / 5;
-  const T i3 = p * p * p / 4 + T(3) * p * p * q / 5 + p * q * q / 2 + q * q * q / 7;
-  const T i4 = p * p * p * p / 5 + T(2) * p * p * p * q / 3 + T(6) * p * p * q * q / 7 + p * q * q * q / 2 + q * q * q * q / 9;
-  // Ψ = 1 − i1 + i2/2 − i3/6 + i4/24 and e^(−t) = 1 − t + t²/2 − t³/6 + t⁴/24: the ones cancel exactly.
-  const T t2 = t * t;
-  return (t - i1) + (i2 - t2) / 2 - (i3 - t2 * t) / 6 + (i4 - t2 * t2) / 24;
+  // Degree by degree: (t − i1), (i2 − t²)/2, −(i3 − t³)/6, (i4 − t⁴)/24.
+  const T d1 = p * T(1.0 / 2) + q * T(2.0 / 3);
+  const T d2 = p * (p * T(-1.0 / 3) + q * T(-3.0 / 4)) + q * q * T(-2.0 / 5);
+  const T d3 = p * (p * (p * T(1.0 / 8) + q * T(2.0 / 5)) + q * q * T(5.0 / 12)) + q * q * q * T(1.0 / 7);
+  const T d4 = p * (p * (p * (p * T(-1.0 / 30) + q * T(-5.0 / 36)) + q * q * T(-3.0 / 14)) + q * q * q * T(-7.0 / 48)) +
+               q * q * q * q * T(-1.0 / 27);
+  return d1 + d2 + d3 + d4;
 }
 
 // Ψ(p, q) to ~1e-7 relative (max_pieces = 32), or tighter with more pieces.

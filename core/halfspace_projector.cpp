@@ -147,14 +147,10 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
       __m256i covered = _mm256_and_si256(pos, neg);
       if (width - i < 4) covered = _mm256_and_si256(covered, _mm256_cmpgt_epi64(_mm256_set1_epi64x(width - i), lane));
       unsigned m = static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(covered)));
-      // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
-      if (m == 0) {
-        if (started) break;
-        continue;
-      }
-      started = true;
       const int x0 = xs.first + i;
       if constexpr (Emit::counting) {
+        // Counting is cheap enough that testing for an empty step (a branch as often wrong as right on
+        // cells a few pixels wide) costs more than adding zeros.
         if (x0 + 3 <= clip.x1 && lists.tile_end(x0) >= x0 + 4) {
           // Four consecutive lists of this thread's bin: add the lane masks (−1 where covered) at once.
           uint32_t* count = emit.count + lists.list(x0, j);
@@ -165,6 +161,12 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
           for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
         }
       } else {
+        // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
+        if (m == 0) {
+          if (started) break;
+          continue;
+        }
+        started = true;
         const bool one_tile = lists.tile_end(x0) > x0 + 31 - __builtin_clz(m);
         // The covering face of each orientation, per lane: its plane evaluated at the lane's pixel.
         const __m256d px = _mm256_add_pd(_mm256_set1_pd(i), _mm256_setr_pd(0, 1, 2, 3));

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "compositor.hpp"
+#include "compositors/piecewise_light.hpp"
 #include "geometry_oracle.hpp"
 #include "optical_model.hpp"
 #include "projector.hpp"
@@ -27,6 +28,23 @@ glm::dvec4 riemann(const TransferFunction& tf, const std::vector<Segment>& back_
     }
   }
   return {colour, 1.0 - std::exp(-depth)};
+}
+
+// The CPU compositor's thin-piece shortcut, Ψ(p, q) − e^(−(p + q)) by series, against a fine midpoint
+// sum of the integral over pieces from nearly transparent to its limit p + q = 0.1, q of either sign.
+TEST(OpticalModel, ThinPieceSeriesMatchesTheIntegral) {
+  for (double t : {1e-6, 1e-3, 0.02, 0.05, 0.1})
+    for (double share : {0.0, 0.3, 1.0, 1.7, 2.0}) {
+      const double p = share * t, q = t - p;  // q from +t (p = 0) to −t (p = 2t)
+      const int n = 20000;
+      double psi = 0.0;
+      for (int k = 0; k < n; ++k) {
+        const double x = (k + 0.5) / n;
+        psi += std::exp(-(p * x + q * x * x)) / n;
+      }
+      // Both series stop at the fourth power: each one's next term bounds its error (0 ≤ T ≤ t here).
+      EXPECT_NEAR(thin_tail(p, q), psi - std::exp(-t), std::pow(t, 5) / 60 + 1e-12) << "p " << p << " q " << q;
+    }
 }
 
 TEST(OpticalModel, ConstantTransferFunctionIsClosedForm) {
