@@ -24,30 +24,20 @@ bool fits_int64(int64_t wq, int64_t hq) {
 
 template <class Emit>
 [[gnu::target("avx2")]]
-void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const span::ListMap& lists,
+void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
               span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
   // kFaceEdges[f][k]: the local edge joining kFaces[f][k] and kFaces[f][k + 1].
   static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
   const glm::uvec4 t = mesh.tets[c];
-  std::array<glm::dvec3, 4> p;
-  for (int k = 0; k < 4; ++k) p[k] = screen[t[k]];
-  double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
-  for (int k = 1; k < 4; ++k) {
-    xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
-    ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
-  }
-  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
-  check_screen_range(c, xmin, xmax, ymin, ymax);
   std::array<SnappedPoint, 4> q;
-  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
-  int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
+  PixelSpan xs, ys;
+  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return;
+  int64_t qx0 = q[0].x, qx1 = qx0, qy0 = q[0].y, qy1 = qy0;
   for (int k = 1; k < 4; ++k) {
-    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
-    qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x), qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
   }
-  PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
   xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
   ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
   if (xs.last < xs.first || ys.last < ys.first) return;
@@ -85,8 +75,13 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
   span::Plane zp[4], sp[4];
   int pos_face[3], neg_face[3], npos = 0, nneg = 0;
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
-  std::array<double, 4> s;
-  for (int k = 0; k < 4; ++k) s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+  std::array<glm::dvec3, 4> p{};
+  std::array<double, 4> s{};
+  if constexpr (!Emit::counting)
+    for (int k = 0; k < 4; ++k) {
+      p[k] = screen[t[k]];
+      s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+    }
   for (int fi = 0; fi < 4; ++fi) {
     const auto& f = kFaces[fi];
     const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];
@@ -228,7 +223,7 @@ void box_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Cam
 struct BoxKernel {
   static constexpr int lanes = 4;
   template <class Emit>
-  static void project(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const span::ListMap& lists,
+  static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     box_cell(mesh, screen, camera, lists, row, c, clip, emit);
   }

@@ -5,10 +5,12 @@
 // to one bin, so its list is written by one thread, in visiting order, whatever the thread count; and a
 // bin's lists stay in cache while its cells are rasterised, instead of every segment store missing.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -72,29 +74,52 @@ struct ProjectorSettings {
   int threads, bin;
 };
 
-// Every cell's screen-space vertices (x, y in pixels, depth), computed once per frame.
-std::vector<glm::dvec3> screen_positions(const Mesh& mesh, const Camera& camera, int threads);
+// Every vertex on screen, computed once per frame rather than once per visit of each cell holding it:
+// x, y in pixels and depth, and x, y snapped (coverage.hpp). A vertex beyond ±kMaxScreenCoordinate pixels
+// has no exact snap and is marked far (x = kFarVertex).
+constexpr int64_t kFarVertex = INT64_MIN;
+struct ScreenVertices {
+  std::vector<glm::dvec3> position;
+  std::vector<SnappedPoint> snapped;
+  const glm::dvec3& operator[](std::size_t v) const { return position[v]; }
+  std::size_t bytes() const { return position.size() * (sizeof(glm::dvec3) + sizeof(SnappedPoint)); }
+};
+ScreenVertices screen_positions(const Mesh& mesh, const Camera& camera, int threads);
 
-// The pixel centres a cell's snapped box covers, within the image; empty when it misses.
-inline bool cell_pixels(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, std::size_t c,
-                        PixelSpan& xs, PixelSpan& ys) {
+// A cell's snapped vertices and the pixel centres its box covers within the image; false when it covers
+// none. Only the snapped positions are read (one cache line per vertex, where counting needs no more),
+// unless a vertex is far: then the unsnapped box tells a cell that misses the image from one too large
+// for exact arithmetic, which check_screen_range reports.
+inline bool cell_box(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, std::size_t c,
+                     std::array<SnappedPoint, 4>& q, PixelSpan& xs, PixelSpan& ys) {
   const glm::uvec4 t = mesh.tets[c];
-  double xmin = screen[t.x].x, xmax = xmin, ymin = screen[t.x].y, ymax = ymin;
-  for (int k = 1; k < 4; ++k) {
-    const glm::dvec3& p = screen[t[k]];
-    xmin = std::min(xmin, p.x), xmax = std::max(xmax, p.x), ymin = std::min(ymin, p.y), ymax = std::max(ymax, p.y);
+  bool far = false;
+  for (int k = 0; k < 4; ++k) {
+    q[k] = screen.snapped[t[k]];
+    far |= q[k].x == kFarVertex;
   }
-  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return false;
-  check_screen_range(c, xmin, xmax, ymin, ymax);
-  xs = centres_within(snap(xmin), snap(xmax), camera.width);
-  ys = centres_within(snap(ymin), snap(ymax), camera.height);
+  if (far) {
+    double xmin = screen[t.x].x, xmax = xmin, ymin = screen[t.x].y, ymax = ymin;
+    for (int k = 1; k < 4; ++k) {
+      const glm::dvec3& p = screen[t[k]];
+      xmin = std::min(xmin, p.x), xmax = std::max(xmax, p.x), ymin = std::min(ymin, p.y), ymax = std::max(ymax, p.y);
+    }
+    if (!(xmax >= 0.0 && ymax >= 0.0 && xmin <= camera.width && ymin <= camera.height)) return false;
+    check_screen_range(c, xmin, xmax, ymin, ymax);
+  }
+  int64_t qx0 = q[0].x, qx1 = qx0, qy0 = q[0].y, qy1 = qy0;
+  for (int k = 1; k < 4; ++k) {
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x), qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+  }
+  xs = centres_within(qx0, qx1, camera.width);
+  ys = centres_within(qy0, qy1, camera.height);
   return xs.first <= xs.last && ys.first <= ys.last;
 }
 
 // Runs `project_cell(cell, clip, emit)` for every cell and each bin it meets, where emit(list, segment)
 // appends to a list. The kernel is called once per pass (count, fill) and must emit the same both times.
 template <class Kernel>
-SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera,
+SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
                            const std::vector<uint32_t>& order, const TileLayout& layout, int threads, int bin,
                            ProjectionStats& stats, SegmentLists&& spare, Kernel&& project_cell) {
   const std::size_t cells = mesh.tets.size(), pixels = layout.pixel_count();
@@ -126,8 +151,9 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
       for (std::size_t n = c0; n < c1; ++n) {
         const std::size_t c = cell_at(n);
         PixelSpan xs, ys;
+        std::array<SnappedPoint, 4> q;
         rect[c] = 0;
-        if (cell_pixels(mesh, screen, camera, c, xs, ys))
+        if (cell_box(mesh, screen, camera, c, q, xs, ys))
           rect[c] = static_cast<uint64_t>(xs.first / bin) | static_cast<uint64_t>(xs.last / bin + 1) << 16 |
                     static_cast<uint64_t>(ys.first / bin) << 32 | static_cast<uint64_t>(ys.last / bin + 1) << 48;
         for_bins(c, [&](std::size_t k) { ++per_run[r][k]; });
@@ -174,8 +200,12 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
           if (n + 8 < end) {
             const glm::uvec4 t = mesh.tets[bin_cells[n + 8]];
             for (int v = 0; v < 4; ++v) {
-              __builtin_prefetch(&screen[t[v]]);
-              __builtin_prefetch(&mesh.scalars[mesh.scalar_location == ScalarLocation::point ? t[v] : bin_cells[n + 8]]);
+              __builtin_prefetch(&screen.snapped[t[v]]);
+              // Counting needs the cell's box and edges only: the snapped positions.
+              if constexpr (!std::decay_t<decltype(emit)>::counting) {
+                __builtin_prefetch(&screen[t[v]]);
+                __builtin_prefetch(&mesh.scalars[mesh.scalar_location == ScalarLocation::point ? t[v] : bin_cells[n + 8]]);
+              }
             }
           }
           project_cell(bin_cells[n], clip, emit);
@@ -212,7 +242,7 @@ SegmentLists project_cells(const Mesh& mesh, const std::vector<glm::dvec3>& scre
     ++stats.histogram[bucket];
   }
   // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
-  stats.peak_bytes = screen.size() * sizeof(glm::dvec3) + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
+  stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
                      bin_begin.size() * sizeof(std::size_t) +
                      std::max(rect_bytes, pixels * sizeof(Segment*) + lists.offsets.size() * sizeof(uint64_t) +
                                               lists.segments.size() * sizeof(Segment));

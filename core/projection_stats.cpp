@@ -17,10 +17,17 @@ nlohmann::json ProjectionStats::to_json() const {
 
 namespace strata {
 
-std::vector<glm::dvec3> screen_positions(const Mesh& mesh, const Camera& camera, int threads) {
-  std::vector<glm::dvec3> out(mesh.positions.size());
-  parallel_for(out.size(), threads, 4096, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) out[i] = camera.to_screen(glm::dvec3(mesh.positions[i]));
+ScreenVertices screen_positions(const Mesh& mesh, const Camera& camera, int threads) {
+  ScreenVertices out;
+  out.position.resize(mesh.positions.size());
+  out.snapped.resize(mesh.positions.size());
+  parallel_for(out.position.size(), threads, 4096, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const glm::dvec3 p = camera.to_screen(glm::dvec3(mesh.positions[i]));
+      out.position[i] = p;
+      const bool near = std::abs(p.x) <= kMaxScreenCoordinate && std::abs(p.y) <= kMaxScreenCoordinate;
+      out.snapped[i] = near ? SnappedPoint{snap(p.x), snap(p.y)} : SnappedPoint{kFarVertex, 0};
+    }
   });
   return out;
 }

@@ -21,7 +21,7 @@ struct Fragment {
 };
 
 template <class Emit>
-void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const TileLayout& layout,
+void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const TileLayout& layout,
                   std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
@@ -41,7 +41,7 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   // Reject cells whose box misses every pixel centre before snapping anything.
   if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
   check_screen_range(c, xmin, xmax, ymin, ymax);
-  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
+  for (int k = 0; k < 4; ++k) q[k] = screen.snapped[t[k]];
 
   // Faces split by the sign of their snapped area; a face seen edge-on covers nothing.
   struct Face {
@@ -113,7 +113,7 @@ class ScalarProjector final : public Projector {
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
-    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
+    const ScreenVertices screen = screen_positions(mesh, camera, settings_.threads);
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            project_cell(mesh, screen, camera, layout, c, clip, emit);

@@ -255,7 +255,7 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
 }
 
 template <class L, class Emit>
-void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const ListMap& lists,
+void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
                   RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
   static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
   static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
@@ -263,27 +263,16 @@ void project_cell(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const
   static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
   const bool point_data = mesh.scalar_location == ScalarLocation::point;
   const glm::uvec4 t = mesh.tets[c];
-  std::array<glm::dvec3, 4> p;
-  std::array<double, 4> s;
-  for (int k = 0; k < 4; ++k) {
-    p[k] = screen[t[k]];
-    s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
-  }
-  double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
-  for (int k = 1; k < 4; ++k) {
-    xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);
-    ymin = std::min(ymin, p[k].y), ymax = std::max(ymax, p[k].y);
-  }
-  if (xmax < 0.0 || ymax < 0.0 || xmin > camera.width || ymin > camera.height) return;
-  check_screen_range(c, xmin, xmax, ymin, ymax);
   std::array<SnappedPoint, 4> q;
-  for (int k = 0; k < 4; ++k) q[k] = {snap(p[k].x), snap(p[k].y)};
-  int64_t qx0 = q[0].x, qx1 = q[0].x, qy0 = q[0].y, qy1 = q[0].y;
-  for (int k = 1; k < 4; ++k) {
-    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x);
-    qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
-  }
-  PixelSpan xs = centres_within(qx0, qx1, camera.width), ys = centres_within(qy0, qy1, camera.height);
+  PixelSpan xs, ys;
+  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return;
+  std::array<glm::dvec3, 4> p{};
+  std::array<double, 4> s{};
+  if constexpr (!Emit::counting)
+    for (int k = 0; k < 4; ++k) {
+      p[k] = screen[t[k]];
+      s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+    }
   xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
   ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
   if (xs.last < xs.first || ys.last < ys.first) return;
@@ -345,7 +334,7 @@ class CellProjector final : public Projector {
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
-    const std::vector<glm::dvec3> screen = screen_positions(mesh, camera, settings_.threads);
+    const ScreenVertices screen = screen_positions(mesh, camera, settings_.threads);
     const ListMap lists(layout);
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
@@ -371,7 +360,7 @@ template <class L>
 struct SpanKernel {
   static constexpr int lanes = L::width;
   template <class Emit>
-  static void project(const Mesh& mesh, const std::vector<glm::dvec3>& screen, const Camera& camera, const ListMap& lists,
+  static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
                       RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit);
   }

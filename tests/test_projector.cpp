@@ -5,6 +5,7 @@
 #include <random>
 #include <set>
 
+#include "error.hpp"
 #include "geometry_oracle.hpp"
 #include "lattice_generator.hpp"
 #include "mesh.hpp"
@@ -252,6 +253,29 @@ TEST_P(EveryProjector, AxisAlignedLatticeHasNoCracksOnExactEdges) {
       else  // on the boundary of the box: in or out, but never half
         EXPECT_TRUE(std::abs(sum) < 1e-6 || std::abs(sum - 2.0) < 1e-6) << "pixel " << i << "," << j;
     }
+}
+
+TEST_P(EveryProjector, CellsBeyondExactRangeAreRejectedOrReported) {
+  // A camera 10^-9 wide over a lattice of 2 units: cells lie billions of pixels from the image centre.
+  LatticeOptions o;
+  o.cells = {3, 3, 3};
+  const Mesh mesh = generate_lattice(o);
+  CameraConfig cfg;
+  cfg.direction = {0, 0, -1};
+  cfg.up = {0, 1, 0};
+  cfg.height = 1e-9;
+  // Looking beside the mesh, every cell misses the image: nothing is drawn and nothing is wrong.
+  cfg.target = glm::dvec3(5.0, 5.0, 0.0);
+  const SegmentLists none = project(GetParam(), mesh, make_camera(cfg, 16, 16, compute_stats(mesh)));
+  EXPECT_EQ(none.segments.size(), 0u);
+  // Looking into it, the cells over the image reach beyond exact arithmetic: a clear error, no image.
+  cfg.target = glm::dvec3(0.1, 0.1, 0.0);
+  try {
+    project(GetParam(), mesh, make_camera(cfg, 16, 16, compute_stats(mesh)));
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 2^30 pixels"), std::string::npos) << e.what();
+  }
 }
 
 std::vector<std::string> projector_names() {
