@@ -314,6 +314,13 @@ def maps(rep, results_dir, scene, runs):
     return f"truth_{scene}.png", depth_png, rep.save(fig, f"errors_{scene}.png")
 
 
+def frame_seconds(r):
+    """A run record's frame time: its phases, less the writing of the image files that its assemble
+    phase includes."""
+    write = max((fr.get("write", 0.0) for rk in r["parallel"]["ranks"] for fr in rk["frames"]), default=0.0)
+    return sum(r["phases"].values()) - write
+
+
 def scaling_chart(rep, scale_dir):
     """Tets/s and parallel efficiency against processes (N projection + P compositing ranks), as the
     paper's Table 1, from the run records `strata render` wrote under mpirun."""
@@ -336,12 +343,12 @@ def scaling_chart(rep, scale_dir):
         names, frame_rate, project_rate, eff = [], [], [], []
         for r in rs:
             p = r["parallel"]
-            frame = sum(r["phases"].values())
+            frame = frame_seconds(r)
             names.append(f"N{p['projectors']} P{p['compositors']}")
             frame_rate.append(cells / frame / 1e6)
             project_rate.append(cells / r["phases"]["project"] / 1e6)
             processes = p["projectors"] + p["compositors"] if p["world"] > 1 else 1
-            eff.append(frame_rate[-1] / (cells / sum(base["phases"].values()) / 1e6) / processes if base else float("nan"))
+            eff.append(frame_rate[-1] / (cells / frame_seconds(base) / 1e6) / processes if base else float("nan"))
         x = np.arange(len(rs))
         axes[0].bar(x - 0.4 + w * (2 * g + 0.5), frame_rate, w, label=f"{cells / 1e6:.1f} M cells: whole frame")
         axes[0].bar(x - 0.4 + w * (2 * g + 1.5), project_rate, w, label=f"{cells / 1e6:.1f} M cells: projection only")
@@ -352,9 +359,9 @@ def scaling_chart(rep, scale_dir):
         m = rs[0]["provenance"]
         text.append(f"{cells:,} cells ({rs[0]['stats']['segments']:,} segments, {m['hardware_threads']} hardware threads, "
                     f"{m['cpu']}): best {names[best]} at {frame_rate[best]:.2f} M tets/s per frame "
-                    f"({sum(rs[best]['phases'].values()):.1f} s), "
+                    f"({frame_seconds(rs[best]):.1f} s), "
                     + (f"{frame_rate[best] / frame_rate[0]:.2f}× the single process ({names[0]}, "
-                       f"{sum(rs[0]['phases'].values()):.1f} s); " if base else "")
+                       f"{frame_seconds(rs[0]):.1f} s); " if base else "")
                     + "efficiency " + ", ".join(f"{n} {e:.0%}" for n, e in zip(names, eff) if not math.isnan(e)) + ".")
     axes[0].set_ylabel("M tets/s")
     axes[0].legend(fontsize=7)

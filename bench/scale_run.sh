@@ -54,21 +54,25 @@ for f in sorted(glob.glob(os.path.join(out, "*.json"))):
     rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", t).group(1)) / 1024
     wall = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", t).group(1)
     ex = max(fr["exchange"] for rk in p["ranks"] for fr in rk["frames"])
-    rows.append((r["stats"]["tets"], p["projectors"], p["compositors"], frame, ph["project"], ex, ph["composite"], ph["assemble"],
+    # The run record's assemble phase includes writing the image files: kept apart here.
+    write = max(fr["write"] for rk in p["ranks"] for fr in rk["frames"])
+    frame -= write
+    rows.append((r["stats"]["tets"], p["projectors"], p["compositors"], frame, ph["project"], ex, ph["composite"], ph["assemble"] - write,
                  r["stats"]["segments"], r["stats"]["tets"] / frame, rss, wall,
                  open(f[:-5] + ".check").read().strip() if os.path.exists(f[:-5] + ".check") else "–",
-                 r["modules"]["projector"]["name"]))
+                 r["modules"]["projector"]["name"], write))
 with open(os.path.join(out, "scale.md"), "w") as md:
     md.write("# Scale runs (this machine: 2 cores, 24 GiB)\n\n")
     md.write("Frame = project + sort + composite + assemble of the slowest ranks (exchange overlaps them); peak RSS is the\n"
              "largest rank's (GNU time of mpirun's children). Every rank shares the same cores: on a 2-core machine the\n"
              "split changes how the work is cut and copied, not how much hardware does it. Times are of the second frame (the\n"
-             "first, a warm-up, also faults in every buffer); wall is the whole run, mesh generation and both frames included.\n"
+             "first, a warm-up, also faults in every buffer), writing the image files (EXR and PNG) not included; wall is the\n"
+             "whole run, mesh generation, both frames and the files included.\n"
              "Projector: " + rows[0][13] + ".\n\n")
-    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) |\n")
-    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |\n")
+    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | write s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) |\n")
+    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |\n")
     for row in rows:
         md.write(f"| {row[0]:,} | {row[1]} | {row[2]} | {row[3]:.2f} | {row[4]:.2f} | {row[5]:.2f} | {row[6]:.2f} | {row[7]:.2f} | "
-                 f"{row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} | {row[12]} |\n")
+                 f"{row[14]:.2f} | {row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} | {row[12]} |\n")
 print(open(os.path.join(out, "scale.md")).read())
 PY
