@@ -26,10 +26,6 @@ template <class Emit>
 [[gnu::target("avx2")]]
 void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
               span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
-  static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
-  // kFaceEdges[f][k]: the local edge joining kFaces[f][k] and kFaces[f][k + 1].
-  static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
   const glm::uvec4 t = mesh.tets[c];
   std::array<SnappedPoint, 4> q;
   PixelSpan xs, ys;
@@ -74,14 +70,9 @@ void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& came
   __m256i flip[4][3], is_pos[4], is_neg[4];
   span::Plane zp[4], sp[4];
   int pos_face[3], neg_face[3], npos = 0, nneg = 0;
-  const bool point_data = mesh.scalar_location == ScalarLocation::point;
   std::array<glm::dvec3, 4> p{};
   std::array<double, 4> s{};
-  if constexpr (!Emit::counting)
-    for (int k = 0; k < 4; ++k) {
-      p[k] = screen[t[k]];
-      s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
-    }
+  if constexpr (!Emit::counting) cell_values(mesh, screen, c, p, s);
   for (int fi = 0; fi < 4; ++fi) {
     const auto& f = kFaces[fi];
     const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];

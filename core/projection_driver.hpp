@@ -74,6 +74,13 @@ struct ProjectorSettings {
   int threads, bin;
 };
 
+// A tetrahedron's local topology: face f is the one opposite vertex f, its vertices in an order that
+// turns the same way for every face; edge e joins kEdges[e]; kFaceEdges[f][k] is the edge joining
+// kFaces[f][k] and kFaces[f][k + 1].
+inline constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
+inline constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+inline constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
+
 // Every vertex on screen, computed once per frame rather than once per visit of each cell holding it:
 // x, y in pixels and depth, and x, y snapped (coverage.hpp). A vertex beyond ±kMaxScreenCoordinate pixels
 // has no exact snap and is marked far (x = kFarVertex).
@@ -114,6 +121,18 @@ inline bool cell_box(const Mesh& mesh, const ScreenVertices& screen, const Camer
   xs = centres_within(qx0, qx1, camera.width);
   ys = centres_within(qy0, qy1, camera.height);
   return xs.first <= xs.last && ys.first <= ys.last;
+}
+
+// What emitting a cell's segments needs besides its box: its vertices on screen (depths included) and its
+// scalar at each of them.
+inline void cell_values(const Mesh& mesh, const ScreenVertices& screen, std::size_t c, std::array<glm::dvec3, 4>& p,
+                        std::array<double, 4>& s) {
+  const glm::uvec4 t = mesh.tets[c];
+  const bool point_data = mesh.scalar_location == ScalarLocation::point;
+  for (int k = 0; k < 4; ++k) {
+    p[k] = screen[t[k]];
+    s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
+  }
 }
 
 // Runs `project_cell(cell, clip, emit)` for every cell and each bin it meets, where emit(list, segment)

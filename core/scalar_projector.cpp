@@ -23,16 +23,11 @@ struct Fragment {
 template <class Emit>
 void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const TileLayout& layout,
                   std::size_t c, const Clip& clip, const Emit& emit) {
-  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
-  const bool point_data = mesh.scalar_location == ScalarLocation::point;
   const glm::uvec4 t = mesh.tets[c];
   std::array<glm::dvec3, 4> p;  // screen x, y (pixels) and depth
   std::array<SnappedPoint, 4> q;
   std::array<double, 4> s;
-  for (int k = 0; k < 4; ++k) {
-    p[k] = screen[t[k]];
-    s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
-  }
+  cell_values(mesh, screen, c, p, s);
   double xmin = p[0].x, xmax = p[0].x, ymin = p[0].y, ymax = p[0].y;
   for (int k = 1; k < 4; ++k) {
     xmin = std::min(xmin, p[k].x), xmax = std::max(xmax, p[k].x);

@@ -257,22 +257,13 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
 template <class L, class Emit>
 void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
                   RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-  static constexpr std::array<std::array<int, 3>, 4> kFaces{{{1, 2, 3}, {0, 3, 2}, {0, 1, 3}, {0, 2, 1}}};
-  static constexpr int kEdges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
-  // kFaceEdges[f][k]: the local edge joining kFaces[f][k] and kFaces[f][k + 1].
-  static constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3, 0}};
-  const bool point_data = mesh.scalar_location == ScalarLocation::point;
   const glm::uvec4 t = mesh.tets[c];
   std::array<SnappedPoint, 4> q;
   PixelSpan xs, ys;
   if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return;
   std::array<glm::dvec3, 4> p{};
   std::array<double, 4> s{};
-  if constexpr (!Emit::counting)
-    for (int k = 0; k < 4; ++k) {
-      p[k] = screen[t[k]];
-      s[k] = point_data ? mesh.scalars[t[k]] : mesh.scalars[c];
-    }
+  if constexpr (!Emit::counting) cell_values(mesh, screen, c, p, s);
   xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
   ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
   if (xs.last < xs.first || ys.last < ys.first) return;
