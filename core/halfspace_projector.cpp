@@ -16,95 +16,122 @@
 namespace strata {
 namespace {
 
-// Edge values stay below 2^62 over the box where (W + 8)·H + W·(H + 8) < 2^61 in snapped units.
-bool fits_int64(int64_t wq, int64_t hq) {
-  const double w = static_cast<double>(wq), h = static_cast<double>(hq), m = 8.0 * kSubpixel;
+// Edge values stay below 2^62 over the box, and the lanes of its last step past the box, where
+// (W + m)·H + W·(H + m) < 2^61 in snapped units, m = 2·lanes pixels.
+bool fits_int64(int64_t wq, int64_t hq, int lanes) {
+  const double w = static_cast<double>(wq), h = static_cast<double>(hq), m = 2.0 * lanes * kSubpixel;
   return w * (h + m) + h * (w + m) < 0x1p61;
+}
+
+// What both kernels need of a cell before its rows: its pixel box clipped to the bin, the exact edge
+// functions in local coordinates, each face's orientation, its edges' flips and (when filling) its planes.
+struct Box {
+  PixelSpan xs, ys;
+  // Edge e, canonical (lower global vertex id first) a → b: E(P) = dx·(P.y − a.y) − dy·(P.x − a.x), the
+  // reference's orient2d, is e0 at the box's first pixel centre and steps by ex per pixel, ey per row.
+  // Its + side holds P where E > 0, or E = 0 and the top-left rule gives the point to that side: E > thr
+  // with thr = −1 then, 0 otherwise.
+  std::array<int64_t, 6> e0, ex, ey, thr;
+  // A face covers P where each of its edges' + bit equals "its orientation is + along the canonical edge":
+  // minus[f][k] where it is −. A face seen edge-on (sign 0) covers nothing.
+  std::array<int, 4> sign;
+  bool minus[4][3];
+  int pos_face[3], neg_face[3], npos = 0, nneg = 0;
+  span::Plane zp[4], sp[4];
+  double zlo = 0, zhi = 0, slo = 0, shi = 0;
+};
+enum class Setup { skip, span, box };
+
+template <bool counting>
+Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, std::size_t c, const Clip& clip,
+                int lanes, Box& b) {
+  const glm::uvec4 t = mesh.tets[c];
+  std::array<SnappedPoint, 4> q;
+  PixelSpan xs, ys;
+  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return Setup::skip;
+  int64_t qx0 = q[0].x, qx1 = qx0, qy0 = q[0].y, qy1 = qy0;
+  for (int k = 1; k < 4; ++k) {
+    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x), qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
+  }
+  b.xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
+  b.ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
+  if (b.xs.last < b.xs.first || b.ys.last < b.ys.first) return Setup::skip;
+  if (!fits_int64(qx1 - qx0, qy1 - qy0, lanes)) return Setup::span;
+
+  // Local coordinates with the first pixel centre at the origin: edge functions are unchanged by an
+  // integer translation, and pixel (xs.first + i, ys.first + j) is the point (i, j)·kSubpixel.
+  const int64_t ox = pixel_centre(b.xs.first), oy = pixel_centre(b.ys.first);
+  for (auto& v : q) v = {v.x - ox, v.y - oy};
+  std::array<int, 6> from, to;
+  for (int e = 0; e < 6; ++e) {
+    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
+    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
+    const SnappedPoint a = q[from[e]], d = q[to[e]];
+    const int64_t dx = d.x - a.x, dy = d.y - a.y;
+    b.e0[e] = dy * a.x - dx * a.y;
+    b.ex[e] = -dy * kSubpixel;
+    b.ey[e] = dx * kSubpixel;
+    b.thr[e] = (dy < 0 || (dy == 0 && dx > 0)) ? -1 : 0;
+  }
+  std::array<glm::dvec3, 4> p{};
+  std::array<double, 4> s{};
+  if constexpr (!counting) cell_values(mesh, screen, c, p, s);
+  for (int fi = 0; fi < 4; ++fi) {
+    const auto& f = kFaces[fi];
+    const SnappedPoint a = q[f[0]], d1 = q[f[1]], d2 = q[f[2]];
+    const int64_t area = (d1.x - a.x) * (d2.y - a.y) - (d1.y - a.y) * (d2.x - a.x);
+    const int sign = (area > 0) - (area < 0);
+    b.sign[fi] = sign;
+    for (int k = 0; k < 3; ++k) b.minus[fi][k] = (from[kFaceEdges[fi][k]] == f[k] ? sign : -sign) < 0;
+    if (sign > 0) b.pos_face[b.npos++] = fi;
+    if (sign < 0) b.neg_face[b.nneg++] = fi;
+    if constexpr (!counting) {
+      if (sign != 0) std::tie(b.zp[fi], b.sp[fi]) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+      else b.zp[fi] = b.sp[fi] = span::Plane{};
+    }
+  }
+  if (b.npos == 0 || b.nneg == 0) return Setup::skip;
+  if constexpr (!counting) {
+    b.zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), b.zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
+    b.slo = std::min({s[0], s[1], s[2], s[3]}), b.shi = std::max({s[0], s[1], s[2], s[3]});
+  }
+  return Setup::box;
 }
 
 template <class Emit>
 [[gnu::target("avx2")]]
 void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
               span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-  const glm::uvec4 t = mesh.tets[c];
-  std::array<SnappedPoint, 4> q;
-  PixelSpan xs, ys;
-  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return;
-  int64_t qx0 = q[0].x, qx1 = qx0, qy0 = q[0].y, qy1 = qy0;
-  for (int k = 1; k < 4; ++k) {
-    qx0 = std::min(qx0, q[k].x), qx1 = std::max(qx1, q[k].x), qy0 = std::min(qy0, q[k].y), qy1 = std::max(qy1, q[k].y);
-  }
-  xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
-  ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
-  if (xs.last < xs.first || ys.last < ys.first) return;
-  if (!fits_int64(qx1 - qx0, qy1 - qy0)) {
+  Box b;
+  const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, 4, b);
+  if (setup == Setup::skip) return;
+  if (setup == Setup::span) {
     span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
     return;
   }
-
-  // Local coordinates with the first pixel centre at the origin: edge functions are unchanged by an
-  // integer translation, and pixel (xs.first + i, ys.first + j) is the point (i, j)·kSubpixel.
-  const int64_t ox = pixel_centre(xs.first), oy = pixel_centre(ys.first);
-  for (auto& v : q) v = {v.x - ox, v.y - oy};
-
-  // Edge e, canonical (lower global vertex id first) a → b: E(P) = dx·(P.y − a.y) − dy·(P.x − a.x), the
-  // reference's orient2d. Its + side holds P where E > 0, or E = 0 and the top-left rule gives the point
-  // to that side: E > thr with thr = −1 then, 0 otherwise.
-  std::array<int, 6> from, to;
-  std::array<int64_t, 6> e0, ex, ey, thr;
-  for (int e = 0; e < 6; ++e) {
-    from[e] = kEdges[e][0], to[e] = kEdges[e][1];
-    if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
-    const SnappedPoint a = q[from[e]], b = q[to[e]];
-    const int64_t dx = b.x - a.x, dy = b.y - a.y;
-    e0[e] = dy * a.x - dx * a.y;
-    ex[e] = -dy * kSubpixel;
-    ey[e] = dx * kSubpixel;
-    thr[e] = (dy < 0 || (dy == 0 && dx > 0)) ? -1 : 0;
-  }
-
-  // A face covers P where each of its edges' + bit equals "its orientation is + along the canonical edge":
-  // flip[f][k] is all ones where it is −. Faces keep their fixed slots, so the edge bits they read are
-  // known at compile time and stay in registers; a face seen edge-on covers nothing (both roles off).
+  const PixelSpan xs = b.xs, ys = b.ys;
+  // Faces keep their fixed slots, so the edge bits they read are known at compile time and stay in
+  // registers. Plain arrays and no lambdas below: a lambda would not inherit this function's target.
   const __m256i all = _mm256_set1_epi64x(-1), none = _mm256_setzero_si256();
   __m256i flip[4][3], is_pos[4], is_neg[4];
-  span::Plane zp[4], sp[4];
-  int pos_face[3], neg_face[3], npos = 0, nneg = 0;
-  std::array<glm::dvec3, 4> p{};
-  std::array<double, 4> s{};
-  if constexpr (!Emit::counting) cell_values(mesh, screen, c, p, s);
   for (int fi = 0; fi < 4; ++fi) {
-    const auto& f = kFaces[fi];
-    const SnappedPoint a = q[f[0]], b = q[f[1]], d = q[f[2]];
-    const int64_t area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
-    const int sign = (area > 0) - (area < 0);
-    for (int k = 0; k < 3; ++k) {
-      const int e = kFaceEdges[fi][k];
-      flip[fi][k] = (from[e] == f[k] ? sign : -sign) < 0 ? all : none;
-    }
-    is_pos[fi] = sign > 0 ? all : none;
-    is_neg[fi] = sign < 0 ? all : none;
-    if (sign > 0) pos_face[npos++] = fi;
-    if (sign < 0) neg_face[nneg++] = fi;
-    if constexpr (!Emit::counting) {
-      if (sign != 0) std::tie(zp[fi], sp[fi]) = span::planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
-      else zp[fi] = sp[fi] = span::Plane{};
-    }
+    for (int k = 0; k < 3; ++k) flip[fi][k] = b.minus[fi][k] ? all : none;
+    is_pos[fi] = b.sign[fi] > 0 ? all : none;
+    is_neg[fi] = b.sign[fi] < 0 ? all : none;
   }
-  if (npos == 0 || nneg == 0) return;
-
-  // Plain arrays and no lambdas below: a lambda would not inherit this function's target.
   const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
   __m256i offset[6], step[6], threshold[6];
   for (int e = 0; e < 6; ++e) {
-    offset[e] = _mm256_setr_epi64x(0, ex[e], 2 * ex[e], 3 * ex[e]);
-    step[e] = _mm256_set1_epi64x(4 * ex[e]);
-    threshold[e] = _mm256_set1_epi64x(thr[e]);
+    offset[e] = _mm256_setr_epi64x(0, b.ex[e], 2 * b.ex[e], 3 * b.ex[e]);
+    step[e] = _mm256_set1_epi64x(4 * b.ex[e]);
+    threshold[e] = _mm256_set1_epi64x(b.thr[e]);
   }
-  const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
-  const double slo = std::min({s[0], s[1], s[2], s[3]}), shi = std::max({s[0], s[1], s[2], s[3]});
+  const span::Plane *zp = b.zp, *sp = b.sp;
+  const int *pos_face = b.pos_face, *neg_face = b.neg_face, npos = b.npos, nneg = b.nneg;
+  const double zlo = b.zlo, zhi = b.zhi, slo = b.slo, shi = b.shi;
+  const std::array<int64_t, 6>& ey = b.ey;
   const int width = xs.last - xs.first + 1;
-  std::array<int64_t, 6> row_e = e0;
+  std::array<int64_t, 6> row_e = b.e0;
   // Per face: its values at the current row's first pixel, stepped down the rows.
   double z0[4], s0[4];
   if constexpr (!Emit::counting)
