@@ -6,6 +6,7 @@
 #include <chrono>
 #include <map>
 
+#include "error.hpp"
 #include "mesh_source.hpp"
 #include "pipeline.hpp"
 #include "projector.hpp"
@@ -40,7 +41,13 @@ const Loaded& scene(const std::string& name) {
 void run(benchmark::State& state, const std::string& scene_name, const std::string& projector, int threads) {
   const Loaded& sc = scene(scene_name);
   toml::table params{{"threads", threads}};
-  auto p = create_module<Projector>(projector, params, "bench", nullptr);
+  std::unique_ptr<Projector> p;
+  try {
+    p = create_module<Projector>(projector, params, "bench", nullptr);
+  } catch (const Error& e) {  // e.g. an instruction set this CPU lacks
+    state.SkipWithError(e.what());
+    return;
+  }
   std::size_t segments = 0;
   nlohmann::json report;
   p->recycle(p->project(sc.mesh, sc.camera, sc.layout));  // warm-up: the steady state reuses a frame's memory

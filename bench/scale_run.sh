@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The paper's dataset sizes (§5): lattices of 15.7 M and 51.2 M cells at 1024², through the MPI pipeline
-# with N + P ≤ 4 ranks, the native CPU compositor (fused sort, exact) and the halfspace projector (the
-# fastest here; PROJECTOR=sse for the paper's). Each run renders one warm-up frame first and times the
+# with N + P ≤ 4 ranks, the native CPU compositor (fused sort, exact) and the fastest projector the CPU
+# runs: halfspace8 with AVX-512, else halfspace (PROJECTOR=sse for the paper's). Each run renders one warm-up frame first and times the
 # second, the steady state of a sequence (the first frame also faults in every buffer). The same
 # script runs on a cluster (set HOSTFILE, raise the rank counts). Writes bench/results/scale/*.json and a
 # summary scale.md. Each image is compared bit for bit with the (1, 1) one of the same mesh, then only its PNG
@@ -17,6 +17,7 @@ out=bench/results/scale
 mkdir -p "$out"
 images=$(mktemp -d)
 trap 'rm -rf "$images"' EXIT
+grep -q avx512dq /proc/cpuinfo && fastest=halfspace8 || fastest=halfspace
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader
 hosts=${HOSTFILE:+--hostfile $HOSTFILE}
 for c in "${cells[@]}"; do
@@ -31,7 +32,7 @@ for c in "${cells[@]}"; do
     echo "== cells $c, N=$1 P=$2 ($world processes)" >&2
     /usr/bin/time -v mpirun --oversubscribe --bind-to none --allow-run-as-root $hosts -np $world "$strata" render configs/default.toml \
       --set "mesh.cells=$c" --set image.width=1024 --set image.height=1024 --set "render.tiles=[8, 8]" \
-      --set render.projector.name=${PROJECTOR:-halfspace} --set render.projector.threads=$threads \
+      --set render.projector.name=${PROJECTOR:-$fastest} --set render.projector.threads=$threads \
       --set render.compositor.name=cpu --set render.compositor.fused=true --set render.compositor.threads=$threads \
       --set render.sorter=cpu --set render.warmup=1 --projectors "$1" --compositors "$2" -o "$name" 2> "$name.time" | tail -1
     grep -E "Maximum resident|Elapsed" "$name.time" >&2

@@ -9,12 +9,20 @@ def main(path):
     data = json.load(open(path))
     ctx = data["context"]
     rows = defaultdict(dict)
+    skipped = []
     for b in data["benchmarks"]:
         _, scene, name, threads = b["name"].split("/")[:4]
+        if b.get("error_occurred"):  # a projector this CPU cannot run
+            skipped.append(f"{b['name']}: {b.get('error_message', '')}")
+            continue
         rows[scene][(name, int(threads.split(":")[1]))] = b
     print("# Projector benchmark\n")
     print(f"- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}\n- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}")
     print(f"- load average at start: {ctx.get('load_average_at_start')}\n- time: the whole projection, lists built; median of 3\n")
+    for line in skipped:
+        print(f"- not run: {line}")
+    if skipped:
+        print()
     for scene, r in rows.items():
         seg = int(next(iter(r.values()))["segments"])
         print(f"## {scene}: {seg:,} segments at 1024²\n")

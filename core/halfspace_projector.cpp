@@ -238,12 +238,159 @@ void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& came
   }
 }
 
+// The same, eight pixels per step with AVX-512: edge tests land in mask registers, so a face's coverage is
+// three byte operations, and a row of a small cell (most rows of a large mesh) is one step, not two.
+#define STRATA_AVX512 "avx512f,avx512vl,avx512dq"
+// GCC 12's AVX-512 min/max intrinsics pass an undefined vector as their unused masked source, which its
+// -Wmaybe-uninitialized reports wherever they are inlined.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+template <class Emit>
+[[gnu::target(STRATA_AVX512)]]
+void box_cell8(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
+               span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+  Box b;
+  const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, 8, b);
+  if (setup == Setup::skip) return;
+  if (setup == Setup::span) {
+    span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
+    return;
+  }
+  const PixelSpan xs = b.xs, ys = b.ys;
+  unsigned flip[4][3], is_pos[4], is_neg[4];
+  for (int fi = 0; fi < 4; ++fi) {
+    for (int k = 0; k < 3; ++k) flip[fi][k] = b.minus[fi][k] ? 0xffu : 0u;
+    is_pos[fi] = b.sign[fi] > 0 ? 0xffu : 0u;
+    is_neg[fi] = b.sign[fi] < 0 ? 0xffu : 0u;
+  }
+  const __m512i lane = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+  __m512i offset[6], step[6], threshold[6];
+  for (int e = 0; e < 6; ++e) {
+    offset[e] = _mm512_mullo_epi64(_mm512_set1_epi64(b.ex[e]), lane);
+    step[e] = _mm512_set1_epi64(8 * b.ex[e]);
+    threshold[e] = _mm512_set1_epi64(b.thr[e]);
+  }
+  const int width = xs.last - xs.first + 1;
+  std::array<int64_t, 6> row_e = b.e0;
+  double z0[4], s0[4];
+  if constexpr (!Emit::counting)
+    for (int fi = 0; fi < 4; ++fi) {
+      z0[fi] = b.zp[fi].at(xs.first + 0.5, ys.first + 0.5);
+      s0[fi] = b.sp[fi].at(xs.first + 0.5, ys.first + 0.5);
+    }
+  for (int j = ys.first; j <= ys.last; ++j) {
+    __m512i v[6];
+    for (int e = 0; e < 6; ++e) v[e] = _mm512_add_epi64(_mm512_set1_epi64(row_e[e]), offset[e]);
+    bool started = false;
+    for (int i = 0; i < width; i += 8) {
+      unsigned bits[6];
+      for (int e = 0; e < 6; ++e) {
+        bits[e] = _mm512_cmpgt_epi64_mask(v[e], threshold[e]);
+        v[e] = _mm512_add_epi64(v[e], step[e]);
+      }
+      unsigned mask[4], pos = 0, neg = 0;
+      for (int fi = 0; fi < 4; ++fi) {
+        mask[fi] = (bits[kFaceEdges[fi][0]] ^ flip[fi][0]) & (bits[kFaceEdges[fi][1]] ^ flip[fi][1]) &
+                   (bits[kFaceEdges[fi][2]] ^ flip[fi][2]);
+        pos |= mask[fi] & is_pos[fi];
+        neg |= mask[fi] & is_neg[fi];
+      }
+      unsigned m = pos & neg & (width - i < 8 ? (1u << (width - i)) - 1 : 0xffu);
+      const int x0 = xs.first + i;
+      if constexpr (Emit::counting) {
+        if (lists.tile_end(x0) >= x0 + 8) {
+          // Eight consecutive lists: a masked add touches only the covered ones (all in this bin).
+          uint32_t* count = emit.count + lists.list(x0, j);
+          const __m256i n = _mm256_maskz_loadu_epi32(static_cast<__mmask8>(m), count);
+          _mm256_mask_storeu_epi32(count, static_cast<__mmask8>(m), _mm256_add_epi32(n, _mm256_set1_epi32(1)));
+        } else {
+          for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
+        }
+      } else {
+        // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
+        if (m == 0) {
+          if (started) break;
+          continue;
+        }
+        started = true;
+        const __m512d px = _mm512_add_pd(_mm512_set1_pd(i), _mm512_setr_pd(0, 1, 2, 3, 4, 5, 6, 7));
+        // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
+        __m512d pick[2][2];
+        for (int side = 0; side < 2; ++side) {
+          const int* face = side == 0 ? b.pos_face : b.neg_face;
+          const int n = side == 0 ? b.npos : b.nneg;
+          __m512d zb = _mm512_set1_pd(z0[face[0]]), zg = _mm512_set1_pd(b.zp[face[0]].vx);
+          __m512d sb = _mm512_set1_pd(s0[face[0]]), sg = _mm512_set1_pd(b.sp[face[0]].vx);
+          for (int k = 1; k < n; ++k) {
+            const int fi = face[k];
+            const __mmask8 sel = static_cast<__mmask8>(mask[fi]);
+            zb = _mm512_mask_blend_pd(sel, zb, _mm512_set1_pd(z0[fi]));
+            zg = _mm512_mask_blend_pd(sel, zg, _mm512_set1_pd(b.zp[fi].vx));
+            sb = _mm512_mask_blend_pd(sel, sb, _mm512_set1_pd(s0[fi]));
+            sg = _mm512_mask_blend_pd(sel, sg, _mm512_set1_pd(b.sp[fi].vx));
+          }
+          pick[side][0] = _mm512_add_pd(zb, _mm512_mul_pd(zg, px));
+          pick[side][1] = _mm512_add_pd(sb, _mm512_mul_pd(sg, px));
+        }
+        const __m512d za = pick[0][0], sa = pick[0][1], zf = pick[1][0], sf = pick[1][1];
+        // The positive face's fragment is the exit where its depth is the larger (ties go to it).
+        const __mmask8 a_back = _mm512_cmp_pd_mask(za, zf, _CMP_GE_OQ);
+        const __m512d lo = _mm512_set1_pd(b.zlo), hi = _mm512_set1_pd(b.zhi);
+        const __m512d smin = _mm512_set1_pd(b.slo), smax = _mm512_set1_pd(b.shi);
+        const __m512d back = _mm512_min_pd(_mm512_max_pd(_mm512_max_pd(za, zf), lo), hi);
+        const __m512d front = _mm512_min_pd(_mm512_max_pd(_mm512_min_pd(za, zf), lo), hi);
+        const __m512d s_back = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sf, sa), smin), smax);
+        const __m512d s_front = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sa, sf), smin), smax);
+        const __m256 zero = _mm256_setzero_ps();
+        const __m256 q0 = _mm256_add_ps(_mm512_cvtpd_ps(back), zero), q1 = _mm256_add_ps(_mm512_cvtpd_ps(_mm512_sub_pd(back, front)), zero);
+        const __m256 q2 = _mm256_add_ps(_mm512_cvtpd_ps(s_front), zero), q3 = _mm256_add_ps(_mm512_cvtpd_ps(s_back), zero);
+        __m128 seg[8];
+        for (int h = 0; h < 2; ++h) {
+          __m128 r0 = h ? _mm256_extractf128_ps(q0, 1) : _mm256_castps256_ps128(q0);
+          __m128 r1 = h ? _mm256_extractf128_ps(q1, 1) : _mm256_castps256_ps128(q1);
+          __m128 r2 = h ? _mm256_extractf128_ps(q2, 1) : _mm256_castps256_ps128(q2);
+          __m128 r3 = h ? _mm256_extractf128_ps(q3, 1) : _mm256_castps256_ps128(q3);
+          _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+          seg[4 * h] = r0, seg[4 * h + 1] = r1, seg[4 * h + 2] = r2, seg[4 * h + 3] = r3;
+        }
+        if (lists.tile_end(x0) > x0 + 31 - __builtin_clz(m)) {
+          Segment** cursor = emit.cursor + lists.list(x0, j);
+          for (; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
+            __builtin_prefetch(cursor[l]++ + 4, 1);
+          }
+        } else {
+          for (; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
+          }
+        }
+      }
+    }
+    for (int e = 0; e < 6; ++e) row_e[e] += b.ey[e];
+    if constexpr (!Emit::counting)
+      for (int fi = 0; fi < 4; ++fi) z0[fi] += b.zp[fi].vy, s0[fi] += b.sp[fi].vy;
+  }
+}
+#pragma GCC diagnostic pop
+#undef STRATA_AVX512
+
 struct BoxKernel {
   static constexpr int lanes = 4;
   template <class Emit>
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     box_cell(mesh, screen, camera, lists, row, c, clip, emit);
+  }
+};
+
+struct Box8Kernel {
+  static constexpr int lanes = 8;
+  template <class Emit>
+  static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
+                      span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+    box_cell8(mesh, screen, camera, lists, row, c, clip, emit);
   }
 };
 
@@ -256,6 +403,16 @@ struct BoxKernel {
        if (!__builtin_cpu_supports("avx2"))
          throw Error("render.projector (halfspace): this CPU has no AVX2; use the sse or scalar projector");
        return std::make_unique<span::CellProjector<BoxKernel>>(env.params);
+     }});
+
+[[maybe_unused]] const bool registered8 = ProjectorRegistry::instance().add(
+    {"halfspace8",
+     "the halfspace rasteriser with AVX-512, 8 pixels per step (same coverage and values as halfspace)",
+     projector_params(), [](const ModuleEnv& env) {
+       __builtin_cpu_init();
+       if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx512vl") || !__builtin_cpu_supports("avx512dq"))
+         throw Error("render.projector (halfspace8): this CPU has no AVX-512 (F, VL, DQ); use halfspace");
+       return std::make_unique<span::CellProjector<Box8Kernel>>(env.params);
      }});
 
 }  // namespace

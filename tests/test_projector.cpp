@@ -5,6 +5,7 @@
 #include <random>
 #include <set>
 
+#include "cpu_support.hpp"
 #include "error.hpp"
 #include "geometry_oracle.hpp"
 #include "lattice_generator.hpp"
@@ -83,7 +84,12 @@ void check_single_tet(const std::string& projector, const TetCase& tc, const Cam
   EXPECT_GT(interior, 20) << "the test tetrahedron should cover a good many pixels";
 }
 
-class EveryProjector : public testing::TestWithParam<std::string> {};
+class EveryProjector : public testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    if (!runs_on_this_cpu(GetParam())) GTEST_SKIP() << GetParam() << " needs an instruction set this CPU lacks";
+  }
+};
 
 TEST_P(EveryProjector, SingleTetMatchesRayCastingInManyOrientations) {
   std::mt19937 rng(7);

@@ -6,6 +6,7 @@
 #include <cfloat>
 #include <cstring>
 
+#include "cpu_support.hpp"
 #include "mesh_source.hpp"
 #include "pipeline.hpp"
 #include "projector.hpp"
@@ -63,7 +64,12 @@ Projected project(const Case& c, const std::string& projector, const std::string
   return out;
 }
 
-class SimdProjector : public testing::TestWithParam<std::string> {};
+class SimdProjector : public testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    if (!runs_on_this_cpu(GetParam())) GTEST_SKIP() << GetParam() << " needs an instruction set this CPU lacks";
+  }
+};
 
 TEST_P(SimdProjector, SameSegmentsAsTheReferenceOnEveryScene) {
   for (const Case& c : cases()) {
@@ -109,7 +115,7 @@ TEST_P(SimdProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
   EXPECT_LT(count_inversions(b.lists), count_inversions(a.lists)) << "back-to-front cell order leaves lists more nearly sorted";
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2", "halfspace"),
+INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2", "halfspace", "halfspace8"),
                          [](const auto& info) { return info.param; });
 
 }  // namespace
