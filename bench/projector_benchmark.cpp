@@ -41,7 +41,7 @@ const Loaded& scene(const std::string& name) {
 void run(benchmark::State& state, const std::string& scene_name, const std::string& projector, int threads) {
   const Loaded& sc = scene(scene_name);
   toml::table params{{"threads", threads}};
-  std::unique_ptr<Projector> p;
+  ModuleInstance<Projector> p;
   try {
     p = create_module<Projector>(projector, params, "bench", nullptr);
   } catch (const Error& e) {  // e.g. an instruction set this CPU lacks
