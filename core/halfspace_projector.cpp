@@ -98,6 +98,26 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
   return Setup::box;
 }
 
+// Appends the segments of a step's covered lanes (the bits of m) of row j, from column x0, to their lists.
+inline void store_segments(const span::ListMap& lists, const FillEmit& emit, int x0, int j, unsigned m, const __m128* seg) {
+  if (lists.tile_end(x0) > x0 + 31 - __builtin_clz(m)) {
+    // Within a tile, consecutive pixels' lists are consecutive.
+    Segment** cursor = emit.cursor + lists.list(x0, j);
+    for (; m; m &= m - 1) {
+      const int l = __builtin_ctz(m);
+      _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
+      // The list's next cache line, long before its next segment arrives: without this, the
+      // read-for-ownership of every fresh line stalls the store (a third of the fill's time).
+      __builtin_prefetch(cursor[l]++ + 4, 1);
+    }
+  } else {
+    for (; m; m &= m - 1) {
+      const int l = __builtin_ctz(m);
+      _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
+    }
+  }
+}
+
 template <class Emit>
 [[gnu::target("avx2")]]
 void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
@@ -180,7 +200,6 @@ void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& came
           continue;
         }
         started = true;
-        const bool one_tile = lists.tile_end(x0) > x0 + 31 - __builtin_clz(m);
         // The covering face of each orientation, per lane: its plane evaluated at the lane's pixel.
         const __m256d px = _mm256_add_pd(_mm256_set1_pd(i), _mm256_setr_pd(0, 1, 2, 3));
         // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
@@ -215,21 +234,7 @@ void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& came
         __m128 r2 = _mm_add_ps(_mm256_cvtpd_ps(s_front), zero), r3 = _mm_add_ps(_mm256_cvtpd_ps(s_back), zero);
         _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
         const __m128 seg[4] = {r0, r1, r2, r3};
-        if (one_tile) {
-          Segment** cursor = emit.cursor + lists.list(x0, j);
-          for (; m; m &= m - 1) {
-            const int l = __builtin_ctz(m);
-            _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
-            // The list's next cache line, long before its next segment arrives: without this, the
-            // read-for-ownership of every fresh line stalls the store (a third of the fill's time).
-            __builtin_prefetch(cursor[l]++ + 4, 1);
-          }
-        } else {
-          for (; m; m &= m - 1) {
-            const int l = __builtin_ctz(m);
-            _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
-          }
-        }
+        store_segments(lists, emit, x0, j, m, seg);
       }
     }
     for (int e = 0; e < 6; ++e) row_e[e] += ey[e];
@@ -353,19 +358,7 @@ void box_cell8(const Mesh& mesh, const ScreenVertices& screen, const Camera& cam
           _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
           seg[4 * h] = r0, seg[4 * h + 1] = r1, seg[4 * h + 2] = r2, seg[4 * h + 3] = r3;
         }
-        if (lists.tile_end(x0) > x0 + 31 - __builtin_clz(m)) {
-          Segment** cursor = emit.cursor + lists.list(x0, j);
-          for (; m; m &= m - 1) {
-            const int l = __builtin_ctz(m);
-            _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
-            __builtin_prefetch(cursor[l]++ + 4, 1);
-          }
-        } else {
-          for (; m; m &= m - 1) {
-            const int l = __builtin_ctz(m);
-            _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
-          }
-        }
+        store_segments(lists, emit, x0, j, m, seg);
       }
     }
     for (int e = 0; e < 6; ++e) row_e[e] += b.ey[e];
