@@ -1,7 +1,7 @@
 #pragma once
 // The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which
-// instantiates it with its lane policy; and CellProjector, the module around any cell kernel (these two
-// and `halfspace`). Only the policy's functions are compiled for the instruction set
+// instantiates it with its lane policy; and CellProjector, the module around any cell kernel (these two,
+// `halfspace` and `halfspace8`). Only the policy's functions are compiled for the instruction set
 // (gnu::target): the translation units themselves are built for the baseline, so no inline function or
 // template the linker merges across units (from this file, glm or the standard library) can carry AVX2
 // instructions into code that runs on a CPU without them.
