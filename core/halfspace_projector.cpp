@@ -120,15 +120,7 @@ inline void store_segments(const span::ListMap& lists, const FillEmit& emit, int
 
 template <class Emit>
 [[gnu::target("avx2")]]
-void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
-              span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-  Box b;
-  const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, 4, b);
-  if (setup == Setup::skip) return;
-  if (setup == Setup::span) {
-    span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
-    return;
-  }
+void box_cell(const Box& b, const span::ListMap& lists, const Clip& clip, const Emit& emit) {
   const PixelSpan xs = b.xs, ys = b.ys;
   // Faces keep their fixed slots, so the edge bits they read are known at compile time and stay in
   // registers. Plain arrays and no lambdas below: a lambda would not inherit this function's target.
@@ -252,15 +244,7 @@ void box_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& came
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 template <class Emit>
 [[gnu::target(STRATA_AVX512)]]
-void box_cell8(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
-               span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-  Box b;
-  const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, 8, b);
-  if (setup == Setup::skip) return;
-  if (setup == Setup::span) {
-    span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
-    return;
-  }
+void box_cell8(const Box& b, const span::ListMap& lists, const Emit& emit) {
   const PixelSpan xs = b.xs, ys = b.ys;
   unsigned flip[4][3], is_pos[4], is_neg[4];
   for (int fi = 0; fi < 4; ++fi) {
@@ -369,21 +353,19 @@ void box_cell8(const Mesh& mesh, const ScreenVertices& screen, const Camera& cam
 #pragma GCC diagnostic pop
 #undef STRATA_AVX512
 
+// Both kernels around their rows: a cell's setup, and the span rasteriser where its box is too large.
+template <int Lanes>
 struct BoxKernel {
-  static constexpr int lanes = 4;
+  static constexpr int lanes = Lanes;
   template <class Emit>
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-    box_cell(mesh, screen, camera, lists, row, c, clip, emit);
-  }
-};
-
-struct Box8Kernel {
-  static constexpr int lanes = 8;
-  template <class Emit>
-  static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
-                      span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-    box_cell8(mesh, screen, camera, lists, row, c, clip, emit);
+    Box b;
+    const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
+    if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
+    if (setup != Setup::box) return;
+    if constexpr (Lanes == 4) box_cell(b, lists, clip, emit);
+    else box_cell8(b, lists, emit);
   }
 };
 
@@ -395,7 +377,7 @@ struct Box8Kernel {
        __builtin_cpu_init();
        if (!__builtin_cpu_supports("avx2"))
          throw Error("render.projector (halfspace): this CPU has no AVX2; use the sse or scalar projector");
-       return std::make_unique<span::CellProjector<BoxKernel>>(env.params);
+       return std::make_unique<span::CellProjector<BoxKernel<4>>>(env.params);
      }});
 
 [[maybe_unused]] const bool registered8 = ProjectorRegistry::instance().add(
@@ -405,7 +387,7 @@ struct Box8Kernel {
        __builtin_cpu_init();
        if (!__builtin_cpu_supports("avx512f") || !__builtin_cpu_supports("avx512vl") || !__builtin_cpu_supports("avx512dq"))
          throw Error("render.projector (halfspace8): this CPU has no AVX-512 (F, VL, DQ); use halfspace");
-       return std::make_unique<span::CellProjector<Box8Kernel>>(env.params);
+       return std::make_unique<span::CellProjector<BoxKernel<8>>>(env.params);
      }});
 
 }  // namespace
