@@ -1,11 +1,12 @@
 // The native CPU path: lists composited on the host, threaded, `method = "sampled"` (Ns midpoint samples
-// from a 1-D table, as the Vulkan `sampled`) or `"exact"` (piecewise_light.hpp in double precision). With
+// from a 1-D table, as the Vulkan `sampled`) or `"exact"` (exact_list.hpp, in double precision). With
 // `fused = true` each list is put in visibility order right here, while it is in cache, whatever sorter
 // is configured: the pipeline then skips the sorter, and the sort's time is part of `composite`.
 #include <chrono>
 
 #include "compositor.hpp"
 #include "cpu_list_sort.hpp"
+#include "exact_list.hpp"
 #include "parallel_for.hpp"
 #include "piecewise_light.hpp"
 
@@ -25,10 +26,10 @@ class CpuCompositor final : public Compositor {
   bool sorts_lists() const override { return fused_; }
 
   void begin_frame(const TransferFunction& tf) override {
-    points_ = std::make_unique<FlatPoints>(tf);
     range_min_ = tf.range_min();
     const double span = tf.range_max() - tf.range_min();
     range_scale_ = span == 0.0 ? 0.0 : 1.0 / span;
+    exact_table_ = std::make_unique<ExactTable>(tf, range_min_, range_scale_);
     table_.resize(table_size_);
     for (int i = 0; i < table_size_; ++i) {
       const TransferSample x = tf.at(double(i) / (table_size_ - 1));
@@ -44,7 +45,7 @@ class CpuCompositor final : public Compositor {
       for (std::size_t k = b; k < e; ++k) {
         auto l = lists.list(batch.list_begin + k);
         if (fused_) sort_list_cpu(l);
-        rgba[k] = exact_ ? exact_list(l) : sampled_list(l);
+        rgba[k] = exact_ ? composite_exact(*exact_table_, l) : sampled_list(l);
       }
     });
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -55,18 +56,6 @@ class CpuCompositor final : public Compositor {
   }
 
  private:
-  glm::vec4 exact_list(std::span<const Segment> l) const {
-    glm::dvec4 acc(0.0);
-    for (const Segment& s : l) {
-      const SegmentResult r = piecewise_segment(*points_, (s.s_front - range_min_) * range_scale_,
-                                                (s.s_back - range_min_) * range_scale_, s.length,
-                                                [](double p, double q) { return psi_gl<double>(p, q); });
-      const double alpha = r.depth < 1e-2 ? opacity_of(r.depth) : 1.0 - r.transmittance;
-      acc = glm::dvec4(r.colour + glm::dvec3(acc) * (1.0 - alpha), alpha + acc.a * (1.0 - alpha));
-    }
-    return glm::vec4(acc);
-  }
-
   glm::vec4 sampled_list(std::span<const Segment> l) const {
     glm::vec4 acc(0.0f);
     const float n1 = float(table_size_ - 1), rmin = float(range_min_), rs = float(range_scale_);
@@ -86,7 +75,7 @@ class CpuCompositor final : public Compositor {
 
   bool exact_, fused_;
   int samples_, table_size_, threads_;
-  std::unique_ptr<FlatPoints> points_;
+  std::unique_ptr<ExactTable> exact_table_;
   std::vector<glm::vec4> table_;
   double range_min_ = 0.0, range_scale_ = 0.0, seconds_ = 0.0;
 };

@@ -22,14 +22,15 @@ T opacity_of(T x) {
 // Ψ = 1 − i1 + i2/2 − i3/6 + i4/24, i_k = ∫₀¹ (p·x + q·x²)^k dx, and e^(−t) = 1 − t + t²/2 − t³/6 + t⁴/24,
 // the ones cancel and what is left is the polynomial below, its coefficients folded into constants: the
 // quotients by 3, 5, 7 and 9 of the term-by-term form were a third of the CPU compositor's time.
+// T is double or a GCC vector of doubles (the vector kernel of exact_list.cpp), so constants are plain doubles.
 template <class T>
-T thin_tail(T p, T q) {
+[[gnu::always_inline]] inline T thin_tail(T p, T q) {
   // Degree by degree: (t − i1), (i2 − t²)/2, −(i3 − t³)/6, (i4 − t⁴)/24.
-  const T d1 = p * T(1.0 / 2) + q * T(2.0 / 3);
-  const T d2 = p * (p * T(-1.0 / 3) + q * T(-3.0 / 4)) + q * q * T(-2.0 / 5);
-  const T d3 = p * (p * (p * T(1.0 / 8) + q * T(2.0 / 5)) + q * q * T(5.0 / 12)) + q * q * q * T(1.0 / 7);
-  const T d4 = p * (p * (p * (p * T(-1.0 / 30) + q * T(-5.0 / 36)) + q * q * T(-3.0 / 14)) + q * q * q * T(-7.0 / 48)) +
-               q * q * q * q * T(-1.0 / 27);
+  const T d1 = p * (1.0 / 2) + q * (2.0 / 3);
+  const T d2 = p * (p * (-1.0 / 3) + q * (-3.0 / 4)) + q * q * (-2.0 / 5);
+  const T d3 = p * (p * (p * (1.0 / 8) + q * (2.0 / 5)) + q * q * (5.0 / 12)) + q * q * q * (1.0 / 7);
+  const T d4 = p * (p * (p * (p * (-1.0 / 30) + q * (-5.0 / 36)) + q * q * (-3.0 / 14)) + q * q * q * (-7.0 / 48)) +
+               q * q * q * q * (-1.0 / 27);
   return d1 + d2 + d3 + d4;
 }
 
