@@ -61,9 +61,12 @@ case $case in
     done ;;
   pipelining)
     # Pipelined frames: projection of frame i+1 starts before compositing of frame i has finished (a
-    # pipeline that waited for the compositors would start it only after).
+    # pipeline that waited for the compositors would start it only after). Compositing is made ~20 times
+    # slower than projecting (256 samples per segment), so the overlap is not a race against
+    # milliseconds of scheduling noise on oversubscribed cores.
     run_mpi 3 render $(scene_args lattice) --set image.width=96 --set image.height=96 --set render.sorter=cpu \
-      --set render.compositor=reference --set render.warmup=0 --projectors 2 --compositors 1 \
+      --set render.compositor.name=cpu --set render.compositor.method=sampled --set render.compositor.samples=256 \
+      --set render.warmup=0 --projectors 2 --compositors 1 \
       --set parallel.frames=4 --set parallel.orbit=10 -o "$work/frames" > /dev/null
     for f in 0 1 2 3; do [ -f "$work/frames_$f.exr" ] || { echo "frame $f missing"; exit 1; }; done
     /usr/bin/python3 - "$work/frames.json" <<'PY'
