@@ -1,11 +1,11 @@
 #pragma once
-// The exact light of one list in visibility order (the CPU compositor's `method = "exact"`), eight
-// segments at a time: most segments lie within one linear piece of the transfer function, and for those
-// the closed form of piecewise_light.hpp is a handful of vector operations and one exp. Segments that
-// cross a control point, or thick pieces whose colour changes (where Ψ needs quadrature), are integrated
-// one by one by piecewise_segment, as before. Each segment's value depends on that segment alone (not on
-// its place in a block of eight, nor on the instruction set the CPU offers), so images stay bit-identical
-// across thread counts, tile layouts and rank splits.
+// The exact light of one list in visibility order (the CPU compositor's `method = "exact"`), a vector
+// register of segments at a time (8 with AVX-512): most segments lie within one linear piece of the
+// transfer function, and for those the closed form of piecewise_light.hpp is a handful of vector
+// operations and one exp. Segments that cross a control point, or thick pieces whose colour changes
+// (where Ψ needs quadrature), are integrated one by one by piecewise_segment. Each segment's value
+// depends on that segment alone (not on its lane, nor on the instruction set) and the list is summed in
+// order, so images stay bit-identical across thread counts, tile layouts and rank splits.
 #include <span>
 #include <vector>
 
@@ -32,8 +32,8 @@ struct ExactTable {
   ExactTable(const TransferFunction& tf, double range_min, double range_scale);
 };
 
-// Which instructions carry the eight lanes: all give the same bits (tests/test_exact_list.cpp), the
-// widest this CPU runs is the fastest.
+// Which instructions carry the lanes (8, 4 or 2 doubles): all give the same bits
+// (tests/test_exact_list.cpp); the widest this CPU runs is the fastest.
 enum class LaneSet { portable, avx2, avx512 };
 LaneSet best_lane_set();
 

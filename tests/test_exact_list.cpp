@@ -1,4 +1,4 @@
-// The CPU compositor's exact list kernel (eight segments a step, reference integration for the rest)
+// The CPU compositor's exact list kernel (a vector of segments a step, reference integration for the rest)
 // against closed forms for one segment of constant colour and extinction, and against the truth
 // (optical_model.cpp, which shares no code with it) on random lists that mix every path of the kernel.
 #include <gtest/gtest.h>
@@ -19,7 +19,7 @@ ExactTable table_for(const TransferFunction& tf) {
 
 // A constant medium: alpha = 1 − e^(−τL) and colour = c · alpha, from optical depths where the kernel
 // takes its small-depth series to ones where it clamps its exponential; lists of one to nine copies
-// (every fill of a block of eight), whose optical depths add.
+// (every fill of a block of 2, 4 or 8 lanes), whose optical depths add.
 TEST(ExactList, ConstantMediumMatchesTheClosedForm) {
   const TransferFunction tf({{0.0, 0.8, 0.4, 0.2, 3.0}, {1.0, 0.8, 0.4, 0.2, 3.0}}, 0.0, 1.0);
   const ExactTable table = table_for(tf);
@@ -69,7 +69,7 @@ TEST(ExactList, RandomListsMatchTheTruth) {
       if (__builtin_cpu_supports("avx2")) {
         ASSERT_EQ(composite_exact(table, list, LaneSet::avx2), got) << trial;
       }
-      if (__builtin_cpu_supports("avx512f")) {
+      if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
         ASSERT_EQ(composite_exact(table, list, LaneSet::avx512), got) << trial;
       }
     }
