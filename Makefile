@@ -71,6 +71,11 @@ bench-list-sort: build
 	./$(BUILD_DIR)/bench/list_sort_benchmark --benchmark_out=bench/results/list-sort.json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_list_sort.py bench/results/list-sort.json > bench/results/list-sort.md
 
+.PHONY: bench-exact-list
+bench-exact-list: build
+	./$(BUILD_DIR)/bench/exact_list_benchmark --benchmark_out=bench/results/exact-list.json --benchmark_out_format=json
+	/usr/bin/python3 bench/summarize_exact_list.py bench/results/exact-list.json > bench/results/exact-list.md
+
 .PHONY: bench-compositors
 bench-compositors: build
 	./$(BUILD_DIR)/bench/compositor_benchmark --benchmark_out=bench/results/compositors-$(BENCH_TAG).json --benchmark_out_format=json

@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 
-# Google Benchmark microbenchmarks; run them with `make bench-sorters`, `make bench-projectors`, `make bench-compositors` (results under bench/results/).
+# Google Benchmark microbenchmarks; run them with `make bench-sorters`, `make bench-projectors`, `make bench-compositors`, `make bench-exact-list` (results under bench/results/).
 add_executable(sorter_benchmark sorter_benchmark.cpp bench_scenes.cpp benchmark_main.cpp)
 target_link_libraries(sorter_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 target_compile_definitions(sorter_benchmark PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -15,6 +15,9 @@ target_compile_definitions(compositor_benchmark PRIVATE STRATA_SOURCE_DIR="${PRO
 
 add_executable(list_sort_benchmark list_sort_benchmark.cpp)
 target_link_libraries(list_sort_benchmark PRIVATE strata_core benchmark::benchmark)
+
+add_executable(exact_list_benchmark exact_list_benchmark.cpp)
+target_link_libraries(exact_list_benchmark PRIVATE strata_core strata_modules benchmark::benchmark)
 
 add_executable(mesh_read_benchmark mesh_read_benchmark.cpp)
 target_link_libraries(mesh_read_benchmark PRIVATE strata_core)
