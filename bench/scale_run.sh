@@ -61,7 +61,7 @@ for f in sorted(glob.glob(os.path.join(out, "*.json"))):
     rows.append((r["stats"]["tets"], p["projectors"], p["compositors"], frame, ph["project"], ex, ph["composite"], ph["assemble"] - write,
                  r["stats"]["segments"], r["stats"]["tets"] / frame, rss, wall,
                  open(f[:-5] + ".check").read().strip() if os.path.exists(f[:-5] + ".check") else "–",
-                 r["modules"]["projector"]["name"], write))
+                 r["modules"]["projector"]["name"], write, r["provenance"]["load_average"]))
 with open(os.path.join(out, "scale.md"), "w") as md:
     md.write("# Scale runs (this machine: 2 cores, 24 GiB)\n\n")
     md.write("Frame = project + sort + composite + assemble of the slowest ranks (exchange overlaps them); peak RSS is the\n"
@@ -70,10 +70,10 @@ with open(os.path.join(out, "scale.md"), "w") as md:
              "first, a warm-up, also faults in every buffer), writing the image files (EXR and PNG) not included; wall is the\n"
              "whole run, mesh generation, both frames and the files included.\n"
              "Projector: " + rows[0][13] + ".\n\n")
-    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | write s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) |\n")
-    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |\n")
+    md.write("| cells | N | P | frame s | project s | exchange s | composite s | assemble s | write s | segments | M tets/s | peak RSS MiB (largest rank) | wall | image vs (1, 1) | load average |\n")
+    md.write("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: |\n")
     for row in rows:
         md.write(f"| {row[0]:,} | {row[1]} | {row[2]} | {row[3]:.2f} | {row[4]:.2f} | {row[5]:.2f} | {row[6]:.2f} | {row[7]:.2f} | "
-                 f"{row[14]:.2f} | {row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} | {row[12]} |\n")
+                 f"{row[14]:.2f} | {row[8]:,} | {row[9] / 1e6:.2f} | {row[10]:.0f} | {row[11]} | {row[12]} | {row[15]:.2f} |\n")
 print(open(os.path.join(out, "scale.md")).read())
 PY
