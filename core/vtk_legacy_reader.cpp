@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "binary_values.hpp"
 #include "cell_split.hpp"
 #include "cell_table.hpp"
 #include "error.hpp"
@@ -26,7 +27,7 @@ namespace {
 
 using namespace reader_text;
 
-enum class Kind { signed_int, unsigned_int, real, bit, text };
+using Kind = ValueKind;
 
 struct DataType {
   std::string_view name;
@@ -222,36 +223,6 @@ std::string decode_name(std::string_view s) {
     }
   }
   return out;
-}
-
-std::uint64_t load_be(const char* p, std::size_t n) {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v = (v << 8) | static_cast<unsigned char>(p[i]);
-  return v;
-}
-
-template <std::size_t N>
-std::uint64_t load_be_n(const char* p) {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < N; ++i) v = (v << 8) | static_cast<unsigned char>(p[i]);
-  return v;
-}
-
-std::int64_t sign_extend(std::uint64_t bits, std::size_t size) {
-  const unsigned shift = static_cast<unsigned>(64 - 8 * size);
-  return static_cast<std::int64_t>(bits << shift) >> shift;
-}
-
-double decode_real(std::uint64_t bits, const DataType& t) {
-  switch (t.kind) {
-    case Kind::real:
-      return t.size == 4 ? static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(bits)))
-                         : std::bit_cast<double>(bits);
-    case Kind::signed_int:
-      return static_cast<double>(sign_extend(bits, t.size));
-    default:
-      return static_cast<double>(bits);
-  }
 }
 
 struct Line {
@@ -483,7 +454,7 @@ class Parser {
   template <std::size_t N, class Sink>
   void binary_reals(const char* p, std::uint64_t count, const DataType& t, Sink& sink) {
     for (std::uint64_t i = 0; i < count; ++i) {
-      sink(i, decode_real(load_be_n<N>(p + i * N), t));
+      sink(i, decode_number(load_bytes<N, true>(p + i * N), t.kind, t.size));
       if ((i & kReleaseEvery) == kReleaseEvery) file_.release_before(static_cast<std::size_t>(p - buf_.data()) + i * N);
     }
   }
@@ -493,7 +464,7 @@ class Parser {
     const bool is_signed = t.kind == Kind::signed_int;
     for (std::uint64_t i = 0; i < count; ++i) {
       const std::size_t at = start + i * N;
-      const std::uint64_t bits = load_be_n<N>(buf_.data() + at);
+      const std::uint64_t bits = load_bytes<N, true>(buf_.data() + at);
       if (N == 8 && !is_signed && bits > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
         fail(at, std::string(label) + " value " + std::to_string(i) + " is out of range");
       sink(i, is_signed ? sign_extend(bits, N) : static_cast<std::int64_t>(bits), at);
@@ -557,7 +528,7 @@ class Parser {
       const unsigned tag = static_cast<unsigned char>(buf_[pos_]) >> 6;
       const std::size_t prefix = tag == 3 ? 1 : tag == 2 ? 2 : tag == 1 ? 4 : 8;
       if (remaining() < prefix) truncated();
-      const std::uint64_t length = load_be(buf_.data() + pos_, prefix) & (~std::uint64_t{0} >> 2 >> (64 - 8 * prefix));
+      const std::uint64_t length = load_bytes(buf_.data() + pos_, prefix, true) & (~std::uint64_t{0} >> 2 >> (64 - 8 * prefix));
       pos_ += prefix;
       if (length > remaining()) truncated();
       pos_ += length;

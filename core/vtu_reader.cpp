@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "binary_values.hpp"
 #include "cell_split.hpp"
 #include "cell_table.hpp"
 #include "error.hpp"
@@ -32,7 +33,7 @@ namespace {
 
 using namespace reader_text;
 
-enum class Kind { signed_int, unsigned_int, real };
+using Kind = ValueKind;
 
 struct ValueType {
   std::string_view name;
@@ -146,39 +147,6 @@ std::string cell_type_label(std::int64_t type) {
 // The deflate format cannot expand data more than this (258-byte matches coded in 2 bits), so a block
 // header claiming more is refused before its output is allocated.
 constexpr std::uint64_t kMaxInflateRatio = 1032;
-
-std::uint64_t load(const char* p, std::size_t n, bool big_endian) {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto byte = static_cast<unsigned char>(p[big_endian ? i : n - 1 - i]);
-    v = (v << 8) | byte;
-  }
-  return v;
-}
-
-template <std::size_t N, bool BigEndian>
-std::uint64_t load_n(const char* p) {
-  std::uint64_t v = 0;
-  for (std::size_t i = 0; i < N; ++i) v = (v << 8) | static_cast<unsigned char>(p[BigEndian ? i : N - 1 - i]);
-  return v;
-}
-
-std::int64_t sign_extend(std::uint64_t bits, std::size_t size) {
-  const unsigned shift = static_cast<unsigned>(64 - 8 * size);
-  return static_cast<std::int64_t>(bits << shift) >> shift;
-}
-
-double decode_real(std::uint64_t bits, const ValueType& t) {
-  switch (t.kind) {
-    case Kind::real:
-      return t.size == 4 ? static_cast<double>(std::bit_cast<float>(static_cast<std::uint32_t>(bits)))
-                         : std::bit_cast<double>(bits);
-    case Kind::signed_int:
-      return static_cast<double>(sign_extend(bits, t.size));
-    default:
-      return static_cast<double>(bits);
-  }
-}
 
 int base64_value(char c) {
   if (c >= 'A' && c <= 'Z') return c - 'A';
@@ -670,7 +638,7 @@ std::uint64_t Reader::header_value(const ArrayElem& a, ByteStream& s, std::strin
   std::string_view view;
   std::string scratch;
   if (!s.read(header_size_, view, scratch)) fail_array(a, "reading the " + std::string(what) + ": " + s.problem());
-  return load(view.data(), header_size_, big_endian_);
+  return load_bytes(view.data(), header_size_, big_endian_);
 }
 
 // `need` says where `count` comes from (e.g. "4 points x 3 components"), for the messages.
@@ -714,7 +682,7 @@ Payload Reader::open(const ArrayElem& a, std::uint64_t count, const std::string&
     std::string scratch;
     if (!s.read(blocks * header_size_, view, scratch)) fail_array(a, "reading the compression header: " + s.problem());
     for (std::size_t i = 0; i < compressed.size(); ++i)
-      compressed[i] = load(view.data() + i * header_size_, header_size_, big_endian_);
+      compressed[i] = load_bytes(view.data() + i * header_size_, header_size_, big_endian_);
   }
   // A last block size of 0 means the last block is full.
   std::uint64_t total = 0;
@@ -794,10 +762,10 @@ void Reader::reals(const Payload& p, Sink&& sink) const {
   }
   const char* bytes = p.bytes();
   switch (a.type->size) {
-    case 1: binary_values<1>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
-    case 2: binary_values<2>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
-    case 4: binary_values<4>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
-    default: binary_values<8>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_real(b, *a.type)); }); break;
+    case 1: binary_values<1>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_number(b, a.type->kind, a.type->size)); }); break;
+    case 2: binary_values<2>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_number(b, a.type->kind, a.type->size)); }); break;
+    case 4: binary_values<4>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_number(b, a.type->kind, a.type->size)); }); break;
+    default: binary_values<8>(bytes, p.count, [&](std::uint64_t i, std::uint64_t b) { sink(i, decode_number(b, a.type->kind, a.type->size)); }); break;
   }
 }
 
@@ -840,9 +808,9 @@ void Reader::binary_values(const char* bytes, std::uint64_t count, Each&& each) 
   for (std::uint64_t start = 0; start < count; start += kChunk) {
     const std::uint64_t end = std::min(count, start + kChunk);
     if (big_endian_)
-      for (std::uint64_t i = start; i < end; ++i) each(i, load_n<N, true>(bytes + i * N));
+      for (std::uint64_t i = start; i < end; ++i) each(i, load_bytes<N, true>(bytes + i * N));
     else
-      for (std::uint64_t i = start; i < end; ++i) each(i, load_n<N, false>(bytes + i * N));
+      for (std::uint64_t i = start; i < end; ++i) each(i, load_bytes<N, false>(bytes + i * N));
     file_.release(std::string_view(bytes + start * N, (end - start) * N));
   }
 }
