@@ -47,6 +47,7 @@ add_library(strata_core OBJECT
   vulkan_context.cpp
   vtu_reader.cpp
   vtu_writer.cpp
+  buffered_output.cpp
   mapped_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 add_dependencies(strata_core strata_build_info)

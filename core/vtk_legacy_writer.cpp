@@ -1,99 +1,17 @@
 #include <bit>
-#include <cerrno>
-#include <charconv>
 #include <cstdint>
 #include <fstream>
 #include <limits>
 #include <string>
 #include <string_view>
-#include <system_error>
 
+#include "buffered_output.hpp"
 #include "error.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
 
 namespace {
-
-// Buffers output and flushes it in large blocks, so that writing a big mesh in ASCII costs neither an
-// iostream call per number nor a copy of the whole file in memory.
-class Output {
- public:
-  Output(const std::filesystem::path& path, VtkEncoding encoding)
-      : path_(path.string()), binary_(encoding == VtkEncoding::binary) {
-    errno = 0;
-    out_.open(path, std::ios::binary | std::ios::trunc);
-    if (!out_) {
-      const int err = errno;
-      throw Error(path_ + ": cannot open for writing" +
-                  (err ? " (" + std::generic_category().message(err) + ")" : std::string()));
-    }
-    buf_.reserve(kFlushAt + 64);
-  }
-
-  bool binary() const { return binary_; }
-
-  void text(std::string_view s) {
-    buf_.append(s);
-    maybe_flush();
-  }
-
-  void value(std::uint64_t v) {
-    char tmp[24];
-    const auto r = std::to_chars(tmp, tmp + sizeof tmp, v);
-    buf_.append(tmp, r.ptr);
-  }
-
-  // Shortest form that reads back to the same float, which is what makes ASCII round trips exact.
-  void value(float v) {
-    char tmp[32];
-    const auto r = std::to_chars(tmp, tmp + sizeof tmp, v);
-    buf_.append(tmp, r.ptr);
-  }
-
-  void separator(char c) {
-    buf_.push_back(c);
-    maybe_flush();
-  }
-
-  void be32(std::uint32_t v) {
-    const char bytes[4] = {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
-                           static_cast<char>(v)};
-    buf_.append(bytes, 4);
-    maybe_flush();
-  }
-
-  void be64(std::uint64_t v) {
-    be32(static_cast<std::uint32_t>(v >> 32));
-    be32(static_cast<std::uint32_t>(v));
-  }
-
-  void be_float(float v) { be32(std::bit_cast<std::uint32_t>(v)); }
-
-  void finish() {
-    flush();
-    out_.close();
-    if (!out_) throw Error(path_ + ": error while writing the file");
-  }
-
- private:
-  static constexpr std::size_t kFlushAt = std::size_t{1} << 20;
-
-  void maybe_flush() {
-    if (buf_.size() >= kFlushAt) flush();
-  }
-
-  void flush() {
-    out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
-    if (!out_) throw Error(path_ + ": error while writing the file");
-    buf_.clear();
-  }
-
-  std::string path_;
-  bool binary_;
-  std::ofstream out_;
-  std::string buf_;
-};
 
 // The reader splits keyword lines on whitespace, so names are written the way VTK writes them: spaces,
 // '%', '"' and bytes outside printable ASCII as %XX.
@@ -115,9 +33,9 @@ std::string encode_name(std::string_view name) {
 
 // Writes get(0) .. get(count - 1), `per_line` values to a line in ASCII.
 template <class Get>
-void write_floats(Output& out, std::size_t count, std::size_t per_line, Get&& get) {
-  if (out.binary()) {
-    for (std::size_t i = 0; i < count; ++i) out.be_float(get(i));
+void write_floats(BufferedOutput& out, bool binary, std::size_t count, std::size_t per_line, Get&& get) {
+  if (binary) {
+    for (std::size_t i = 0; i < count; ++i) out.big_endian(std::bit_cast<std::uint32_t>(float(get(i))), 4);
     out.separator('\n');
     return;
   }
@@ -150,7 +68,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
                       " does not fit a classic BINARY CELLS list (use the offsets layout)");
   }
 
-  Output out(path, encoding);
+  BufferedOutput out(path);
   const bool binary = encoding == VtkEncoding::binary;
   out.text(classic ? "# vtk DataFile Version 4.2\n" : "# vtk DataFile Version 5.1\n");
   out.text("strata mesh\n");
@@ -160,7 +78,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
   out.text("POINTS ");
   out.value(static_cast<std::uint64_t>(np));
   out.text(" float\n");
-  write_floats(out, 3 * np, 3, [&](std::size_t i) { return mesh.positions[i / 3][static_cast<int>(i % 3)]; });
+  write_floats(out, binary, 3 * np, 3, [&](std::size_t i) { return mesh.positions[i / 3][static_cast<int>(i % 3)]; });
 
   if (classic) {
     out.text("CELLS ");
@@ -170,8 +88,8 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
     out.separator('\n');
     for (const auto& t : mesh.tets) {
       if (binary) {
-        out.be32(4);
-        for (int k = 0; k < 4; ++k) out.be32(t[k]);
+        out.big_endian(4, 4);
+        for (int k = 0; k < 4; ++k) out.big_endian(t[k], 4);
       } else {
         out.separator('4');
         for (int k = 0; k < 4; ++k) {
@@ -190,7 +108,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
     out.text("\nOFFSETS vtktypeint64\n");
     for (std::size_t i = 0; i <= nc; ++i) {
       if (binary) {
-        out.be64(4 * i);
+        out.big_endian(4 * i, 8);
       } else {
         out.value(static_cast<std::uint64_t>(4 * i));
         out.separator('\n');
@@ -201,7 +119,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
     for (const auto& t : mesh.tets) {
       for (int k = 0; k < 4; ++k) {
         if (binary) {
-          out.be64(t[k]);
+          out.big_endian(t[k], 8);
         } else {
           out.value(static_cast<std::uint64_t>(t[k]));
           out.separator(k == 3 ? '\n' : ' ');
@@ -216,7 +134,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
   out.separator('\n');
   for (std::size_t i = 0; i < nc; ++i) {
     if (binary)
-      out.be32(10);
+      out.big_endian(10, 4);
     else
       out.text("10\n");
   }
@@ -228,7 +146,7 @@ void write_vtk_legacy(const std::filesystem::path& path, const Mesh& mesh, VtkEn
     out.text("\nSCALARS ");
     out.text(encode_name(mesh.scalar_name.empty() ? std::string_view("scalar") : mesh.scalar_name));
     out.text(" float 1\nLOOKUP_TABLE default\n");
-    write_floats(out, mesh.scalars.size(), 1, [&](std::size_t i) { return mesh.scalars[i]; });
+    write_floats(out, binary, mesh.scalars.size(), 1, [&](std::size_t i) { return mesh.scalars[i]; });
   }
   out.finish();
 }

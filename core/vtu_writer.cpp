@@ -1,69 +1,16 @@
 #include <bit>
-#include <cerrno>
 #include <cstdint>
 #include <fstream>
 #include <string>
 #include <string_view>
-#include <system_error>
 
+#include "buffered_output.hpp"
 #include "error.hpp"
 #include "mesh_reader.hpp"
 
 namespace strata {
 
 namespace {
-
-// Buffers output and flushes it in large blocks, so that a big mesh costs neither a stream call per
-// value nor a copy of the whole file in memory.
-class Output {
- public:
-  explicit Output(const std::filesystem::path& path) : path_(path.string()) {
-    errno = 0;
-    out_.open(path, std::ios::binary | std::ios::trunc);
-    if (!out_) {
-      const int err = errno;
-      throw Error(path_ + ": cannot open for writing" +
-                  (err ? " (" + std::generic_category().message(err) + ")" : std::string()));
-    }
-    buf_.reserve(kFlushAt + 64);
-  }
-
-  void text(std::string_view s) {
-    buf_.append(s);
-    maybe_flush();
-  }
-
-  // Explicit little-endian bytes, whatever the host's order, since the header says LittleEndian.
-  void le(std::uint64_t v, int bytes) {
-    for (int i = 0; i < bytes; ++i) buf_.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
-    maybe_flush();
-  }
-
-  void le_float(float v) { le(std::bit_cast<std::uint32_t>(v), 4); }
-
-  void finish() {
-    flush();
-    out_.close();
-    if (!out_) throw Error(path_ + ": error while writing the file");
-  }
-
- private:
-  static constexpr std::size_t kFlushAt = std::size_t{1} << 20;
-
-  void maybe_flush() {
-    if (buf_.size() >= kFlushAt) flush();
-  }
-
-  void flush() {
-    out_.write(buf_.data(), static_cast<std::streamsize>(buf_.size()));
-    if (!out_) throw Error(path_ + ": error while writing the file");
-    buf_.clear();
-  }
-
-  std::string path_;
-  std::ofstream out_;
-  std::string buf_;
-};
 
 // Attribute values are normalised by XML parsers (tabs and newlines become spaces) unless written as
 // character references; other control bytes and malformed UTF-8 cannot appear in XML 1.0 at all.
@@ -169,22 +116,22 @@ void write_vtu(const std::filesystem::path& path, const Mesh& mesh) {
       "  <AppendedData encoding=\"raw\">\n"
       "   _";
 
-  Output out(path);
+  BufferedOutput out(path);
   out.text(xml);
   if (has_scalar) {
-    out.le(4 * expected, 8);
-    for (float v : mesh.scalars) out.le_float(v);
+    out.little_endian(4 * expected, 8);
+    for (float v : mesh.scalars) out.little_endian(std::bit_cast<std::uint32_t>(v), 4);
   }
-  out.le(12 * np, 8);
+  out.little_endian(12 * np, 8);
   for (const auto& p : mesh.positions)
-    for (int k = 0; k < 3; ++k) out.le_float(p[k]);
-  out.le(32 * nc, 8);
+    for (int k = 0; k < 3; ++k) out.little_endian(std::bit_cast<std::uint32_t>(float(p[k])), 4);
+  out.little_endian(32 * nc, 8);
   for (const auto& t : mesh.tets)
-    for (int k = 0; k < 4; ++k) out.le(t[k], 8);
-  out.le(8 * nc, 8);
-  for (std::uint64_t i = 1; i <= nc; ++i) out.le(4 * i, 8);
-  out.le(nc, 8);
-  for (std::uint64_t i = 0; i < nc; ++i) out.le(10, 1);
+    for (int k = 0; k < 4; ++k) out.little_endian(t[k], 8);
+  out.little_endian(8 * nc, 8);
+  for (std::uint64_t i = 1; i <= nc; ++i) out.little_endian(4 * i, 8);
+  out.little_endian(nc, 8);
+  for (std::uint64_t i = 0; i < nc; ++i) out.little_endian(10, 1);
   out.text("\n  </AppendedData>\n</VTKFile>\n");
   out.finish();
 }
