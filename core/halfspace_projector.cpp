@@ -333,15 +333,13 @@ void box_cell8(const Box& b, const span::ListMap& lists, const Emit& emit) {
         const __m256 zero = _mm256_setzero_ps();
         const __m256 q0 = _mm256_add_ps(_mm512_cvtpd_ps(back), zero), q1 = _mm256_add_ps(_mm512_cvtpd_ps(_mm512_sub_pd(back, front)), zero);
         const __m256 q2 = _mm256_add_ps(_mm512_cvtpd_ps(s_front), zero), q3 = _mm256_add_ps(_mm512_cvtpd_ps(s_back), zero);
-        __m128 seg[8];
-        for (int h = 0; h < 2; ++h) {
-          __m128 r0 = h ? _mm256_extractf128_ps(q0, 1) : _mm256_castps256_ps128(q0);
-          __m128 r1 = h ? _mm256_extractf128_ps(q1, 1) : _mm256_castps256_ps128(q1);
-          __m128 r2 = h ? _mm256_extractf128_ps(q2, 1) : _mm256_castps256_ps128(q2);
-          __m128 r3 = h ? _mm256_extractf128_ps(q3, 1) : _mm256_castps256_ps128(q3);
-          _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-          seg[4 * h] = r0, seg[4 * h + 1] = r1, seg[4 * h + 2] = r2, seg[4 * h + 3] = r3;
-        }
+        // Eight segments {back, length, s_front, s_back}: two permutes of the four value vectors.
+        const __m512 ab = _mm512_insertf32x8(_mm512_castps256_ps512(q0), q1, 1);
+        const __m512 cd = _mm512_insertf32x8(_mm512_castps256_ps512(q2), q3, 1);
+        alignas(64) __m512 segs[2] = {
+            _mm512_permutex2var_ps(ab, _mm512_setr_epi32(0, 8, 16, 24, 1, 9, 17, 25, 2, 10, 18, 26, 3, 11, 19, 27), cd),
+            _mm512_permutex2var_ps(ab, _mm512_setr_epi32(4, 12, 20, 28, 5, 13, 21, 29, 6, 14, 22, 30, 7, 15, 23, 31), cd)};
+        const __m128* seg = reinterpret_cast<const __m128*>(segs);
         store_segments(lists, emit, x0, j, m, seg);
       }
     }
