@@ -42,6 +42,11 @@ struct Box {
 };
 enum class Setup { skip, span, box };
 
+// A covered pixel in halfspace8's memo: x and y in the box (12 bits each: a box is clipped to its bin), its
+// positive and negative face.
+constexpr int kMemoMaxSide = 1 << 12, kMemoYShift = 12, kMemoPosShift = 24, kMemoNegShift = 26;
+static_assert(kMemoMaxSide >= kMaxBin);
+
 template <bool counting>
 Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, std::size_t c, const Clip& clip,
                 int lanes, Box& b) {
@@ -235,16 +240,41 @@ void box_cell(const Box& b, const span::ListMap& lists, const Clip& clip, const 
   }
 }
 
-// The same, eight pixels per step with AVX-512: edge tests land in mask registers, so a face's coverage is
-// three byte operations, and a row of a small cell (most rows of a large mesh) is one step, not two.
+// halfspace8: the same with AVX-512, in two kernels (count, fill) joined by a memo.
 #define STRATA_AVX512 "avx512f,avx512vl,avx512dq"
 // GCC 12's AVX-512 min/max intrinsics pass an undefined vector as their unused masked source, which its
 // -Wmaybe-uninitialized reports wherever they are inlined.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-template <class Emit>
+// Eight segments {back, length, s_front, s_back} from the depths and scalars of the positive face (za, sa)
+// and the negative one (zf, sf) at eight pixels, clamped to the cell's ranges.
+[[gnu::target(STRATA_AVX512), gnu::always_inline]] inline void segments8(const Box& b, __m512d za, __m512d sa, __m512d zf,
+                                                                       __m512d sf, __m512* segs) {
+  // The positive face's fragment is the exit where its depth is the larger (ties go to it).
+  const __mmask8 a_back = _mm512_cmp_pd_mask(za, zf, _CMP_GE_OQ);
+  const __m512d lo = _mm512_set1_pd(b.zlo), hi = _mm512_set1_pd(b.zhi);
+  const __m512d smin = _mm512_set1_pd(b.slo), smax = _mm512_set1_pd(b.shi);
+  const __m512d back = _mm512_min_pd(_mm512_max_pd(_mm512_max_pd(za, zf), lo), hi);
+  const __m512d front = _mm512_min_pd(_mm512_max_pd(_mm512_min_pd(za, zf), lo), hi);
+  const __m512d s_back = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sf, sa), smin), smax);
+  const __m512d s_front = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sa, sf), smin), smax);
+  const __m256 zero = _mm256_setzero_ps();
+  const __m256 q0 = _mm256_add_ps(_mm512_cvtpd_ps(back), zero), q1 = _mm256_add_ps(_mm512_cvtpd_ps(_mm512_sub_pd(back, front)), zero);
+  const __m256 q2 = _mm256_add_ps(_mm512_cvtpd_ps(s_front), zero), q3 = _mm256_add_ps(_mm512_cvtpd_ps(s_back), zero);
+  // Transposed by two permutes of the four value vectors.
+  const __m512 ab = _mm512_insertf32x8(_mm512_castps256_ps512(q0), q1, 1);
+  const __m512 cd = _mm512_insertf32x8(_mm512_castps256_ps512(q2), q3, 1);
+  segs[0] = _mm512_permutex2var_ps(ab, _mm512_setr_epi32(0, 8, 16, 24, 1, 9, 17, 25, 2, 10, 18, 26, 3, 11, 19, 27), cd);
+  segs[1] = _mm512_permutex2var_ps(ab, _mm512_setr_epi32(4, 12, 20, 28, 5, 13, 21, 29, 6, 14, 22, 30, 7, 15, 23, 31), cd);
+}
+
+// The count pass with AVX-512, eight pixels per step: edge tests land in mask registers, so a face's
+// coverage is three byte operations, and a row of a small cell (most rows of a large mesh) is one step.
+// It also leaves the fill pass a memo of the cell: the number of covered pixels, then a word for each
+// (where it is in the box, and its face of each orientation), so the fill computes values at covered
+// pixels only, eight at a time, and tests no edge again.
 [[gnu::target(STRATA_AVX512)]]
-void box_cell8(const Box& b, const span::ListMap& lists, const Emit& emit) {
+void box_count8(const Box& b, const span::ListMap& lists, const CountEmit& emit) {
   const PixelSpan xs = b.xs, ys = b.ys;
   unsigned flip[4][3], is_pos[4], is_neg[4];
   for (int fi = 0; fi < 4; ++fi) {
@@ -253,24 +283,20 @@ void box_cell8(const Box& b, const span::ListMap& lists, const Emit& emit) {
     is_neg[fi] = b.sign[fi] < 0 ? 0xffu : 0u;
   }
   const __m512i lane = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i lane32 = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   __m512i offset[6], step[6], threshold[6];
   for (int e = 0; e < 6; ++e) {
     offset[e] = _mm512_mullo_epi64(_mm512_set1_epi64(b.ex[e]), lane);
     step[e] = _mm512_set1_epi64(8 * b.ex[e]);
     threshold[e] = _mm512_set1_epi64(b.thr[e]);
   }
-  const int width = xs.last - xs.first + 1;
+  const int width = xs.last - xs.first + 1, height = ys.last - ys.first + 1;
+  uint32_t* memo = emit.memo->reserve(1 + static_cast<std::size_t>(height) * ((width + 7) / 8 * 8)) + 1;
+  uint32_t covered = 0;
   std::array<int64_t, 6> row_e = b.e0;
-  double z0[4], s0[4];
-  if constexpr (!Emit::counting)
-    for (int fi = 0; fi < 4; ++fi) {
-      z0[fi] = b.zp[fi].at(xs.first + 0.5, ys.first + 0.5);
-      s0[fi] = b.sp[fi].at(xs.first + 0.5, ys.first + 0.5);
-    }
   for (int j = ys.first; j <= ys.last; ++j) {
     __m512i v[6];
     for (int e = 0; e < 6; ++e) v[e] = _mm512_add_epi64(_mm512_set1_epi64(row_e[e]), offset[e]);
-    bool started = false;
     for (int i = 0; i < width; i += 8) {
       unsigned bits[6];
       for (int e = 0; e < 6; ++e) {
@@ -285,67 +311,72 @@ void box_cell8(const Box& b, const span::ListMap& lists, const Emit& emit) {
         neg |= mask[fi] & is_neg[fi];
       }
       unsigned m = pos & neg & (width - i < 8 ? (1u << (width - i)) - 1 : 0xffu);
+      if (m == 0) continue;
       const int x0 = xs.first + i;
-      if constexpr (Emit::counting) {
-        if (lists.tile_end(x0) >= x0 + 8) {
-          // Eight consecutive lists: a masked add touches only the covered ones (all in this bin).
-          uint32_t* count = emit.count + lists.list(x0, j);
-          const __m256i n = _mm256_maskz_loadu_epi32(static_cast<__mmask8>(m), count);
-          _mm256_mask_storeu_epi32(count, static_cast<__mmask8>(m), _mm256_add_epi32(n, _mm256_set1_epi32(1)));
-        } else {
-          for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
-        }
+      // Each pixel's face of each orientation: the last in face order whose three edge bits hold.
+      __m256i fp = _mm256_set1_epi32(b.pos_face[0]), fn = _mm256_set1_epi32(b.neg_face[0]);
+      for (int k = 1; k < b.npos; ++k)
+        fp = _mm256_mask_mov_epi32(fp, static_cast<__mmask8>(mask[b.pos_face[k]]), _mm256_set1_epi32(b.pos_face[k]));
+      for (int k = 1; k < b.nneg; ++k)
+        fn = _mm256_mask_mov_epi32(fn, static_cast<__mmask8>(mask[b.neg_face[k]]), _mm256_set1_epi32(b.neg_face[k]));
+      const __m256i at = _mm256_add_epi32(_mm256_set1_epi32(i | (j - ys.first) << kMemoYShift), lane32);
+      const __m256i word = _mm256_or_si256(at, _mm256_or_si256(_mm256_slli_epi32(fp, kMemoPosShift), _mm256_slli_epi32(fn, kMemoNegShift)));
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(memo + covered), _mm256_maskz_compress_epi32(static_cast<__mmask8>(m), word));
+      covered += static_cast<uint32_t>(__builtin_popcount(m));
+      if (lists.tile_end(x0) >= x0 + 8) {
+        // Eight consecutive lists: a masked add touches only the covered ones (all in this bin).
+        uint32_t* count = emit.count + lists.list(x0, j);
+        const __m256i n = _mm256_maskz_loadu_epi32(static_cast<__mmask8>(m), count);
+        _mm256_mask_storeu_epi32(count, static_cast<__mmask8>(m), _mm256_add_epi32(n, _mm256_set1_epi32(1)));
       } else {
-        // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
-        if (m == 0) {
-          if (started) break;
-          continue;
-        }
-        started = true;
-        const __m512d px = _mm512_add_pd(_mm512_set1_pd(i), _mm512_setr_pd(0, 1, 2, 3, 4, 5, 6, 7));
-        // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
-        __m512d pick[2][2];
-        for (int side = 0; side < 2; ++side) {
-          const int* face = side == 0 ? b.pos_face : b.neg_face;
-          const int n = side == 0 ? b.npos : b.nneg;
-          __m512d zb = _mm512_set1_pd(z0[face[0]]), zg = _mm512_set1_pd(b.zp[face[0]].vx);
-          __m512d sb = _mm512_set1_pd(s0[face[0]]), sg = _mm512_set1_pd(b.sp[face[0]].vx);
-          for (int k = 1; k < n; ++k) {
-            const int fi = face[k];
-            const __mmask8 sel = static_cast<__mmask8>(mask[fi]);
-            zb = _mm512_mask_blend_pd(sel, zb, _mm512_set1_pd(z0[fi]));
-            zg = _mm512_mask_blend_pd(sel, zg, _mm512_set1_pd(b.zp[fi].vx));
-            sb = _mm512_mask_blend_pd(sel, sb, _mm512_set1_pd(s0[fi]));
-            sg = _mm512_mask_blend_pd(sel, sg, _mm512_set1_pd(b.sp[fi].vx));
-          }
-          pick[side][0] = _mm512_add_pd(zb, _mm512_mul_pd(zg, px));
-          pick[side][1] = _mm512_add_pd(sb, _mm512_mul_pd(sg, px));
-        }
-        const __m512d za = pick[0][0], sa = pick[0][1], zf = pick[1][0], sf = pick[1][1];
-        // The positive face's fragment is the exit where its depth is the larger (ties go to it).
-        const __mmask8 a_back = _mm512_cmp_pd_mask(za, zf, _CMP_GE_OQ);
-        const __m512d lo = _mm512_set1_pd(b.zlo), hi = _mm512_set1_pd(b.zhi);
-        const __m512d smin = _mm512_set1_pd(b.slo), smax = _mm512_set1_pd(b.shi);
-        const __m512d back = _mm512_min_pd(_mm512_max_pd(_mm512_max_pd(za, zf), lo), hi);
-        const __m512d front = _mm512_min_pd(_mm512_max_pd(_mm512_min_pd(za, zf), lo), hi);
-        const __m512d s_back = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sf, sa), smin), smax);
-        const __m512d s_front = _mm512_min_pd(_mm512_max_pd(_mm512_mask_blend_pd(a_back, sa, sf), smin), smax);
-        const __m256 zero = _mm256_setzero_ps();
-        const __m256 q0 = _mm256_add_ps(_mm512_cvtpd_ps(back), zero), q1 = _mm256_add_ps(_mm512_cvtpd_ps(_mm512_sub_pd(back, front)), zero);
-        const __m256 q2 = _mm256_add_ps(_mm512_cvtpd_ps(s_front), zero), q3 = _mm256_add_ps(_mm512_cvtpd_ps(s_back), zero);
-        // Eight segments {back, length, s_front, s_back}: two permutes of the four value vectors.
-        const __m512 ab = _mm512_insertf32x8(_mm512_castps256_ps512(q0), q1, 1);
-        const __m512 cd = _mm512_insertf32x8(_mm512_castps256_ps512(q2), q3, 1);
-        alignas(64) __m512 segs[2] = {
-            _mm512_permutex2var_ps(ab, _mm512_setr_epi32(0, 8, 16, 24, 1, 9, 17, 25, 2, 10, 18, 26, 3, 11, 19, 27), cd),
-            _mm512_permutex2var_ps(ab, _mm512_setr_epi32(4, 12, 20, 28, 5, 13, 21, 29, 6, 14, 22, 30, 7, 15, 23, 31), cd)};
-        const __m128* seg = reinterpret_cast<const __m128*>(segs);
-        store_segments(lists, emit, x0, j, m, seg);
+        for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
       }
     }
     for (int e = 0; e < 6; ++e) row_e[e] += b.ey[e];
-    if constexpr (!Emit::counting)
-      for (int fi = 0; fi < 4; ++fi) z0[fi] += b.zp[fi].vy, s0[fi] += b.sp[fi].vy;
+  }
+  memo[-1] = covered;
+  emit.memo->commit(1 + covered);
+}
+
+// The fill pass from the count pass's memo: the covered pixels eight at a time, each face's values from its
+// planes at the pixel, the segments stored in the pixels' lists.
+[[gnu::target(STRATA_AVX512)]]
+void box_fill8(const Box& b, const span::ListMap& lists, const FillEmit& emit, const uint32_t* memo, uint32_t n) {
+  const PixelSpan xs = b.xs, ys = b.ys;
+  // Per face (lanes 0–3): value at the box's first pixel centre and per pixel across and down.
+  alignas(64) double z_at[8] = {}, z_dx[8] = {}, z_dy[8] = {}, s_at[8] = {}, s_dx[8] = {}, s_dy[8] = {};
+  for (int fi = 0; fi < 4; ++fi) {
+    z_at[fi] = b.zp[fi].at(xs.first + 0.5, ys.first + 0.5), z_dx[fi] = b.zp[fi].vx, z_dy[fi] = b.zp[fi].vy;
+    s_at[fi] = b.sp[fi].at(xs.first + 0.5, ys.first + 0.5), s_dx[fi] = b.sp[fi].vx, s_dy[fi] = b.sp[fi].vy;
+  }
+  const __m512d zt[3] = {_mm512_load_pd(z_at), _mm512_load_pd(z_dx), _mm512_load_pd(z_dy)};
+  const __m512d st[3] = {_mm512_load_pd(s_at), _mm512_load_pd(s_dx), _mm512_load_pd(s_dy)};
+  const __m256i coordinate = _mm256_set1_epi32(kMemoMaxSide - 1), face = _mm256_set1_epi32(3);
+  for (uint32_t k = 0; k < n; k += 8) {
+    const unsigned count = std::min<uint32_t>(8, n - k);
+    const __m256i r = _mm256_maskz_loadu_epi32(static_cast<__mmask8>((1u << count) - 1), memo + k);
+    const __m512d x = _mm512_cvtepi32_pd(_mm256_and_si256(r, coordinate));
+    const __m512d y = _mm512_cvtepi32_pd(_mm256_and_si256(_mm256_srli_epi32(r, kMemoYShift), coordinate));
+    const __m512i fp = _mm512_cvtepu32_epi64(_mm256_and_si256(_mm256_srli_epi32(r, kMemoPosShift), face));
+    const __m512i fn = _mm512_cvtepu32_epi64(_mm256_and_si256(_mm256_srli_epi32(r, kMemoNegShift), face));
+    __m512d v[4];
+    const __m512i* which[4] = {&fp, &fp, &fn, &fn};
+    const __m512d* table[4] = {zt, st, zt, st};
+    for (int q = 0; q < 4; ++q) {
+      const __m512d* t = table[q];
+      v[q] = _mm512_add_pd(_mm512_add_pd(_mm512_permutexvar_pd(*which[q], t[0]), _mm512_mul_pd(_mm512_permutexvar_pd(*which[q], t[1]), x)),
+                           _mm512_mul_pd(_mm512_permutexvar_pd(*which[q], t[2]), y));
+    }
+    alignas(64) __m512 segs[2];
+    segments8(b, v[0], v[1], v[2], v[3], segs);
+    const __m128* seg = reinterpret_cast<const __m128*>(segs);
+    for (unsigned l = 0; l < count; ++l) {
+      const uint32_t at = memo[k + l];
+      Segment* slot = emit.slot(lists.list(xs.first + static_cast<int>(at & (kMemoMaxSide - 1)),
+                                           ys.first + static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1))));
+      _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
+      __builtin_prefetch(slot + 4, 1);
+    }
   }
 }
 #pragma GCC diagnostic pop
@@ -362,8 +393,15 @@ struct BoxKernel {
     const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
     if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
     if (setup != Setup::box) return;
-    if constexpr (Lanes == 4) box_cell(b, lists, clip, emit);
-    else box_cell8(b, lists, emit);
+    if constexpr (Lanes == 4) {
+      box_cell(b, lists, clip, emit);
+    } else if constexpr (Emit::counting) {
+      box_count8(b, lists, emit);
+    } else {
+      const uint32_t n = emit.memo->data()[emit.memo_read];
+      box_fill8(b, lists, emit, emit.memo->data() + emit.memo_read + 1, n);
+      emit.memo_read += 1 + n;
+    }
   }
 };
 

@@ -45,18 +45,43 @@ struct Clip {
 
 // The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
 // `counting` to skip computing values that the first pass throws away.
+// Both carry the bin's memo: what a kernel's count pass may record of the bin's cells (in visiting order,
+// which the fill pass repeats) so that its fill pass need not work it out again; `memo_read` is where the
+// fill pass has got to. Kernels that keep no memo leave it empty.
+class Memo {
+ public:
+  // Room for n more words at the end (earlier pointers may move); commit says how many were written.
+  uint32_t* reserve(std::size_t n) {
+    if (size_ + n > words_.size()) words_.resize(std::max(words_.size() + words_.size() / 4, size_ + n));
+    return words_.data() + size_;
+  }
+  void commit(std::size_t n) { size_ += n; }
+  void clear() { size_ = 0; }
+  const uint32_t* data() const { return words_.data(); }
+  std::size_t bytes() const { return words_.size() * sizeof(uint32_t); }
+
+ private:
+  std::vector<uint32_t, BufferAllocator<uint32_t>> words_;
+  std::size_t size_ = 0;
+};
 struct CountEmit {
   static constexpr bool counting = true;
   uint32_t* count;
+  Memo* memo = nullptr;
   void operator()(std::size_t list, const Segment&) const { ++count[list]; }
   void add(std::size_t list) const { ++count[list]; }
 };
 struct FillEmit {
   static constexpr bool counting = false;
   Segment** cursor;  // per list: where its next segment goes
+  const Memo* memo = nullptr;
+  mutable std::size_t memo_read = 0;
   Segment* slot(std::size_t list) const { return cursor[list]++; }
   void operator()(std::size_t list, const Segment& s) const { *slot(list) = s; }
 };
+
+// The largest `bin` (pixels); kernels may rely on it to address a pixel of a clipped box in 12 bits.
+constexpr int kMaxBin = 4096;
 
 // The parameters every projector takes, and their values.
 inline std::vector<ParamSpec> projector_params() {
@@ -64,7 +89,7 @@ inline std::vector<ParamSpec> projector_params() {
            {"incoming", "centroid"}},
           {"threads", int64_t{0}, "worker threads; 0 = all cores (the output does not depend on it)", {}, 0.0, 1024.0},
           {"bin", int64_t{64}, "screen bins (pixels square) that keep a bin's lists in cache while it is rasterised", {},
-           4.0, 4096.0}};
+           4.0, double(kMaxBin)}};
 }
 struct ProjectorSettings {
   explicit ProjectorSettings(const ModuleParams& p)
@@ -137,10 +162,11 @@ inline void cell_values(const Mesh& mesh, const ScreenVertices& screen, std::siz
 
 // Runs `project_cell(cell, clip, emit)` for every cell and each bin it meets, where emit(list, segment)
 // appends to a list. The kernel is called once per pass (count, fill) and must emit the same both times.
+// `memo`: the bins' memos, kept from frame to frame so that their memory is not faulted in again.
 template <class Kernel>
 SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
                            const std::vector<uint32_t>& order, const TileLayout& layout, int threads, int bin,
-                           ProjectionStats& stats, SegmentLists&& spare, Kernel&& project_cell) {
+                           ProjectionStats& stats, SegmentLists&& spare, std::vector<Memo>& memo, Kernel&& project_cell) {
   const std::size_t cells = mesh.tets.size(), pixels = layout.pixel_count();
   const int t_count = threads > 0 ? threads : hardware_threads();
   const int bx = (camera.width + bin - 1) / bin, by = (camera.height + bin - 1) / bin;
@@ -207,9 +233,13 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   const std::size_t rect_bytes = rect.size() * sizeof(uint64_t);
   rect = {};
 
-  auto over_bins = [&](auto&& emit) {
+  memo.resize(bins);
+  for (Memo& m : memo) m.clear();
+  auto over_bins = [&](const auto& each) {
     parallel_for(bins, t_count, 1, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
+        auto emit = each;
+        emit.memo = &memo[k];
         const int i = static_cast<int>(k % bx), j = static_cast<int>(k / bx);
         const Clip clip{i * bin, std::min(camera.width, (i + 1) * bin) - 1, j * bin, std::min(camera.height, (j + 1) * bin) - 1};
         const std::size_t end = bin_begin[k + 1];
@@ -221,7 +251,7 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
             for (int v = 0; v < 4; ++v) {
               __builtin_prefetch(&screen.snapped[t[v]]);
               // Counting needs the cell's box and edges only: the snapped positions.
-              if constexpr (!std::decay_t<decltype(emit)>::counting) {
+              if constexpr (!decltype(emit)::counting) {
                 __builtin_prefetch(&screen[t[v]]);
                 __builtin_prefetch(&mesh.scalars[mesh.scalar_location == ScalarLocation::point ? t[v] : bin_cells[n + 8]]);
               }
@@ -243,6 +273,8 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   for (std::size_t p = 0; p < pixels; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
   over_bins(FillEmit{cursor.data()});
   const auto t_filled = Clock::now();
+  std::size_t memo_bytes = 0;
+  for (const Memo& m : memo) memo_bytes += m.bytes();
 
   stats = {};
   stats.bin_seconds = std::chrono::duration<double>(t_binned - t_start).count();
@@ -264,7 +296,7 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
                      bin_begin.size() * sizeof(std::size_t) +
                      std::max(rect_bytes, pixels * sizeof(Segment*) + lists.offsets.size() * sizeof(uint64_t) +
-                                              lists.segments.size() * sizeof(Segment));
+                                              lists.segments.size() * sizeof(Segment) + memo_bytes);
   return lists;
 }
 

@@ -327,7 +327,7 @@ class CellProjector final : public Projector {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
     const ScreenVertices screen = screen_positions(mesh, camera, settings_.threads);
     const ListMap lists(layout);
-    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_),
+    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), memo_,
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            thread_local RowBuffer row;
                            Kernel::project(mesh, screen, camera, lists, row, c, clip, emit);
@@ -344,6 +344,7 @@ class CellProjector final : public Projector {
  private:
   ProjectorSettings settings_;
   ProjectionStats stats_;
+  std::vector<Memo> memo_;
 };
 
 // The `sse` and `avx2` modules: project_cell with lane policy L.
