@@ -47,7 +47,8 @@ enum class Setup { skip, span, box };
 constexpr int kMemoMaxSide = 1 << 12, kMemoYShift = 12, kMemoPosShift = 24, kMemoNegShift = 26;
 static_assert(kMemoMaxSide >= kMaxBin);
 
-template <bool counting>
+// `edges = false` skips the edge functions and flips, for halfspace8's fill (its memo has the coverage).
+template <bool counting, bool edges = true>
 Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, std::size_t c, const Clip& clip,
                 int lanes, Box& b) {
   const glm::uvec4 t = mesh.tets[c];
@@ -68,7 +69,7 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
   const int64_t ox = pixel_centre(b.xs.first), oy = pixel_centre(b.ys.first);
   for (auto& v : q) v = {v.x - ox, v.y - oy};
   std::array<int, 6> from, to;
-  for (int e = 0; e < 6; ++e) {
+  for (int e = 0; e < 6 && edges; ++e) {
     from[e] = kEdges[e][0], to[e] = kEdges[e][1];
     if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
     const SnappedPoint a = q[from[e]], d = q[to[e]];
@@ -87,7 +88,8 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
     const int64_t area = (d1.x - a.x) * (d2.y - a.y) - (d1.y - a.y) * (d2.x - a.x);
     const int sign = (area > 0) - (area < 0);
     b.sign[fi] = sign;
-    for (int k = 0; k < 3; ++k) b.minus[fi][k] = (from[kFaceEdges[fi][k]] == f[k] ? sign : -sign) < 0;
+    if constexpr (edges)
+      for (int k = 0; k < 3; ++k) b.minus[fi][k] = (from[kFaceEdges[fi][k]] == f[k] ? sign : -sign) < 0;
     if (sign > 0) b.pos_face[b.npos++] = fi;
     if (sign < 0) b.neg_face[b.nneg++] = fi;
     if constexpr (!counting) {
@@ -352,6 +354,9 @@ void box_fill8(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
   const __m512d zt[3] = {_mm512_load_pd(z_at), _mm512_load_pd(z_dx), _mm512_load_pd(z_dy)};
   const __m512d st[3] = {_mm512_load_pd(s_at), _mm512_load_pd(s_dx), _mm512_load_pd(s_dy)};
   const __m256i coordinate = _mm256_set1_epi32(kMemoMaxSide - 1), face = _mm256_set1_epi32(3);
+  // A box within one tile column (most are): each row's lists are consecutive from one base.
+  const bool one_tile = lists.tile_end(xs.first) > xs.last;
+  const int64_t* row_base = lists.row_base.data() + static_cast<std::size_t>(ys.first) * lists.tiles_x + lists.tile_col[xs.first];
   for (uint32_t k = 0; k < n; k += 8) {
     const unsigned count = std::min<uint32_t>(8, n - k);
     const __m256i r = _mm256_maskz_loadu_epi32(static_cast<__mmask8>((1u << count) - 1), memo + k);
@@ -372,8 +377,9 @@ void box_fill8(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
     const __m128* seg = reinterpret_cast<const __m128*>(segs);
     for (unsigned l = 0; l < count; ++l) {
       const uint32_t at = memo[k + l];
-      Segment* slot = emit.slot(lists.list(xs.first + static_cast<int>(at & (kMemoMaxSide - 1)),
-                                           ys.first + static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1))));
+      const int x = static_cast<int>(at & (kMemoMaxSide - 1)), y = static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1));
+      Segment* slot = emit.slot(one_tile ? static_cast<std::size_t>(row_base[y * lists.tiles_x] + xs.first + x)
+                                         : lists.list(xs.first + x, ys.first + y));
       _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
       __builtin_prefetch(slot + 4, 1);
     }
@@ -390,7 +396,7 @@ struct BoxKernel {
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     Box b;
-    const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
+    const Setup setup = box_setup<Emit::counting, Lanes == 4 || Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
     if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
     if (setup != Setup::box) return;
     if constexpr (Lanes == 4) {
