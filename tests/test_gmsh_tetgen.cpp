@@ -23,6 +23,7 @@
 #include "error.hpp"
 #include "mesh.hpp"
 #include "mesh_reader.hpp"
+#include "scratch_dir.hpp"
 
 #ifndef STRATA_TEST_DATA_DIR
 #define STRATA_TEST_DATA_DIR "/work/main/tests/data"
@@ -36,29 +37,9 @@ namespace {
 
 const fs::path kData = STRATA_TEST_DATA_DIR;
 
-// Each test gets its own directory, so tests may run in parallel processes without clobbering files.
-class MeshFiles : public testing::Test {
+class MeshFiles : public strata::testing_support::ScratchDirTest {
  protected:
-  void SetUp() override {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    dir_ = fs::temp_directory_path() / ("strata_gmsh_" + std::to_string(stamp) + "_" + std::to_string(counter++) + "_" +
-                                        std::to_string(std::random_device{}()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  fs::path write(const std::string& name, const std::string& contents) const {
-    const fs::path p = dir_ / name;
-    std::ofstream out(p, std::ios::binary);
-    out << contents;
-    return p;
-  }
-
-  fs::path dir_;
+  MeshFiles() : ScratchDirTest("strata_gmsh_") {}
 };
 
 // What a renderer gets: the reader's mesh after validation.

@@ -20,6 +20,7 @@
 #include "error.hpp"
 #include "mesh.hpp"
 #include "mesh_reader.hpp"
+#include "scratch_dir.hpp"
 
 #ifndef STRATA_TEST_DATA_DIR
 #define STRATA_TEST_DATA_DIR "/work/main/tests/data"
@@ -32,37 +33,12 @@ namespace {
 
 const fs::path kData = STRATA_TEST_DATA_DIR;
 
-// Each test gets its own directory, so tests may run in parallel processes without clobbering files.
-class Vtu : public testing::Test {
+class Vtu : public strata::testing_support::ScratchDirTest {
  protected:
-  void SetUp() override {
-    static std::atomic<int> counter{0};
-    const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-    dir_ = fs::temp_directory_path() / ("strata_vtu_" + std::to_string(stamp) + "_" + std::to_string(counter++) + "_" +
-                                        std::to_string(std::random_device{}()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  fs::path file(const std::string& name) const { return dir_ / name; }
-
-  fs::path write(const std::string& name, const std::string& contents) const {
-    const fs::path p = file(name);
-    std::ofstream out(p, std::ios::binary);
-    out << contents;
-    return p;
-  }
-
-  fs::path dir_;
+  Vtu() : ScratchDirTest("strata_vtu_") {}
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using strata::testing_support::slurp;
 
 strata::Mesh read(const fs::path& path, const std::string& scalar = "", strata::MeshFileInfo* info = nullptr) {
   strata::MeshReadOptions options;
