@@ -5,8 +5,10 @@
 // agree with its orientation, and a covered pixel takes its values from the one face of each orientation
 // that covers it. Coverage is bit for bit the scalar reference's; values come from the faces' planes as
 // in the span rasteriser. Per cell this costs a few integer products and no divisions, where the span
-// rasteriser's exact span ends cost twelve; per row it costs no span bookkeeping. Cells whose box is too
-// large for 64-bit edge values go to the avx2 span rasteriser, which handles any size.
+// rasteriser's exact span ends cost twelve; per row it costs no span bookkeeping. The count pass leaves a
+// memo of each covered pixel and its two faces, so the fill computes values at covered pixels only, a
+// register of them at a time, and tests no edge again. Cells whose box is too large for 64-bit edge values
+// go to the avx2 span rasteriser, which handles any size.
 #include <immintrin.h>
 
 #include "avx2_lanes.hpp"
@@ -105,38 +107,35 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
   return Setup::box;
 }
 
-// Appends the segments of a step's covered lanes (the bits of m) of row j, from column x0, to their lists.
-inline void store_segments(const span::ListMap& lists, const FillEmit& emit, int x0, int j, unsigned m, const __m128* seg) {
-  if (lists.tile_end(x0) > x0 + 31 - __builtin_clz(m)) {
-    // Within a tile, consecutive pixels' lists are consecutive.
-    Segment** cursor = emit.cursor + lists.list(x0, j);
-    for (; m; m &= m - 1) {
-      const int l = __builtin_ctz(m);
-      _mm_storeu_ps(reinterpret_cast<float*>(cursor[l]), seg[l]);
-      // The list's next cache line, long before its next segment arrives: without this, the
-      // read-for-ownership of every fresh line stalls the store (a third of the fill's time).
-      __builtin_prefetch(cursor[l]++ + 4, 1);
-    }
-  } else {
-    for (; m; m &= m - 1) {
-      const int l = __builtin_ctz(m);
-      _mm_storeu_ps(reinterpret_cast<float*>(emit.slot(lists.list(x0 + l, j))), seg[l]);
-    }
+// The memo (see box_count8) in four-pixel steps: SSE has no compress, so a covered lane's word moves to the
+// front by a byte shuffle chosen by the step's 4-bit mask.
+constexpr auto kCompress4 = [] {
+  std::array<std::array<uint8_t, 16>, 16> t{};
+  for (int m = 0; m < 16; ++m) {
+    int at = 0;
+    for (int l = 0; l < 4; ++l)
+      if (m >> l & 1)
+        for (int k = 0; k < 4; ++k) t[m][at++] = static_cast<uint8_t>(4 * l + k);
+    while (at < 16) t[m][at++] = 0x80;
   }
-}
+  return t;
+}();
 
-template <class Emit>
+// halfspace's count pass: each pixel centre of the box against the six edges, four pixels per AVX2 step,
+// counts added and the covered pixels left in the bin's memo for the fill. Faces keep their fixed slots,
+// so the edge bits they read are known at compile time and stay in registers. Plain arrays and no lambdas
+// below: a lambda would not inherit this function's target.
 [[gnu::target("avx2")]]
-void box_cell(const Box& b, const span::ListMap& lists, const Clip& clip, const Emit& emit) {
+void box_count4(const Box& b, const span::ListMap& lists, const Clip& clip, const CountEmit& emit) {
   const PixelSpan xs = b.xs, ys = b.ys;
-  // Faces keep their fixed slots, so the edge bits they read are known at compile time and stay in
-  // registers. Plain arrays and no lambdas below: a lambda would not inherit this function's target.
   const __m256i all = _mm256_set1_epi64x(-1), none = _mm256_setzero_si256();
-  __m256i flip[4][3], is_pos[4], is_neg[4];
+  __m256i flip[4][3], is_pos[4], is_neg[4], pos_bits[4], neg_bits[4];
   for (int fi = 0; fi < 4; ++fi) {
     for (int k = 0; k < 3; ++k) flip[fi][k] = b.minus[fi][k] ? all : none;
     is_pos[fi] = b.sign[fi] > 0 ? all : none;
     is_neg[fi] = b.sign[fi] < 0 ? all : none;
+    pos_bits[fi] = _mm256_set1_epi64x(int64_t{fi} << kMemoPosShift);
+    neg_bits[fi] = _mm256_set1_epi64x(int64_t{fi} << kMemoNegShift);
   }
   const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
   __m256i offset[6], step[6], threshold[6];
@@ -145,23 +144,13 @@ void box_cell(const Box& b, const span::ListMap& lists, const Clip& clip, const 
     step[e] = _mm256_set1_epi64x(4 * b.ex[e]);
     threshold[e] = _mm256_set1_epi64x(b.thr[e]);
   }
-  const span::Plane *zp = b.zp, *sp = b.sp;
-  const int *pos_face = b.pos_face, *neg_face = b.neg_face, npos = b.npos, nneg = b.nneg;
-  const double zlo = b.zlo, zhi = b.zhi, slo = b.slo, shi = b.shi;
-  const std::array<int64_t, 6>& ey = b.ey;
-  const int width = xs.last - xs.first + 1;
+  const int width = xs.last - xs.first + 1, height = ys.last - ys.first + 1;
+  uint32_t* memo = emit.memo->reserve(1 + static_cast<std::size_t>(height) * ((width + 3) / 4 * 4)) + 1;
+  uint32_t covered = 0;
   std::array<int64_t, 6> row_e = b.e0;
-  // Per face: its values at the current row's first pixel, stepped down the rows.
-  double z0[4], s0[4];
-  if constexpr (!Emit::counting)
-    for (int fi = 0; fi < 4; ++fi) {
-      z0[fi] = zp[fi].at(xs.first + 0.5, ys.first + 0.5);
-      s0[fi] = sp[fi].at(xs.first + 0.5, ys.first + 0.5);
-    }
   for (int j = ys.first; j <= ys.last; ++j) {
     __m256i v[6];
     for (int e = 0; e < 6; ++e) v[e] = _mm256_add_epi64(_mm256_set1_epi64x(row_e[e]), offset[e]);
-    bool started = false;
     for (int i = 0; i < width; i += 4) {
       __m256i bits[6];
       for (int e = 0; e < 6; ++e) {
@@ -176,73 +165,100 @@ void box_cell(const Box& b, const span::ListMap& lists, const Clip& clip, const 
         pos = _mm256_or_si256(pos, _mm256_and_si256(mask[fi], is_pos[fi]));
         neg = _mm256_or_si256(neg, _mm256_and_si256(mask[fi], is_neg[fi]));
       }
-      __m256i covered = _mm256_and_si256(pos, neg);
-      if (width - i < 4) covered = _mm256_and_si256(covered, _mm256_cmpgt_epi64(_mm256_set1_epi64x(width - i), lane));
-      unsigned m = static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(covered)));
+      __m256i cover = _mm256_and_si256(pos, neg);
+      if (width - i < 4) cover = _mm256_and_si256(cover, _mm256_cmpgt_epi64(_mm256_set1_epi64x(width - i), lane));
+      unsigned m = static_cast<unsigned>(_mm256_movemask_pd(_mm256_castsi256_pd(cover)));
+      if (m == 0) continue;
       const int x0 = xs.first + i;
-      if constexpr (Emit::counting) {
-        // Counting is cheap enough that testing for an empty step (a branch as often wrong as right on
-        // cells a few pixels wide) costs more than adding zeros.
-        if (x0 + 3 <= clip.x1 && lists.tile_end(x0) >= x0 + 4) {
-          // Four consecutive lists of this thread's bin: add the lane masks (−1 where covered) at once.
-          uint32_t* count = emit.count + lists.list(x0, j);
-          const __m128i c32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(covered, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
-          _mm_storeu_si128(reinterpret_cast<__m128i*>(count),
-                           _mm_sub_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(count)), c32));
-        } else {
-          for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
-        }
+      // Each pixel's face of each orientation: the last in face order whose three edge bits hold.
+      __m256i fp = pos_bits[b.pos_face[0]], fn = neg_bits[b.neg_face[0]];
+      for (int k = 1; k < b.npos; ++k) fp = _mm256_blendv_epi8(fp, pos_bits[b.pos_face[k]], mask[b.pos_face[k]]);
+      for (int k = 1; k < b.nneg; ++k) fn = _mm256_blendv_epi8(fn, neg_bits[b.neg_face[k]], mask[b.neg_face[k]]);
+      const __m256i at = _mm256_add_epi64(_mm256_set1_epi64x(i | (j - ys.first) << kMemoYShift), lane);
+      const __m256i word = _mm256_or_si256(at, _mm256_or_si256(fp, fn));
+      const __m128i packed = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(word, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+      const __m128i order = _mm_loadu_si128(reinterpret_cast<const __m128i*>(kCompress4[m].data()));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(memo + covered), _mm_shuffle_epi8(packed, order));
+      covered += static_cast<uint32_t>(__builtin_popcount(m));
+      if (x0 + 3 <= clip.x1 && lists.tile_end(x0) >= x0 + 4) {
+        // Four consecutive lists of this thread's bin: add the lane masks (−1 where covered) at once.
+        uint32_t* count = emit.count + lists.list(x0, j);
+        const __m128i c32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(cover, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(count),
+                         _mm_sub_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(count)), c32));
       } else {
-        // A cell's projection is convex: once a row's coverage has ended, the rest of the row is empty.
-        if (m == 0) {
-          if (started) break;
-          continue;
-        }
-        started = true;
-        // The covering face of each orientation, per lane: its plane evaluated at the lane's pixel.
-        const __m256d px = _mm256_add_pd(_mm256_set1_pd(i), _mm256_setr_pd(0, 1, 2, 3));
-        // pick[0]: depth and scalar of the positive face, pick[1]: of the negative one.
-        __m256d pick[2][2];
-        for (int side = 0; side < 2; ++side) {
-          const int* face = side == 0 ? pos_face : neg_face;
-          const int n = side == 0 ? npos : nneg;
-          __m256d zb = _mm256_set1_pd(z0[face[0]]), zg = _mm256_set1_pd(zp[face[0]].vx);
-          __m256d sb = _mm256_set1_pd(s0[face[0]]), sg = _mm256_set1_pd(sp[face[0]].vx);
-          for (int k = 1; k < n; ++k) {
-            const int fi = face[k];
-            const __m256d sel = _mm256_castsi256_pd(mask[fi]);
-            zb = _mm256_blendv_pd(zb, _mm256_set1_pd(z0[fi]), sel);
-            zg = _mm256_blendv_pd(zg, _mm256_set1_pd(zp[fi].vx), sel);
-            sb = _mm256_blendv_pd(sb, _mm256_set1_pd(s0[fi]), sel);
-            sg = _mm256_blendv_pd(sg, _mm256_set1_pd(sp[fi].vx), sel);
-          }
-          pick[side][0] = _mm256_add_pd(zb, _mm256_mul_pd(zg, px));
-          pick[side][1] = _mm256_add_pd(sb, _mm256_mul_pd(sg, px));
-        }
-        const __m256d za = pick[0][0], sa = pick[0][1], zf = pick[1][0], sf = pick[1][1];
-        // The positive face's fragment is the exit where its depth is the larger (ties go to it).
-        const __m256d a_back = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
-        const __m256d lo = _mm256_set1_pd(zlo), hi = _mm256_set1_pd(zhi);
-        const __m256d smin = _mm256_set1_pd(slo), smax = _mm256_set1_pd(shi);
-        const __m256d back = _mm256_min_pd(_mm256_max_pd(_mm256_max_pd(za, zf), lo), hi);
-        const __m256d front = _mm256_min_pd(_mm256_max_pd(_mm256_min_pd(za, zf), lo), hi);
-        const __m256d s_back = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sf, sa, a_back), smin), smax);
-        const __m256d s_front = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sa, sf, a_back), smin), smax);
-        const __m128 zero = _mm_setzero_ps();
-        __m128 r0 = _mm_add_ps(_mm256_cvtpd_ps(back), zero), r1 = _mm_add_ps(_mm256_cvtpd_ps(_mm256_sub_pd(back, front)), zero);
-        __m128 r2 = _mm_add_ps(_mm256_cvtpd_ps(s_front), zero), r3 = _mm_add_ps(_mm256_cvtpd_ps(s_back), zero);
-        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-        const __m128 seg[4] = {r0, r1, r2, r3};
-        store_segments(lists, emit, x0, j, m, seg);
+        for (; m; m &= m - 1) emit.add(lists.list(x0 + __builtin_ctz(m), j));
       }
     }
-    for (int e = 0; e < 6; ++e) row_e[e] += ey[e];
-    if constexpr (!Emit::counting)
-      for (int fi = 0; fi < 4; ++fi) z0[fi] += zp[fi].vy, s0[fi] += sp[fi].vy;
+    for (int e = 0; e < 6; ++e) row_e[e] += b.ey[e];
+  }
+  memo[-1] = covered;
+  emit.memo->commit(1 + covered);
+}
+
+// halfspace's fill pass from the memo, four covered pixels at a time (as box_fill8).
+[[gnu::target("avx2")]]
+void box_fill4(const Box& b, const span::ListMap& lists, const FillEmit& emit, const uint32_t* memo, uint32_t n) {
+  const PixelSpan xs = b.xs, ys = b.ys;
+  alignas(32) double z_at[4], z_dx[4], z_dy[4], s_at[4], s_dx[4], s_dy[4];
+  for (int fi = 0; fi < 4; ++fi) {
+    z_at[fi] = b.zp[fi].at(xs.first + 0.5, ys.first + 0.5), z_dx[fi] = b.zp[fi].vx, z_dy[fi] = b.zp[fi].vy;
+    s_at[fi] = b.sp[fi].at(xs.first + 0.5, ys.first + 0.5), s_dx[fi] = b.sp[fi].vx, s_dy[fi] = b.sp[fi].vy;
+  }
+  const __m256i zt[3] = {_mm256_castpd_si256(_mm256_load_pd(z_at)), _mm256_castpd_si256(_mm256_load_pd(z_dx)),
+                         _mm256_castpd_si256(_mm256_load_pd(z_dy))};
+  const __m256i st[3] = {_mm256_castpd_si256(_mm256_load_pd(s_at)), _mm256_castpd_si256(_mm256_load_pd(s_dx)),
+                         _mm256_castpd_si256(_mm256_load_pd(s_dy))};
+  const __m256d lo = _mm256_set1_pd(b.zlo), hi = _mm256_set1_pd(b.zhi), smin = _mm256_set1_pd(b.slo), smax = _mm256_set1_pd(b.shi);
+  const __m128i coordinate = _mm_set1_epi32(kMemoMaxSide - 1), face = _mm_set1_epi32(3);
+  const bool one_tile = lists.tile_end(xs.first) > xs.last;
+  const int64_t* row_base = lists.row_base.data() + static_cast<std::size_t>(ys.first) * lists.tiles_x + lists.tile_col[xs.first];
+  for (uint32_t k = 0; k < n; k += 4) {
+    const unsigned count = std::min<uint32_t>(4, n - k);
+    const __m128i live = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(count)), _mm_setr_epi32(0, 1, 2, 3));
+    const __m128i r = _mm_maskload_epi32(reinterpret_cast<const int*>(memo + k), live);
+    const __m256d x = _mm256_cvtepi32_pd(_mm_and_si128(r, coordinate));
+    const __m256d y = _mm256_cvtepi32_pd(_mm_and_si128(_mm_srli_epi32(r, kMemoYShift), coordinate));
+    // A face index f picks the double at 32-bit lanes 2f and 2f + 1 of a table.
+    __m256i pick[2];
+    for (int side = 0; side < 2; ++side) {
+      const __m128i f = _mm_and_si128(_mm_srli_epi32(r, side == 0 ? kMemoPosShift : kMemoNegShift), face);
+      const __m256i twice = _mm256_slli_epi64(_mm256_cvtepu32_epi64(f), 1);
+      pick[side] = _mm256_or_si256(twice, _mm256_slli_epi64(_mm256_add_epi64(twice, _mm256_set1_epi64x(1)), 32));
+    }
+    __m256d v[4];
+    for (int q = 0; q < 4; ++q) {
+      const __m256i* t = q % 2 == 0 ? zt : st;
+      const __m256i idx = pick[q / 2];
+      const __m256d c0 = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(t[0], idx));
+      const __m256d cx = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(t[1], idx));
+      const __m256d cy = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(t[2], idx));
+      v[q] = _mm256_add_pd(_mm256_add_pd(c0, _mm256_mul_pd(cx, x)), _mm256_mul_pd(cy, y));
+    }
+    const __m256d za = v[0], sa = v[1], zf = v[2], sf = v[3];
+    // The positive face's fragment is the exit where its depth is the larger (ties go to it).
+    const __m256d a_back = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
+    const __m256d back = _mm256_min_pd(_mm256_max_pd(_mm256_max_pd(za, zf), lo), hi);
+    const __m256d front = _mm256_min_pd(_mm256_max_pd(_mm256_min_pd(za, zf), lo), hi);
+    const __m256d s_back = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sf, sa, a_back), smin), smax);
+    const __m256d s_front = _mm256_min_pd(_mm256_max_pd(_mm256_blendv_pd(sa, sf, a_back), smin), smax);
+    const __m128 zero = _mm_setzero_ps();
+    __m128 r0 = _mm_add_ps(_mm256_cvtpd_ps(back), zero), r1 = _mm_add_ps(_mm256_cvtpd_ps(_mm256_sub_pd(back, front)), zero);
+    __m128 r2 = _mm_add_ps(_mm256_cvtpd_ps(s_front), zero), r3 = _mm_add_ps(_mm256_cvtpd_ps(s_back), zero);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    const __m128 seg[4] = {r0, r1, r2, r3};
+    for (unsigned l = 0; l < count; ++l) {
+      const uint32_t at = memo[k + l];
+      const int px = static_cast<int>(at & (kMemoMaxSide - 1)), py = static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1));
+      Segment* slot = emit.slot(one_tile ? static_cast<std::size_t>(row_base[py * lists.tiles_x] + xs.first + px)
+                                         : lists.list(xs.first + px, ys.first + py));
+      _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
+      __builtin_prefetch(slot + 4, 1);
+    }
   }
 }
 
-// halfspace8: the same with AVX-512, in two kernels (count, fill) joined by a memo.
+// halfspace8: the same with AVX-512, eight pixels per step.
 #define STRATA_AVX512 "avx512f,avx512vl,avx512dq"
 // GCC 12's AVX-512 min/max intrinsics pass an undefined vector as their unused masked source, which its
 // -Wmaybe-uninitialized reports wherever they are inlined.
@@ -396,17 +412,17 @@ struct BoxKernel {
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     Box b;
-    const Setup setup = box_setup<Emit::counting, Lanes == 4 || Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
+    const Setup setup = box_setup<Emit::counting, Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
     if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
     if (setup != Setup::box) return;
-    if constexpr (Lanes == 4) {
-      box_cell(b, lists, clip, emit);
-    } else if constexpr (Emit::counting) {
-      box_count8(b, lists, emit);
+    if constexpr (Emit::counting) {
+      if constexpr (Lanes == 4) box_count4(b, lists, clip, emit);
+      else box_count8(b, lists, emit);
     } else {
-      const uint32_t n = emit.memo->data()[emit.memo_read];
-      box_fill8(b, lists, emit, emit.memo->data() + emit.memo_read + 1, n);
-      emit.memo_read += 1 + n;
+      const uint32_t* memo = emit.memo->data() + emit.memo_read;
+      if constexpr (Lanes == 4) box_fill4(b, lists, emit, memo + 1, *memo);
+      else box_fill8(b, lists, emit, memo + 1, *memo);
+      emit.memo_read += 1 + *memo;
     }
   }
 };
