@@ -25,8 +25,9 @@ bool fits_int64(int64_t wq, int64_t hq, int lanes) {
   return w * (h + m) + h * (w + m) < 0x1p61;
 }
 
-// What both kernels need of a cell before its rows: its pixel box clipped to the bin, the exact edge
-// functions in local coordinates, each face's orientation, its edges' flips and (when filling) its planes.
+// What the kernels need of a cell: its pixel box clipped to the bin, each face's orientation, and for
+// counting the exact edge functions in local coordinates and the faces' edge flips, for filling (whose
+// coverage comes from the count pass's memo) the faces' planes.
 struct Box {
   PixelSpan xs, ys;
   // Edge e, canonical (lower global vertex id first) a → b: E(P) = dx·(P.y − a.y) − dy·(P.x − a.x), the
@@ -49,8 +50,7 @@ enum class Setup { skip, span, box };
 constexpr int kMemoMaxSide = 1 << 12, kMemoYShift = 12, kMemoPosShift = 24, kMemoNegShift = 26;
 static_assert(kMemoMaxSide >= kMaxBin);
 
-// `edges = false` skips the edge functions and flips, for halfspace8's fill (its memo has the coverage).
-template <bool counting, bool edges = true>
+template <bool counting>
 Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, std::size_t c, const Clip& clip,
                 int lanes, Box& b) {
   const glm::uvec4 t = mesh.tets[c];
@@ -71,7 +71,7 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
   const int64_t ox = pixel_centre(b.xs.first), oy = pixel_centre(b.ys.first);
   for (auto& v : q) v = {v.x - ox, v.y - oy};
   std::array<int, 6> from, to;
-  for (int e = 0; e < 6 && edges; ++e) {
+  for (int e = 0; e < 6 && counting; ++e) {
     from[e] = kEdges[e][0], to[e] = kEdges[e][1];
     if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
     const SnappedPoint a = q[from[e]], d = q[to[e]];
@@ -90,7 +90,7 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
     const int64_t area = (d1.x - a.x) * (d2.y - a.y) - (d1.y - a.y) * (d2.x - a.x);
     const int sign = (area > 0) - (area < 0);
     b.sign[fi] = sign;
-    if constexpr (edges)
+    if constexpr (counting)
       for (int k = 0; k < 3; ++k) b.minus[fi][k] = (from[kFaceEdges[fi][k]] == f[k] ? sign : -sign) < 0;
     if (sign > 0) b.pos_face[b.npos++] = fi;
     if (sign < 0) b.neg_face[b.nneg++] = fi;
@@ -412,7 +412,7 @@ struct BoxKernel {
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     Box b;
-    const Setup setup = box_setup<Emit::counting, Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
+    const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
     if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
     if (setup != Setup::box) return;
     if constexpr (Emit::counting) {
