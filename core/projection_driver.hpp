@@ -43,11 +43,8 @@ struct Clip {
   int x0, x1, y0, y1;
 };
 
-// The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
-// `counting` to skip computing values that the first pass throws away.
-// Both carry the bin's memo: what a kernel's count pass may record of the bin's cells (in visiting order,
-// which the fill pass repeats) so that its fill pass need not work it out again; `memo_read` is where the
-// fill pass has got to. Kernels that keep no memo leave it empty.
+// A bin's memo: what a kernel's count pass may record of the bin's cells (in visiting order, which the
+// fill pass repeats) so that its fill pass need not work it out again. Kernels that keep none leave it empty.
 class Memo {
  public:
   // Room for n more words at the end (earlier pointers may move); commit says how many were written.
@@ -64,6 +61,9 @@ class Memo {
   std::vector<uint32_t, BufferAllocator<uint32_t>> words_;
   std::size_t size_ = 0;
 };
+// The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
+// `counting` to skip computing values that the first pass throws away. Both carry the bin's memo;
+// `memo_read` is where the fill pass has got to in it.
 struct CountEmit {
   static constexpr bool counting = true;
   uint32_t* count;
@@ -293,10 +293,11 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     ++stats.histogram[bucket];
   }
   // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
+  // The memos stay from frame to frame, so they count in both stages.
   stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
-                     bin_begin.size() * sizeof(std::size_t) +
+                     bin_begin.size() * sizeof(std::size_t) + memo_bytes +
                      std::max(rect_bytes, pixels * sizeof(Segment*) + lists.offsets.size() * sizeof(uint64_t) +
-                                              lists.segments.size() * sizeof(Segment) + memo_bytes);
+                                              lists.segments.size() * sizeof(Segment));
   return lists;
 }
 
