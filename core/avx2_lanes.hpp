@@ -15,6 +15,12 @@ namespace {
 struct Avx2Lanes {
   static constexpr int width = 8;
 
+  // Runs f (always inlined: see SpanKernel) compiled for this instruction set.
+  template <class F>
+  [[gnu::target("avx2")]] static void run(const F& f) {
+    f();
+  }
+
   // Whole lanes: zd and sd have slack past the span (see rasterise).
   [[gnu::target("avx2")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {

@@ -94,7 +94,6 @@ struct EdgeWalk {
     R += g & -borrow;
     Q += borrow;
   }
-  int bound() const { return static_cast<int>(std::clamp<T>(Q, INT32_MIN / 2, INT32_MAX / 2)); }
 };
 
 // A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows), as
@@ -160,13 +159,104 @@ struct Rows {
   int npos, nneg;
 };
 
-template <class L, class T, class Face, class Emit>
-void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from, const std::array<int, 6>& to,
-               const std::array<Face, 4>& faces, const Rows& rows, const std::array<glm::dvec3, 4>& p,
-               const std::array<double, 4>& s, const ListMap& lists, RowBuffer& row, const Emit& emit) {
+// The count pass leaves, per row of a cell, each face's span in the bin's memo (the positive faces' first,
+// left to right, then the negative faces'), so the fill walks no edge again: one word a span, its first
+// local column in the high bits so that words order as their spans do, then one past its last, then the
+// face's slot in project_cell's faces. An empty span is 0. Columns of a box clipped to its bin fit 13 bits.
+constexpr int kSpanEndShift = 2, kSpanFirstShift = 15;
+static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
+inline uint32_t span_word(PixelSpan sp, int slot) {
+  return sp.last < sp.first ? 0u
+                            : static_cast<uint32_t>(sp.first) << kSpanFirstShift |
+                                  static_cast<uint32_t>(sp.last + 1) << kSpanEndShift | static_cast<uint32_t>(slot);
+}
+
+// Count pass: walk the edges down the rows, count each negative face's pixels, leave every face's span
+// in the memo.
+template <class L, class T, class Face>
+[[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
+                                             const std::array<int, 6>& to, const std::array<Face, 4>& faces,
+                                             const Rows& rows, const ListMap& lists, const CountEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
   std::array<EdgeWalk<L, T>, 6> walk;
   for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);
+  const int width = xs.last - xs.first + 1;
+  const int per_row = rows.npos + rows.nneg;
+  uint32_t* memo = emit.memo->reserve(static_cast<std::size_t>(ys.last - ys.first + 1) * per_row);
+  emit.memo->commit(static_cast<std::size_t>(ys.last - ys.first + 1) * per_row);
+
+  // A face's span on a row is [max of its lower bounds, min of its upper bounds − 1], read branch-free
+  // from the row's bounds: bound[e] for edge e (clamped to the box, which changes no span), and for a
+  // horizontal edge, whose test holds for a whole row or none of it, 0 where it holds and width where it
+  // fails, for either orientation (bound[e] for +, bound[6 + e] for −); bound[12] = 0 and bound[13] =
+  // width stand in for edges a face does not bound on that side.
+  std::array<int, 14> bound{};
+  bound[13] = width;
+  std::array<std::array<uint8_t, 6>, 4> use{};  // per face slot: three lower, three upper bound indices
+  for (int k = 0; k < 4; ++k) {
+    use[k] = {12, 12, 12, 13, 13, 13};
+    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
+    int nl = 0, nh = 3;
+    for (const FaceEdge& fe : faces[k].edges) {
+      if (walk[fe.edge].horizontal) use[k][nl++] = static_cast<uint8_t>(fe.orientation > 0 ? fe.edge : 6 + fe.edge);
+      else if (fe.lower) use[k][nl++] = static_cast<uint8_t>(fe.edge);
+      else use[k][nh++] = static_cast<uint8_t>(fe.edge);
+    }
+  }
+  auto span_of = [&](int k) {
+    const auto& u = use[k];
+    return PixelSpan{std::max({bound[u[0]], bound[u[1]], bound[u[2]]}),
+                     std::min({bound[u[3]], bound[u[4]], bound[u[5]]}) - 1};
+  };
+
+  for (int j = ys.first; j <= ys.last; ++j) {
+    for (int e = 0; e < 6; ++e) {
+      const EdgeWalk<L, T>& w = walk[e];
+      if (!w.horizontal) {
+        bound[e] = static_cast<int>(std::clamp<T>(w.Q, 0, width));
+      } else {
+        bound[e] = w.C > 0 || (w.C == 0 && w.dx > 0) ? 0 : width;
+        bound[6 + e] = -w.C > 0 || (w.C == 0 && w.dx < 0) ? 0 : width;
+      }
+    }
+    // At most three positive faces: a compare-exchange network on their words orders them left to right.
+    uint32_t a = span_word(span_of(0), 0), b = 0, c = 0;
+    if (rows.npos > 1) b = span_word(span_of(1), 1);
+    if (rows.npos > 2) c = span_word(span_of(2), 2);
+    auto order = [](uint32_t& u, uint32_t& v) {
+      const uint32_t lo = std::min(u, v);
+      v = std::max(u, v), u = lo;
+    };
+    order(a, b);
+    order(b, c);
+    order(a, b);
+    const uint32_t sorted[3] = {a, b, c};
+    // Empty spans (0) sort first: the faces' words are the last npos.
+    for (int k = 0; k < rows.npos; ++k) memo[k] = sorted[3 - rows.npos + k];
+    for (int k = 4 - rows.nneg; k < 4; ++k) {
+      const PixelSpan sp = span_of(k);
+      memo[rows.npos + k - (4 - rows.nneg)] = span_word(sp, k);
+      // Runs of the span within one tile are runs of consecutive lists.
+      for (int i = sp.first; i <= sp.last;) {
+        const int x = xs.first + i;
+        const int run = std::min(sp.last - i + 1, lists.tile_end(x) - x);
+        uint32_t* count = emit.count + lists.list(x, j);
+        for (int m = 0; m < run; ++m) ++count[m];
+        i += run;
+      }
+    }
+    memo += per_row;
+    for (auto& w : walk) w.next_row();
+  }
+}
+
+// Fill pass from the memo: per row, the positive faces' fragments into the row buffer, then the negative
+// faces' against it, W pixels per step, the last step masked to the effective count (the paper's nb_f).
+template <class L, class Face>
+[[gnu::always_inline]] inline void fill_rows(const std::array<Face, 4>& faces, const Rows& rows,
+                                            const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s,
+                                            const ListMap& lists, RowBuffer& row, const FillEmit& emit) {
+  const PixelSpan xs = rows.xs, ys = rows.ys;
   const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
   const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
   const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
@@ -175,87 +265,50 @@ void rasterise(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& f
   // dropped), where copying n values into a temporary first stalled every step on store forwarding.
   const std::size_t padded = static_cast<std::size_t>(width) + L::width;
   if (row.z.size() < padded) row.z.resize(padded), row.s.resize(padded);
+  const int per_row = rows.npos + rows.nneg;
+  const uint32_t* memo = emit.memo->data() + emit.memo_read;
+  emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * per_row;
+  constexpr uint32_t kColumn = (1u << (kSpanFirstShift - kSpanEndShift)) - 1;
 
-  // A face's span on the current row, in local columns.
-  auto span_of = [&](const Face& f) {
-    int lo = 0, hi = width - 1;
-    for (const FaceEdge& fe : f.edges) {
-      const EdgeWalk<L, T>& w = walk[fe.edge];
-      if (w.horizontal) {
-        const T v = fe.orientation > 0 ? w.C : -w.C;
-        if (!(v > 0 || (v == 0 && w.dx * fe.orientation > 0))) return PixelSpan{1, 0};
-      } else if (fe.lower) {
-        lo = std::max(lo, w.bound());
-      } else {
-        hi = std::min(hi, w.bound() - 1);
-      }
-    }
-    return PixelSpan{lo, hi};
-  };
-
-  for (int j = ys.first; j <= ys.last; ++j) {
+  for (int j = ys.first; j <= ys.last; ++j, memo += per_row) {
     const double y = j + 0.5;
-    if constexpr (!Emit::counting) {
-      // Back buffer: the positive faces' fragments along the row. Each step stores whole lanes, its
-      // excess landing past the span's end, so the faces' spans (disjoint, adjacent) go left to right and
-      // the next span overwrites it; lanes past the last span are never used.
-      auto fill = [&](const Face& f, PixelSpan sp) {
-        for (int i = sp.first; i <= sp.last; i += L::width) {
-          const double x = xs.first + i + 0.5;
-          L::fill(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, row.z.data() + i, row.s.data() + i);
-        }
-      };
-      // At most three faces: a compare-exchange network in registers (std::sort's spills stalled on
-      // store forwarding).
-      PixelSpan a = span_of(faces[0]), b{1, 0}, c{1, 0};
-      const Face *fa = &faces[0], *fb = fa, *fc = fa;
-      if (rows.npos > 1) b = span_of(faces[1]), fb = &faces[1];
-      if (rows.npos > 2) c = span_of(faces[2]), fc = &faces[2];
-      auto order = [](PixelSpan& u, const Face*& fu, PixelSpan& v, const Face*& fv) {
-        if (v.first < u.first) std::swap(u, v), std::swap(fu, fv);
-      };
-      order(a, fa, b, fb);
-      order(b, fb, c, fc);
-      order(a, fa, b, fb);
-      fill(*fa, a);
-      fill(*fb, b);
-      fill(*fc, c);
-    }
-    for (int k = 4 - rows.nneg; k < 4; ++k) {
-      const PixelSpan sp = span_of(faces[k]);
-      if constexpr (Emit::counting) {
-        // Runs of the span within one tile are runs of consecutive lists.
-        for (int i = sp.first; i <= sp.last;) {
-          const int x = xs.first + i;
-          const int run = std::min(sp.last - i + 1, lists.tile_end(x) - x);
-          uint32_t* c = emit.count + lists.list(x, j);
-          for (int m = 0; m < run; ++m) ++c[m];
-          i += run;
-        }
-      } else {
-        for (int i = sp.first; i <= sp.last; i += L::width) {
-          const int n = std::min(L::width, sp.last - i + 1);
-          // Within a tile, consecutive pixels' lists are consecutive.
-          Segment* out[L::width];
-          const int x0 = xs.first + i;
-          Segment** cursor = emit.cursor + lists.list(x0, j);
-          if (lists.tile_end(x0) >= x0 + n)
-            for (int m = 0; m < n; ++m) out[m] = cursor[m]++;
-          else
-            for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(x0 + m, j));
-          static_assert(L::width <= 8);
-          const double x = xs.first + i + 0.5;
-          L::combine(faces[k].z.at(x, y), faces[k].z.vx, faces[k].s.at(x, y), faces[k].s.vx, n, row.z.data() + i,
-                     row.s.data() + i, zlo, zhi, slo, shi, out);
-        }
+    // Back buffer: each step stores whole lanes, its excess landing past the span's end, so the spans
+    // (disjoint, adjacent) go left to right and the next one overwrites it; lanes past the last span are
+    // never used.
+    for (int k = 0; k < rows.npos; ++k) {
+      const uint32_t w = memo[k];
+      const Face& f = faces[w & 3];
+      const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
+      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width) {
+        const double x = xs.first + i + 0.5;
+        L::fill(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, row.z.data() + i, row.s.data() + i);
       }
     }
-    for (auto& w : walk) w.next_row();
+    for (int k = rows.npos; k < per_row; ++k) {
+      const uint32_t w = memo[k];
+      const Face& f = faces[w & 3];
+      const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
+      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width) {
+        const int n = std::min(L::width, end - i);
+        // Within a tile, consecutive pixels' lists are consecutive.
+        Segment* out[L::width];
+        const int x0 = xs.first + i;
+        Segment** cursor = emit.cursor + lists.list(x0, j);
+        if (lists.tile_end(x0) >= x0 + n)
+          for (int m = 0; m < n; ++m) out[m] = cursor[m]++;
+        else
+          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(x0 + m, j));
+        static_assert(L::width <= 8);
+        const double x = x0 + 0.5;
+        L::combine(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, n, row.z.data() + i, row.s.data() + i, zlo, zhi, slo, shi,
+                   out);
+      }
+    }
   }
 }
 
 template <class L, class Emit>
-void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
+[[gnu::always_inline]] inline void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
                   RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
   const glm::uvec4 t = mesh.tets[c];
   std::array<SnappedPoint, 4> q;
@@ -286,7 +339,7 @@ void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& 
   int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
   // Canonical direction of local edge e: from the vertex with the lower global id.
   std::array<int, 6> from, to;
-  for (int e = 0; e < 6; ++e) {
+  for (int e = 0; e < 6 && Emit::counting; ++e) {
     from[e] = kEdges[e][0], to[e] = kEdges[e][1];
     if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
   }
@@ -298,7 +351,7 @@ void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& 
                            : (orient2d(a, b, d) > 0) - (orient2d(a, b, d) < 0);
     if (sign == 0) continue;
     Face face;
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3 && Emit::counting; ++k) {
       const int e = kFaceEdges[fi][k];
       const int o = from[e] == f[k] ? sign : -sign;
       const int64_t dy = q[to[e]].y - q[from[e]].y;
@@ -312,8 +365,12 @@ void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& 
   if (npos == 0 || nneg == 0) return;
 
   const Rows rows{xs, ys, npos, nneg};
-  if (small) rasterise<L, int64_t>(q, from, to, faces, rows, p, s, lists, row, emit);
-  else rasterise<L, i128>(q, from, to, faces, rows, p, s, lists, row, emit);
+  if constexpr (Emit::counting) {
+    if (small) count_rows<L, int64_t>(q, from, to, faces, rows, lists, emit);
+    else count_rows<L, i128>(q, from, to, faces, rows, lists, emit);
+  } else {
+    fill_rows<L>(faces, rows, p, s, lists, row, emit);
+  }
 }
 
 // A projector module around a cell kernel: Kernel::project(mesh, screen, camera, lists, row, cell, clip,
@@ -354,7 +411,8 @@ struct SpanKernel {
   template <class Emit>
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
                       RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
-    project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit);
+    // Inlined into the policy's instruction set, and the lane functions into it.
+    L::run([&]() __attribute__((always_inline)) { project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit); });
   }
 };
 template <class L>

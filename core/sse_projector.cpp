@@ -12,6 +12,12 @@ namespace {
 struct SseLanes {
   static constexpr int width = 4;
 
+  // Runs f (always inlined: see SpanKernel) compiled for this instruction set.
+  template <class F>
+  [[gnu::target("sse4.1")]] static void run(const F& f) {
+    f();
+  }
+
   // Whole lanes: zd and sd have slack past the span (see rasterise).
   [[gnu::target("sse4.1")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
