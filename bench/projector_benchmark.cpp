@@ -66,6 +66,7 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   state.counters["segments"] = double(segments);
   state.counters["peak_bytes"] = report["peak_bytes"].get<double>();
   state.counters["peak_over_bound"] = report["peak_bytes"].get<double>() / bound;
+  state.counters["bin_s"] = report["seconds"]["bin"].get<double>();
   state.counters["count_s"] = report["seconds"]["count"].get<double>();
   state.counters["fill_s"] = report["seconds"]["fill"].get<double>();
 }

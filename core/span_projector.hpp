@@ -30,21 +30,16 @@ namespace strata::span {
 
 using i128 = __int128;
 
-// floor(a / b) for b > 0. For 64-bit operands below 2^52 a truncated double quotient is within two of
-// the truth and a multiply fixes it: far cheaper than an integer division, which the setup of every cell
-// needs twelve of.
+// floor(a / b) for b > 0, far cheaper in doubles than an integer division, which the setup of every cell
+// needs twelve of. For |a|, b < 2^51 the rounded quotient's floor is exact: a/b = m + r/b with 0 < r < b
+// lies at least 1/b below m + 1, more than half an ulp of m + 1 since b·|m + 1| ≤ |a| + 2b < 2^53, so it
+// cannot round up to m + 1 (and an exact m stays m).
 template <class T>
 T floor_div(T a, T b) {
   if constexpr (sizeof(T) == 8) {
-    constexpr int64_t kExact = int64_t{1} << 52;
-    if (a > -kExact && a < kExact && b < kExact) {
-      // Truncation, not std::floor, which is a library call at this file's baseline ISA.
-      T q = static_cast<T>(static_cast<double>(a) / static_cast<double>(b));
-      T r = a - q * b;
-      while (r < 0) --q, r += b;
-      while (r >= b) ++q, r -= b;
-      return q;
-    }
+    constexpr int64_t kExact = int64_t{1} << 51;
+    if (a > -kExact && a < kExact && b < kExact)
+      return static_cast<T>(__builtin_floor(static_cast<double>(a) / static_cast<double>(b)));
   }
   T q = a / b;
   if ((a % b != 0) && (a < 0)) --q;
@@ -176,7 +171,8 @@ inline uint32_t span_word(PixelSpan sp, int slot) {
 template <class L, class T, class Face>
 [[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
                                              const std::array<int, 6>& to, const std::array<Face, 4>& faces,
-                                             const Rows& rows, const ListMap& lists, const CountEmit& emit) {
+                                             const Rows& rows, const ListMap& lists, int clip_end,
+                                             const CountEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
   std::array<EdgeWalk<L, T>, 6> walk;
   for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);
@@ -233,17 +229,24 @@ template <class L, class T, class Face>
     const uint32_t sorted[3] = {a, b, c};
     // Empty spans (0) sort first: the faces' words are the last npos.
     for (int k = 0; k < rows.npos; ++k) memo[k] = sorted[3 - rows.npos + k];
+    // The negative faces' spans tile the row's covered pixels (each is covered by one face of each
+    // orientation), so one run over their union counts them all.
+    int first = width, last = -1;
     for (int k = 4 - rows.nneg; k < 4; ++k) {
       const PixelSpan sp = span_of(k);
       memo[rows.npos + k - (4 - rows.nneg)] = span_word(sp, k);
-      // Runs of the span within one tile are runs of consecutive lists.
-      for (int i = sp.first; i <= sp.last;) {
-        const int x = xs.first + i;
-        const int run = std::min(sp.last - i + 1, lists.tile_end(x) - x);
-        uint32_t* count = emit.count + lists.list(x, j);
-        for (int m = 0; m < run; ++m) ++count[m];
-        i += run;
-      }
+      const bool empty = sp.last < sp.first;
+      first = std::min(first, empty ? width : sp.first);
+      last = std::max(last, empty ? -1 : sp.last);
+    }
+    // Runs within one tile are runs of consecutive lists; those past the run up to the bin's edge are
+    // this thread's too.
+    for (int i = first; i <= last;) {
+      const int x = xs.first + i;
+      const int tile_end = lists.tile_end(x);
+      const int run = std::min(last - i + 1, tile_end - x);
+      L::count(emit.count + lists.list(x, j), run, std::min(tile_end, clip_end) - x);
+      i += run;
     }
     memo += per_row;
     for (auto& w : walk) w.next_row();
@@ -270,8 +273,15 @@ template <class L, class Face>
   emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * per_row;
   constexpr uint32_t kColumn = (1u << (kSpanFirstShift - kSpanEndShift)) - 1;
 
+  // Pre-stepped interpolation: each face's depth and scalar at the row's first pixel centre, stepped by
+  // their planes' y slopes from row to row.
+  std::array<double, 4> z_row{}, s_row{}, z_dy{}, s_dy{};
+  for (int k = 0; k < 4; ++k) {
+    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
+    z_row[k] = faces[k].z.at(xs.first + 0.5, ys.first + 0.5), z_dy[k] = faces[k].z.vy;
+    s_row[k] = faces[k].s.at(xs.first + 0.5, ys.first + 0.5), s_dy[k] = faces[k].s.vy;
+  }
   for (int j = ys.first; j <= ys.last; ++j, memo += per_row) {
-    const double y = j + 0.5;
     // Back buffer: each step stores whole lanes, its excess landing past the span's end, so the spans
     // (disjoint, adjacent) go left to right and the next one overwrites it; lanes past the last span are
     // never used.
@@ -279,31 +289,23 @@ template <class L, class Face>
       const uint32_t w = memo[k];
       const Face& f = faces[w & 3];
       const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
-      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width) {
-        const double x = xs.first + i + 0.5;
-        L::fill(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, row.z.data() + i, row.s.data() + i);
-      }
+      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width)
+        L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.z.data() + i, row.s.data() + i);
     }
     for (int k = rows.npos; k < per_row; ++k) {
       const uint32_t w = memo[k];
       const Face& f = faces[w & 3];
       const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
-      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width) {
-        const int n = std::min(L::width, end - i);
-        // Within a tile, consecutive pixels' lists are consecutive.
-        Segment* out[L::width];
+      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end;) {
+        // Within a tile, consecutive pixels' lists are consecutive: a step stops at a tile's edge.
         const int x0 = xs.first + i;
-        Segment** cursor = emit.cursor + lists.list(x0, j);
-        if (lists.tile_end(x0) >= x0 + n)
-          for (int m = 0; m < n; ++m) out[m] = cursor[m]++;
-        else
-          for (int m = 0; m < n; ++m) out[m] = emit.slot(lists.list(x0 + m, j));
-        static_assert(L::width <= 8);
-        const double x = x0 + 0.5;
-        L::combine(f.z.at(x, y), f.z.vx, f.s.at(x, y), f.s.vx, n, row.z.data() + i, row.s.data() + i, zlo, zhi, slo, shi,
-                   out);
+        const int n = std::min({L::width, end - i, lists.tile_end(x0) - x0});
+        L::combine(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, n, row.z.data() + i,
+                   row.s.data() + i, zlo, zhi, slo, shi, emit.cursor + lists.list(x0, j));
+        i += n;
       }
     }
+    for (int k = 0; k < 4; ++k) z_row[k] += z_dy[k], s_row[k] += s_dy[k];
   }
 }
 
@@ -350,7 +352,7 @@ template <class L, class Emit>
                                  ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x) < 0)
                            : (orient2d(a, b, d) > 0) - (orient2d(a, b, d) < 0);
     if (sign == 0) continue;
-    Face face;
+    Face& face = sign > 0 ? faces[npos++] : faces[3 - nneg++];
     for (int k = 0; k < 3 && Emit::counting; ++k) {
       const int e = kFaceEdges[fi][k];
       const int o = from[e] == f[k] ? sign : -sign;
@@ -359,15 +361,13 @@ template <class L, class Emit>
       face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
     }
     if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
-    if (sign > 0) faces[npos++] = face;
-    else faces[3 - nneg++] = face;
   }
   if (npos == 0 || nneg == 0) return;
 
   const Rows rows{xs, ys, npos, nneg};
   if constexpr (Emit::counting) {
-    if (small) count_rows<L, int64_t>(q, from, to, faces, rows, lists, emit);
-    else count_rows<L, i128>(q, from, to, faces, rows, lists, emit);
+    if (small) count_rows<L, int64_t>(q, from, to, faces, rows, lists, clip.x1 + 1, emit);
+    else count_rows<L, i128>(q, from, to, faces, rows, lists, clip.x1 + 1, emit);
   } else {
     fill_rows<L>(faces, rows, p, s, lists, row, emit);
   }

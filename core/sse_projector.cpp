@@ -26,10 +26,16 @@ struct SseLanes {
     _mm_storeu_ps(sd, _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0))));
   }
 
-  // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack).
+  // n consecutive lists' counts, one up each (the third argument: how many are this thread's).
+  static void count(uint32_t* counts, int n, int) {
+    for (int m = 0; m < n; ++m) ++counts[m];
+  }
+
+  // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack); the n (1 to 4)
+  // segments go to the consecutive lists whose cursors start at `cursor`.
   [[gnu::target("sse4.1")]]
   static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
-                      double zhi, float slo, float shi, Segment* const* out) {
+                      double zhi, float slo, float shi, Segment** cursor) {
     const __m128d za01 = _mm_loadu_pd(zbuf), za23 = _mm_loadu_pd(zbuf + 2);
     const __m128d zf01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
     const __m128d zf23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
@@ -51,9 +57,14 @@ struct SseLanes {
     __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
     _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
     const __m128 seg[4] = {z_back, length, s_front, s_back};
+    // A dead lane stores into lane 0's slot, before lane 0 does (lanes go from 3 down): four stores whatever
+    // n is, where a loop of n mispredicted its exit.
+    Segment* out[4];
+    for (int m = 0; m < 4; ++m) out[m] = m < n ? cursor[m]++ : nullptr;
+    for (int m = 1; m < 4; ++m) out[m] = out[m] ? out[m] : out[0];
     // Each list's next cache line is fetched for writing long before its next segment arrives (else the
     // read-for-ownership of every fresh line stalls the store).
-    for (int k = 0; k < n; ++k) {
+    for (int k = 3; k >= 0; --k) {
       _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
       _mm_prefetch(reinterpret_cast<const char*>(out[k] + 4), _MM_HINT_ET0);
     }
