@@ -1,8 +1,8 @@
 #pragma once
 // The AVX2 lane policy of the span rasteriser (span_projector.hpp): eight pixels per step, depths in
-// double precision four lanes at a time. Only these functions are compiled for AVX2 (gnu::target), and
-// the anonymous namespace gives each including unit its own copy, so nothing compiled for AVX2 is shared
-// with code that runs without a check. Users check the CPU first.
+// double precision four lanes at a time. Only these functions (and what `run` inlines) are compiled for
+// AVX2 (gnu::target), and the anonymous namespace gives each including unit its own copy, so nothing
+// compiled for AVX2 is shared with code that runs without a check. Users check the CPU first.
 #include <immintrin.h>
 
 #include <algorithm>

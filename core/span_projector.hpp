@@ -1,17 +1,19 @@
 #pragma once
 // The paper's SIMD rasteriser (§4.2), shared by the `sse` and `avx2` projectors, each of which
 // instantiates it with its lane policy; and CellProjector, the module around any cell kernel (these two,
-// `halfspace` and `halfspace8`). Only the policy's functions are compiled for the instruction set
-// (gnu::target): the translation units themselves are built for the baseline, so no inline function or
-// template the linker merges across units (from this file, glm or the standard library) can carry AVX2
-// instructions into code that runs on a CPU without them.
+// `halfspace` and `halfspace8`). The translation units are built for the baseline ISA: a cell's kernel is
+// inlined into the policy's `run`, the one function compiled for its instruction set (gnu::target), so
+// nothing the linker merges across units (inline functions and templates from this file, glm or the
+// standard library) carries AVX2 instructions into code that runs on a CPU without them.
 //
 // Per cell: project the 4 vertices, reject the cell if its box misses the image, classify the faces by
 // the sign of their snapped area, then scanline by scanline: rasterise the faces of one orientation into a
 // row buffer of (depth, scalar) fragments and the faces of the other against it, W pixels per step, the
-// last step masked to the effective count (the paper's nb_f). Span ends are exact: each edge's first
-// covered pixel on a row is ceil of an exact rational, walked from row to row in integers (quotient and
-// remainder), so coverage is bit for bit the scalar reference's top-left rule (coverage.hpp).
+// last step masked to the effective count (the paper's nb_f), values pre-stepped from row to row. Span
+// ends are exact: each edge's first covered pixel on a row is ceil of an exact rational, walked from row
+// to row in integers (quotient and remainder), so coverage is bit for bit the scalar reference's top-left
+// rule (coverage.hpp). The edges are walked once, in the count pass, which leaves each row's face spans in
+// the bin's memo for the fill.
 #include <algorithm>
 #include <array>
 #include <cmath>
