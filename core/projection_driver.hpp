@@ -269,8 +269,13 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   SegmentLists lists;
   lists.allocate(layout, counts, std::move(spare));
   counts = {};
+  // Per-pixel passes over the image run on every thread too: on a small scene the frame is short enough
+  // for serial ones to cost the second thread a tenth of its speed-up.
+  constexpr std::size_t kPixelGrain = std::size_t{1} << 16;
   std::vector<Segment*, BufferAllocator<Segment*>> cursor(pixels);
-  for (std::size_t p = 0; p < pixels; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
+  parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
+    for (std::size_t p = b; p < e; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
+  });
   over_bins(FillEmit{cursor.data()});
   const auto t_filled = Clock::now();
   std::size_t memo_bytes = 0;
@@ -284,13 +289,30 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   stats.bin = bin;
   stats.bin_entries = bin_cells.size();
   stats.segments = lists.segments.size();
-  for (std::size_t p = 0; p < pixels; ++p) {
-    const uint64_t n = lists.offsets[p + 1] - lists.offsets[p];
-    stats.covered_pixels += n > 0;
-    stats.longest_list = std::max<std::size_t>(stats.longest_list, n);
-    const std::size_t bucket = n == 0 ? 0 : static_cast<std::size_t>(std::bit_width(n));
-    if (stats.histogram.size() <= bucket) stats.histogram.resize(bucket + 1, 0);
-    ++stats.histogram[bucket];
+  {
+    struct Part {
+      std::size_t covered = 0, longest = 0;
+      std::array<std::size_t, 65> histogram{};
+    };
+    std::vector<Part> parts((pixels + kPixelGrain - 1) / kPixelGrain);
+    parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
+      Part& part = parts[b / kPixelGrain];
+      for (std::size_t p = b; p < e; ++p) {
+        const uint64_t n = lists.offsets[p + 1] - lists.offsets[p];
+        part.covered += n > 0;
+        part.longest = std::max<std::size_t>(part.longest, n);
+        ++part.histogram[n == 0 ? 0 : static_cast<std::size_t>(std::bit_width(n))];
+      }
+    });
+    std::array<std::size_t, 65> histogram{};
+    for (const Part& part : parts) {
+      stats.covered_pixels += part.covered;
+      stats.longest_list = std::max(stats.longest_list, part.longest);
+      for (std::size_t k = 0; k < histogram.size(); ++k) histogram[k] += part.histogram[k];
+    }
+    std::size_t used = histogram.size();
+    while (used > 1 && histogram[used - 1] == 0) --used;
+    stats.histogram.assign(histogram.begin(), histogram.begin() + static_cast<std::ptrdiff_t>(used));
   }
   // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
   // The memos stay from frame to frame, so they count in both stages.
