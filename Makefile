@@ -83,5 +83,6 @@ bench-compositors: build
 
 .PHONY: bench-projectors
 bench-projectors: build
-	./$(BUILD_DIR)/bench/projector_benchmark --benchmark_out=bench/results/projectors-cpu.json --benchmark_out_format=json
+	./$(BUILD_DIR)/bench/projector_benchmark --benchmark_enable_random_interleaving=true \
+	  --benchmark_out=bench/results/projectors-cpu.json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_projectors.py bench/results/projectors-cpu.json > bench/results/projectors-cpu.md

@@ -71,6 +71,11 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   state.counters["fill_s"] = report["seconds"]["fill"].get<double>();
 }
 
+// Each figure is the median of this many frames, one frame per repetition: run with
+// --benchmark_enable_random_interleaving (as `make bench-projectors` does), so that a noisy spell on this
+// shared machine spreads over every projector instead of landing on one.
+constexpr int kRepetitions = 5;
+
 void register_all() {
   for (const char* sc : {"lattice80", "as1_assembly"})
     for (const auto* e : ProjectorRegistry::instance().entries())
@@ -79,7 +84,8 @@ void register_all() {
                                      [sc = std::string(sc), name = e->name, t](benchmark::State& s) { run(s, sc, name, t); })
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime()
-            ->Iterations(3);
+            ->Iterations(1)
+            ->Repetitions(kRepetitions);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """projector_benchmark's JSON as a Markdown table, with the issue's targets checked."""
 import json
+import statistics
 import sys
 from collections import defaultdict
 
@@ -8,36 +9,54 @@ from collections import defaultdict
 def main(path):
     data = json.load(open(path))
     ctx = data["context"]
-    rows = defaultdict(dict)
-    skipped = []
+    # One frame per repetition: each figure is the median over a benchmark's repetitions (its ms, and
+    # the rates from it), the fastest frame alongside.
+    frames = defaultdict(list)
+    skipped = set()
     for b in data["benchmarks"]:
+        if b.get("run_type") == "aggregate":
+            continue
         _, scene, name, threads = b["name"].split("/")[:4]
         if b.get("error_occurred"):  # a projector this CPU cannot run
-            skipped.append(f"{b['name']}: {b.get('error_message', '')}")
+            skipped.add(f"{scene}/{name}/{threads}: {b.get('error_message', '')}")
             continue
-        rows[scene][(name, int(threads.split(":")[1]))] = b
+        frames[(scene, name, int(threads.split(":")[1]))].append(b)
+    rows = defaultdict(dict)
+    for (scene, name, t), runs in frames.items():
+        ms = statistics.median(r["real_time"] for r in runs)
+        first = runs[0]
+        rows[scene][(name, t)] = {
+            "real_time": ms, "best": min(r["real_time"] for r in runs), "frames": len(runs),
+            "items_per_second": first["segments"] / (ms / 1e3), "tets_per_s": first["tets_per_s"] * first["real_time"] / ms,
+            "segments": first["segments"], "peak_over_bound": first["peak_over_bound"],
+            "count_s": statistics.median(r["count_s"] for r in runs), "fill_s": statistics.median(r["fill_s"] for r in runs)}
     print("# Projector benchmark\n")
     print(f"- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}\n- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}")
-    print(f"- load average at start: {ctx.get('load_average_at_start')}\n- time: the whole projection, lists built; median of 3\n")
-    for line in skipped:
+    frames_each = min((len(v) for v in frames.values()), default=0)
+    print(f"- load average at start: {ctx.get('load_average_at_start')}\n- time: the whole projection, lists built; "
+          f"median of {frames_each} frames, the benchmarks' frames interleaved at random (best: the fastest frame)\n")
+    for line in sorted(skipped):
         print(f"- not run: {line}")
     if skipped:
         print()
     for scene, r in rows.items():
         seg = int(next(iter(r.values()))["segments"])
         print(f"## {scene}: {seg:,} segments at 1024²\n")
-        print("| projector | threads | ms | M segments/s | M tets/s | × scalar (same threads) | peak / bound |")
-        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+        print("| projector | threads | ms | best ms | count s | fill s | M segments/s | M tets/s | × scalar (same threads) | × scalar, best frames | peak / bound |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for (name, t), b in sorted(r.items(), key=lambda kv: (kv[0][1], kv[0][0])):
             base = r.get(("scalar", t))
             ratio = b["items_per_second"] / base["items_per_second"] if base else float("nan")
-            print(f"| {name} | {t} | {b['real_time']:.0f} | {b['items_per_second'] / 1e6:.1f} | {b['tets_per_s'] / 1e6:.2f} | "
-                  f"{ratio:.2f} | {b['peak_over_bound']:.2f} |")
+            best_ratio = base["best"] / b["best"] if base else float("nan")
+            print(f"| {name} | {t} | {b['real_time']:.0f} | {b['best']:.0f} | {b['count_s']:.3f} | {b['fill_s']:.3f} | "
+                  f"{b['items_per_second'] / 1e6:.1f} | {b['tets_per_s'] / 1e6:.2f} | {ratio:.2f} | {best_ratio:.2f} | {b['peak_over_bound']:.2f} |")
         best = max(r.items(), key=lambda kv: kv[1]["items_per_second"])
-        print(f"\nbest: {best[0][0]} with {best[0][1]} threads, {best[1]['items_per_second'] / 1e6:.0f} M segments/s (target ≥ 100).")
+        print(f"\nbest: {best[0][0]} with {best[0][1]} threads, {best[1]['items_per_second'] / 1e6:.0f} M segments/s "
+              f"({best[1]['segments'] / best[1]['best'] / 1e3:.0f} in its best frame; target ≥ 100).")
         for name in {n for n, _ in r}:
             if (name, 1) in r and (name, 2) in r:
-                print(f"- {name}: 2 threads = {r[(name, 2)]['items_per_second'] / r[(name, 1)]['items_per_second']:.2f} × 1 thread (target ≥ 1.8)")
+                print(f"- {name}: 2 threads = {r[(name, 2)]['items_per_second'] / r[(name, 1)]['items_per_second']:.2f} × 1 thread "
+                      f"({r[(name, 1)]['best'] / r[(name, 2)]['best']:.2f} from the best frames; target ≥ 1.8)")
         print()
 
 
