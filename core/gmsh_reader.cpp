@@ -176,34 +176,15 @@ struct Chosen {
   std::vector<std::uint8_t> given;
 };
 
-class Parser {
+class Parser : Cursor {
  public:
   Parser(std::string path, std::string_view data, const MeshReadOptions& options)
-      : path_(std::move(path)), buf_(data), options_(options) {}
+      // Positions are line numbers until the header is read.
+      : Cursor(std::move(path), data, std::numeric_limits<std::size_t>::max()), options_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
  private:
-  [[noreturn]] void fail(std::size_t pos, const std::string& what) const {
-    throw Error(path_ + ": " + where(pos) + ": " + what);
-  }
-  [[noreturn]] void fail_file(const std::string& what) const { throw Error(path_ + ": " + what); }
-
-  // Line numbers mean nothing once raw binary data has started, so there positions are byte offsets.
-  std::string where(std::size_t pos) const {
-    if (!binary_ || pos < header_end_) {
-      const auto end = buf_.begin() + static_cast<std::ptrdiff_t>(std::min(pos, buf_.size()));
-      return "line " + std::to_string(1 + std::count(buf_.begin(), end, '\n'));
-    }
-    return "byte offset " + std::to_string(pos);
-  }
-
-  std::size_t remaining() const { return buf_.size() - pos_; }
-  bool at_end() const { return pos_ >= buf_.size(); }
-
-  void skip_space() {
-    while (pos_ < buf_.size() && is_space(buf_[pos_])) ++pos_;
-  }
 
   // Where the next value starts. Binary values start right where the last one ended (whatever their
   // bytes look like), ASCII ones after whitespace.
@@ -401,13 +382,8 @@ class Parser {
   void index_elements(std::size_t at);
   Mesh finish(MeshFileInfo* info);
 
-  const std::string path_;
-  const std::string_view buf_;
   const MeshReadOptions& options_;
-  std::size_t pos_ = 0;
-  std::size_t last_at_ = 0;                                           // where the value read last started
-  std::size_t header_end_ = std::numeric_limits<std::size_t>::max();  // until the header is read
-  bool binary_ = false;
+  std::size_t last_at_ = 0;  // where the value read last started
   bool swap_ = false;
   bool v41_ = false;
   std::string version_;

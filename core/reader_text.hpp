@@ -1,12 +1,15 @@
 #pragma once
 // What the mesh readers share about text: tokens parsed strictly (the whole token or an error), numbers
 // out of range kept as the values they denote, and tokens from damaged files shown safely in messages.
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <string_view>
 #include <system_error>
+
+#include "error.hpp"
 
 namespace strata::reader_text {
 
@@ -80,5 +83,36 @@ inline float to_float(double v) {
   if (v < -kMax) return -std::numeric_limits<float>::infinity();
   return static_cast<float>(v);
 }
+
+// A parser's place in its file, and errors that name the file and the place: a line number, or past
+// `header_end_` in a binary file (where line numbers mean nothing) a byte offset.
+class Cursor {
+ protected:
+  Cursor(std::string path, std::string_view buf, std::size_t header_end)
+      : path_(std::move(path)), buf_(buf), header_end_(header_end) {}
+
+  [[noreturn]] void fail(std::size_t pos, const std::string& what) const {
+    throw Error(path_ + ": " + where(pos) + ": " + what);
+  }
+  [[noreturn]] void fail_file(const std::string& what) const { throw Error(path_ + ": " + what); }
+  std::string where(std::size_t pos) const {
+    if (!binary_ || pos < header_end_) {
+      const auto end = buf_.begin() + static_cast<std::ptrdiff_t>(std::min(pos, buf_.size()));
+      return "line " + std::to_string(1 + std::count(buf_.begin(), end, '\n'));
+    }
+    return "byte offset " + std::to_string(pos);
+  }
+  std::size_t remaining() const { return buf_.size() - pos_; }
+  bool at_end() const { return pos_ >= buf_.size(); }
+  void skip_space() {
+    while (pos_ < buf_.size() && is_space(buf_[pos_])) ++pos_;
+  }
+
+  const std::string path_;
+  const std::string_view buf_;
+  std::size_t pos_ = 0;
+  std::size_t header_end_;
+  bool binary_ = false;
+};
 
 }  // namespace strata::reader_text

@@ -251,35 +251,14 @@ struct Chosen {
 
 enum class Section { geometry, point, cell };
 
-class Parser {
+class Parser : Cursor {
  public:
   Parser(std::string path, const MappedFile& file, const MeshReadOptions& options)
-      : path_(std::move(path)), file_(file), buf_(file.bytes()), options_(options) {}
+      : Cursor(std::move(path), file.bytes(), 0), file_(file), options_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
  private:
-  [[noreturn]] void fail(std::size_t pos, const std::string& what) const {
-    throw Error(path_ + ": " + where(pos) + ": " + what);
-  }
-  [[noreturn]] void fail_file(const std::string& what) const { throw Error(path_ + ": " + what); }
-
-  // Line numbers mean nothing inside raw binary data, so past the header a BINARY file's positions are
-  // byte offsets.
-  std::string where(std::size_t pos) const {
-    if (!binary_ || pos < header_end_) {
-      const auto end = buf_.begin() + static_cast<std::ptrdiff_t>(std::min(pos, buf_.size()));
-      return "line " + std::to_string(1 + std::count(buf_.begin(), end, '\n'));
-    }
-    return "byte offset " + std::to_string(pos);
-  }
-
-  std::size_t remaining() const { return buf_.size() - pos_; }
-  bool at_end() const { return pos_ >= buf_.size(); }
-
-  void skip_space() {
-    while (pos_ < buf_.size() && is_space(buf_[pos_])) ++pos_;
-  }
 
   std::string_view read_line() {
     const std::size_t start = pos_;
@@ -596,13 +575,8 @@ class Parser {
     if (section_ == Section::geometry) fail(line.pos, std::string(line.tokens[0]) + " outside POINT_DATA or CELL_DATA");
   }
 
-  const std::string path_;
   const MappedFile& file_;
-  const std::string_view buf_;
   const MeshReadOptions& options_;
-  std::size_t pos_ = 0;
-  std::size_t header_end_ = 0;
-  bool binary_ = false;
   std::string version_;
 
   std::uint64_t last_components_ = 1;
