@@ -20,6 +20,7 @@
 #include "error.hpp"
 #include "mesh.hpp"
 #include "mesh_reader.hpp"
+#include "mesh_compare.hpp"
 #include "scratch_dir.hpp"
 
 #ifndef STRATA_TEST_DATA_DIR
@@ -38,6 +39,8 @@ class Vtu : public strata::testing_support::ScratchDirTest {
   Vtu() : ScratchDirTest("strata_vtu_") {}
 };
 
+using strata::testing_support::bits;
+using strata::testing_support::expect_identical;
 using strata::testing_support::slurp;
 
 strata::Mesh read(const fs::path& path, const std::string& scalar = "", strata::MeshFileInfo* info = nullptr) {
@@ -55,28 +58,6 @@ std::string read_error(const fs::path& path, const std::string& scalar = "") {
   }
   ADD_FAILURE() << path << " was read without an error";
   return "";
-}
-
-std::vector<std::uint32_t> bits(const std::vector<float>& v) {
-  std::vector<std::uint32_t> out;
-  for (float f : v) out.push_back(std::bit_cast<std::uint32_t>(f));
-  return out;
-}
-
-std::vector<std::uint32_t> bits(const std::vector<glm::vec3>& v) {
-  std::vector<std::uint32_t> out;
-  for (const auto& p : v)
-    for (int k = 0; k < 3; ++k) out.push_back(std::bit_cast<std::uint32_t>(p[k]));
-  return out;
-}
-
-void expect_identical(const strata::Mesh& a, const strata::Mesh& b) {
-  EXPECT_EQ(bits(a.positions), bits(b.positions));
-  ASSERT_EQ(a.tets.size(), b.tets.size());
-  for (std::size_t i = 0; i < a.tets.size(); ++i) EXPECT_EQ(a.tets[i], b.tets[i]) << "cell " << i;
-  EXPECT_EQ(bits(a.scalars), bits(b.scalars));
-  EXPECT_EQ(a.scalar_location, b.scalar_location);
-  EXPECT_EQ(a.scalar_name, b.scalar_name);
 }
 
 std::string base64(const std::string& bytes) {
