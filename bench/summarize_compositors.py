@@ -5,6 +5,8 @@ import json
 import sys
 from collections import defaultdict
 
+from summary_header import context_lines, print_header
+
 
 def main(path):
     data = json.load(open(path))
@@ -13,9 +15,7 @@ def main(path):
     for b in data["benchmarks"]:
         _, scene, method = b["name"].split("/")[:3]
         rows[scene][method] = b
-    print("# Compositor benchmark\n")
-    print(f"- device: {ctx.get('vulkan_device')}\n- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}")
-    print(f"- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_average_at_start')}")
+    print_header("Compositor benchmark", context_lines(ctx, device=True))
     print("- time: the compositor's own per frame (device: GPU timestamps; host: wall), median of 3 iterations after a warm-up")
     print("- RMSE: premultiplied RGBA against the reference compositor on the same sorted lists\n")
     for scene, methods in rows.items():

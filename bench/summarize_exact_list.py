@@ -5,6 +5,8 @@ import json
 import sys
 from collections import defaultdict
 
+from summary_header import print_header, single_thread_lines
+
 
 def main(path):
     data = json.load(open(path))
@@ -18,9 +20,7 @@ def main(path):
         if method not in methods:
             methods.append(method)
         ns[(int(tf), int(length))][method] = (b["label"], 1e9 / b["items_per_second"])
-    print("# The CPU compositor's exact list kernel\n")
-    print(f"- cpu: {ctx.get('host_name')}, {ctx.get('num_cpus')} × {ctx.get('mhz_per_cpu')} MHz, one thread")
-    print(f"- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_avg')}")
+    print_header("The CPU compositor's exact list kernel", single_thread_lines(ctx))
     print("- ns per segment (lower is better); `reference` integrates every segment by piecewise_segment,")
     print("  the others are composite_exact on 2 (SSE2), 4 (AVX2) or 8 (AVX-512) double lanes\n")
     print("| transfer function | list length | " + " | ".join(methods) + " | reference / fastest |")

@@ -5,6 +5,8 @@ import json
 import sys
 from collections import defaultdict
 
+from summary_header import print_header, single_thread_lines
+
 
 def main(path):
     data = json.load(open(path))
@@ -16,9 +18,7 @@ def main(path):
         if method not in methods:
             methods.append(method)
         speed[(int(order), int(length))][method] = b["items_per_second"] / 1e6
-    print("# Sorting one pixel's list on the CPU\n")
-    print(f"- cpu: {ctx.get('host_name')}, {ctx.get('num_cpus')} × {ctx.get('mhz_per_cpu')} MHz, one thread")
-    print(f"- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_avg')}")
+    print_header("Sorting one pixel's list on the CPU", single_thread_lines(ctx))
     print("- lists of 16-byte segments, depths uniform over a narrow range; M segments sorted per second")
     print("- `chosen` is sort_list_cpu (insertion sort up to 32, then insertion sort while it shifts at most 4 per segment, else radix);")
     print("  `chosen_comparison` the same with std::sort in radix's place\n")

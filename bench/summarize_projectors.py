@@ -5,6 +5,8 @@ import statistics
 import sys
 from collections import defaultdict
 
+from summary_header import context_lines, print_header
+
 
 def main(path):
     data = json.load(open(path))
@@ -30,10 +32,9 @@ def main(path):
             "items_per_second": first["segments"] / (ms / 1e3), "tets_per_s": first["tets_per_s"] * first["real_time"] / ms,
             "segments": first["segments"], "peak_over_bound": first["peak_over_bound"],
             "count_s": statistics.median(r["count_s"] for r in runs), "fill_s": statistics.median(r["fill_s"] for r in runs)}
-    print("# Projector benchmark\n")
-    print(f"- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}\n- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}")
+    print_header("Projector benchmark", context_lines(ctx))
     frames_each = min((len(v) for v in frames.values()), default=0)
-    print(f"- load average at start: {ctx.get('load_average_at_start')}\n- time: the whole projection, lists built; "
+    print(f"- time: the whole projection, lists built; "
           f"median of {frames_each} frames, the benchmarks' frames interleaved at random (best: the fastest frame)\n")
     for line in sorted(skipped):
         print(f"- not run: {line}")
@@ -53,7 +54,7 @@ def main(path):
         best = max(r.items(), key=lambda kv: kv[1]["items_per_second"])
         print(f"\nbest: {best[0][0]} with {best[0][1]} threads, {best[1]['items_per_second'] / 1e6:.0f} M segments/s "
               f"({best[1]['segments'] / best[1]['best'] / 1e3:.0f} in its best frame; target ≥ 100).")
-        for name in {n for n, _ in r}:
+        for name in sorted({n for n, _ in r}):
             if (name, 1) in r and (name, 2) in r:
                 print(f"- {name}: 2 threads = {r[(name, 2)]['items_per_second'] / r[(name, 1)]['items_per_second']:.2f} × 1 thread "
                       f"({r[(name, 1)]['best'] / r[(name, 2)]['best']:.2f} from the best frames; target ≥ 1.8)")

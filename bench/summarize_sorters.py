@@ -6,6 +6,8 @@ import json
 import sys
 from collections import defaultdict
 
+from summary_header import context_lines, print_header
+
 
 def main(path):
     data = json.load(open(path))
@@ -14,9 +16,7 @@ def main(path):
     for b in data["benchmarks"]:
         _, scene, method = b["name"].split("/")[:3]
         rows[scene][method] = b
-    print(f"# Sorter benchmark\n")
-    print(f"- device: {ctx.get('vulkan_device')}\n- cpu: {ctx.get('cpu')} × {ctx.get('num_cpus')}")
-    print(f"- git: {ctx.get('git_commit')}\n- date: {ctx.get('date')}\n- load average at start: {ctx.get('load_average_at_start')}")
+    print_header("Sorter benchmark", context_lines(ctx, device=True))
     print(f"- time: the sorter's own per frame (device sorters: GPU timestamps; host sorters: wall), median of 3 iterations after a warm-up\n")
     for scene, methods in rows.items():
         any_b = next(iter(methods.values()))
