@@ -168,8 +168,8 @@ inline uint32_t span_word(PixelSpan sp, int slot) {
                                   static_cast<uint32_t>(sp.last + 1) << kSpanEndShift | static_cast<uint32_t>(slot);
 }
 
-// Count pass: walk the edges down the rows, count each negative face's pixels, leave every face's span
-// in the memo.
+// Count pass: walk the edges down the rows, count each row's covered pixels, leave every face's span in
+// the memo.
 template <class L, class T, class Face>
 [[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
                                              const std::array<int, 6>& to, const std::array<Face, 4>& faces,
