@@ -107,6 +107,32 @@ Setup box_setup(const Mesh& mesh, const ScreenVertices& screen, const Camera& ca
   return Setup::box;
 }
 
+// Where the fill passes write: the lists of a box's covered pixels, from their memo words. A box within one
+// tile finds a row's lists from one base (they are consecutive along the row).
+class MemoLists {
+ public:
+  MemoLists(const Box& b, const span::ListMap& lists)
+      : lists_(lists), x0_(b.xs.first), y0_(b.ys.first), one_tile_(lists.tile_end(b.xs.first) > b.xs.last),
+        row_base_(lists.row_base.data() + static_cast<std::size_t>(b.ys.first) * lists.tiles_x + lists.tile_col[b.xs.first]) {}
+
+  // Segments seg[0, count) to the lists of the pixels memo[0, count), each list's next line fetched.
+  void store(const FillEmit& emit, const uint32_t* memo, unsigned count, const __m128* seg) const {
+    for (unsigned l = 0; l < count; ++l) {
+      const int x = static_cast<int>(memo[l] & (kMemoMaxSide - 1)), y = static_cast<int>(memo[l] >> kMemoYShift & (kMemoMaxSide - 1));
+      Segment* slot = emit.slot(one_tile_ ? static_cast<std::size_t>(row_base_[y * lists_.tiles_x] + x0_ + x)
+                                          : lists_.list(x0_ + x, y0_ + y));
+      _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
+      __builtin_prefetch(slot + 4, 1);
+    }
+  }
+
+ private:
+  const span::ListMap& lists_;
+  int x0_, y0_;
+  bool one_tile_;
+  const int64_t* row_base_;
+};
+
 // The memo (see box_count8) in four-pixel steps: SSE has no compress, so a covered lane's word moves to the
 // front by a byte shuffle chosen by the step's 4-bit mask.
 constexpr auto kCompress4 = [] {
@@ -211,8 +237,7 @@ void box_fill4(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
                          _mm256_castpd_si256(_mm256_load_pd(s_dy))};
   const __m256d lo = _mm256_set1_pd(b.zlo), hi = _mm256_set1_pd(b.zhi), smin = _mm256_set1_pd(b.slo), smax = _mm256_set1_pd(b.shi);
   const __m128i coordinate = _mm_set1_epi32(kMemoMaxSide - 1), face = _mm_set1_epi32(3);
-  const bool one_tile = lists.tile_end(xs.first) > xs.last;
-  const int64_t* row_base = lists.row_base.data() + static_cast<std::size_t>(ys.first) * lists.tiles_x + lists.tile_col[xs.first];
+  const MemoLists out(b, lists);
   for (uint32_t k = 0; k < n; k += 4) {
     const unsigned count = std::min<uint32_t>(4, n - k);
     const __m128i live = _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(count)), _mm_setr_epi32(0, 1, 2, 3));
@@ -247,14 +272,7 @@ void box_fill4(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
     __m128 r2 = _mm_add_ps(_mm256_cvtpd_ps(s_front), zero), r3 = _mm_add_ps(_mm256_cvtpd_ps(s_back), zero);
     _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
     const __m128 seg[4] = {r0, r1, r2, r3};
-    for (unsigned l = 0; l < count; ++l) {
-      const uint32_t at = memo[k + l];
-      const int px = static_cast<int>(at & (kMemoMaxSide - 1)), py = static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1));
-      Segment* slot = emit.slot(one_tile ? static_cast<std::size_t>(row_base[py * lists.tiles_x] + xs.first + px)
-                                         : lists.list(xs.first + px, ys.first + py));
-      _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
-      __builtin_prefetch(slot + 4, 1);
-    }
+    out.store(emit, memo + k, count, seg);
   }
 }
 
@@ -371,8 +389,7 @@ void box_fill8(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
   const __m512d st[3] = {_mm512_load_pd(s_at), _mm512_load_pd(s_dx), _mm512_load_pd(s_dy)};
   const __m256i coordinate = _mm256_set1_epi32(kMemoMaxSide - 1), face = _mm256_set1_epi32(3);
   // A box within one tile column (most are): each row's lists are consecutive from one base.
-  const bool one_tile = lists.tile_end(xs.first) > xs.last;
-  const int64_t* row_base = lists.row_base.data() + static_cast<std::size_t>(ys.first) * lists.tiles_x + lists.tile_col[xs.first];
+  const MemoLists out(b, lists);
   for (uint32_t k = 0; k < n; k += 8) {
     const unsigned count = std::min<uint32_t>(8, n - k);
     const __m256i r = _mm256_maskz_loadu_epi32(static_cast<__mmask8>((1u << count) - 1), memo + k);
@@ -390,15 +407,7 @@ void box_fill8(const Box& b, const span::ListMap& lists, const FillEmit& emit, c
     }
     alignas(64) __m512 segs[2];
     segments8(b, v[0], v[1], v[2], v[3], segs);
-    const __m128* seg = reinterpret_cast<const __m128*>(segs);
-    for (unsigned l = 0; l < count; ++l) {
-      const uint32_t at = memo[k + l];
-      const int x = static_cast<int>(at & (kMemoMaxSide - 1)), y = static_cast<int>(at >> kMemoYShift & (kMemoMaxSide - 1));
-      Segment* slot = emit.slot(one_tile ? static_cast<std::size_t>(row_base[y * lists.tiles_x] + xs.first + x)
-                                         : lists.list(xs.first + x, ys.first + y));
-      _mm_storeu_ps(reinterpret_cast<float*>(slot), seg[l]);
-      __builtin_prefetch(slot + 4, 1);
-    }
+    out.store(emit, memo + k, count, reinterpret_cast<const __m128*>(segs));
   }
 }
 #pragma GCC diagnostic pop
