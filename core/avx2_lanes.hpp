@@ -21,7 +21,20 @@ struct Avx2Lanes {
     f();
   }
 
-  // Whole lanes: zd and sd have slack past the span (see rasterise).
+  // Row r's edge bounds from the cell's edge lines (span::EdgeLines), clamped to [0, width], as 8 × int16.
+  template <class Lines>
+  [[gnu::target("avx2")]] static __m128i bounds(const Lines& l, int r, int width) {
+    const __m256d row = _mm256_set1_pd(r), zero = _mm256_setzero_pd(), w = _mm256_set1_pd(width);
+    __m128i half[2];
+    for (int h = 0; h < 2; ++h) {
+      const __m256d x = _mm256_add_pd(_mm256_load_pd(l.a + 4 * h), _mm256_mul_pd(_mm256_load_pd(l.b + 4 * h), row));
+      const __m256d c = _mm256_round_pd(_mm256_div_pd(x, _mm256_load_pd(l.d + 4 * h)), _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+      half[h] = _mm256_cvtpd_epi32(_mm256_min_pd(_mm256_max_pd(c, zero), w));
+    }
+    return _mm_packs_epi32(half[0], half[1]);
+  }
+
+  // Whole lanes: zd and sd have slack past the span (see fill_rows).
   [[gnu::target("avx2")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
     const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);

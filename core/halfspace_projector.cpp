@@ -422,7 +422,7 @@ struct BoxKernel {
                       span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
     Box b;
     const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
-    if (setup == Setup::span) span::project_cell<Avx2Lanes>(mesh, screen, camera, lists, row, c, clip, emit);
+    if (setup == Setup::span) span::SpanKernel<Avx2Lanes>::project(mesh, screen, camera, lists, row, c, clip, emit);
     if (setup != Setup::box) return;
     if constexpr (Emit::counting) {
       if constexpr (Lanes == 4) box_count4(b, lists, clip, emit);

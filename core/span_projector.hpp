@@ -48,57 +48,102 @@ T floor_div(T a, T b) {
   return q;
 }
 
-// One canonical edge (lower global vertex id first) walked down the rows: F(i) = C + G·i is the edge
-// function at pixel centre i of the current row, exact in T (int64 for cells within ±2^30 units of the
-// origin, __int128 beyond). Non-horizontal edges keep bound = ceil(−C/G), the first centre on the side
-// where F·sign(G) ≥ 0; horizontal ones keep C itself. Coordinates are relative to an origin on a pixel
-// centre's corner, which leaves every edge function's value unchanged (exact integers).
-template <class L, class T>
+// One canonical edge (lower global vertex id first) of a huge cell walked down the rows in __int128: F(i)
+// = C + G·i is the edge function at pixel centre i of the current row. Non-horizontal edges keep bound =
+// ceil(−C/G), the first centre on the side where F·sign(G) ≥ 0, as Q·g − R = n with 0 ≤ R < g; horizontal
+// ones keep C itself. Coordinates are relative to an origin on a pixel centre's corner, which leaves every
+// edge function's value unchanged (exact integers).
 struct EdgeWalk {
   bool horizontal;
   int64_t dx;
-  T C, K;    // horizontal: F on this row, and its step per row
-  T g;       // |G|
-  T Q, R;    // bound Q = ceil(n/g), n = Q·g − R with 0 ≤ R < g
-  T KQ, KR;  // n's step per row, k' = KQ·g + KR with 0 ≤ KR < g
+  i128 C, K;    // horizontal: F on this row, and its step per row
+  i128 g;       // |G|
+  i128 Q, R;    // bound Q = ceil(n/g), n = Q·g − R with 0 ≤ R < g
+  i128 KQ, KR;  // n's step per row, k' = KQ·g + KR with 0 ≤ KR < g
 
   void start(SnappedPoint a, SnappedPoint b) {
     dx = b.x - a.x;
     const int64_t dy = b.y - a.y;
-    C = T(dx) * (kSubpixel / 2 - a.y) - T(dy) * (kSubpixel / 2 - a.x);
-    K = T(dx) * kSubpixel;
+    C = i128(dx) * (kSubpixel / 2 - a.y) - i128(dy) * (kSubpixel / 2 - a.x);
+    K = i128(dx) * kSubpixel;
     horizontal = dy == 0;
     if (horizontal) return;
-    const T G = -T(dy) * kSubpixel;
+    const i128 G = -i128(dy) * kSubpixel;
     const int sign = G > 0 ? 1 : -1;
     g = G > 0 ? G : -G;
-    const T n = sign > 0 ? -C : C;
-    Q = -floor_div<T>(-n, g);
+    const i128 n = sign > 0 ? -C : C;
+    Q = -floor_div<i128>(-n, g);
     R = Q * g - n;
-    const T k = sign > 0 ? -K : K;
-    KQ = floor_div<T>(k, g);
+    const i128 k = sign > 0 ? -K : K;
+    KQ = floor_div<i128>(k, g);
     KR = k - KQ * g;
+  }
+  // This row's bound clamped to [0, width]; for a horizontal edge 0 where its test holds (C > 0, or C = 0
+  // with dx > 0: the top-left rule), width where it fails. A face on its − side is bounded by the same
+  // value from above (for dx ≠ 0 its test fails exactly where the + one holds).
+  int bound(int width) const {
+    if (horizontal) return C > 0 || (C == 0 && dx > 0) ? 0 : width;
+    return static_cast<int>(std::clamp<i128>(Q, 0, width));
   }
   void next_row() {
     if (horizontal) {
       C += K;
       return;
     }
-    // Branch-free carry: rows alternate between carrying and not too irregularly to predict.
     Q += KQ;
     R -= KR;
-    const T borrow = R < 0;
-    R += g & -borrow;
-    Q += borrow;
+    if (R < 0) R += g, ++Q;
   }
 };
 
-// A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows), as
-// the upper bound, or, for a horizontal edge, as an all-or-nothing test of the row.
+// A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows, or for
+// a horizontal edge, where its test holds) or as the upper bound.
 struct FaceEdge {
   int edge;
-  int orientation;  // the face's orientation as seen along the canonical edge
   bool lower;
+};
+
+// ceil(n / (d·2^24)) = ceil(m / d) for d > 0, with m = floor(n / 2^24) + [n mod 2^24 ≠ 0]: for integers m,
+// c·d and 0 ≤ ε < 1, c·d ≥ m + ε exactly when c·d ≥ m + [ε > 0]. Dividing out the subpixel scale leaves
+// numbers small enough for exact double division (floor_div).
+inline int64_t unscaled(int64_t n) { return (n >> kSubpixelBits) + ((n & (kSubpixel - 1)) != 0); }
+
+// The edges of a cell within ±2^30 snapped units of its box, as lines of rows: on row r (0 at the box's
+// first row) edge e bounds the spans at column ceil((a[e] + r·b[e]) / d[e]), clamped to the box. That is
+// the edge walk's bound, computed for any row at once and exactly: |a + r·b| < 2^51 and d < 2^31, so the
+// rounded quotient has the exact ceiling (floor_div's argument). A horizontal edge's test holds for whole
+// rows, from or up to one row: its line falls from ≥ the box width to ≤ 0 there. Lanes 6 and 7 stand for
+// no bound (0 and the box width), as does a degenerate edge (its faces cover nothing).
+struct EdgeLines {
+  static constexpr double kStep = 16384;  // above any box width (kMaxBin)
+  alignas(32) double a[8], b[8], d[8];
+
+  void set(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from, const std::array<int, 6>& to,
+           int rows) {
+    for (int e = 0; e < 6; ++e) {
+      const SnappedPoint p = q[from[e]], t = q[to[e]];
+      const int64_t dx = t.x - p.x, dy = t.y - p.y;
+      // F = C + G·i on row r, G = −dy·2^24, C stepping by dx·2^24 per row (as EdgeWalk).
+      const int64_t C = dx * (kSubpixel / 2 - p.y) - dy * (kSubpixel / 2 - p.x);
+      a[e] = 0, b[e] = 0, d[e] = 1;
+      if (dy != 0) {
+        // First centre where F·sign(G) ≥ 0: ceil(n / (|dy|·2^24)), n = −C·sign(G) + r·(−dx·sign(G))·2^24.
+        a[e] = static_cast<double>(unscaled(dy < 0 ? -C : C));
+        b[e] = static_cast<double>(dy < 0 ? -dx : dx);
+        d[e] = static_cast<double>(dy < 0 ? -dy : dy);
+      } else if (dx > 0) {
+        // The test C + r·dx·2^24 ≥ 0 holds from row ceil(−C / (dx·2^24)).
+        const int64_t from_row = std::clamp<int64_t>(-floor_div<int64_t>(-unscaled(-C), dx), -1, rows + 1);
+        a[e] = static_cast<double>(from_row) * kStep, b[e] = -kStep;
+      } else if (dx < 0) {
+        // The test C + r·dx·2^24 > 0 holds up to row ceil(C / (|dx|·2^24)) − 1.
+        const int64_t to_row = std::clamp<int64_t>(-floor_div<int64_t>(-unscaled(C), -dx) - 1, -2, rows);
+        a[e] = -static_cast<double>(to_row) * kStep, b[e] = kStep;
+      }
+    }
+    a[6] = -1, b[6] = 0, d[6] = 1;
+    a[7] = kStep, b[7] = 0, d[7] = 1;
+  }
 };
 
 struct Plane {
@@ -156,102 +201,105 @@ struct Rows {
   int npos, nneg;
 };
 
-// The count pass leaves, per row of a cell, each face's span in the bin's memo (the positive faces' first,
-// left to right, then the negative faces'), so the fill walks no edge again: one word a span, its first
-// local column in the high bits so that words order as their spans do, then one past its last, then the
-// face's slot in project_cell's faces. An empty span is 0. Columns of a box clipped to its bin fit 13 bits.
-constexpr int kSpanEndShift = 2, kSpanFirstShift = 15;
+// The count pass leaves, per row of a cell, each face slot's span in the bin's memo, four words a row, so
+// the fill walks no edge again: one word a span, its first local column in the high bits so that words
+// order as their spans do, then one past its last, then the face's slot in project_cell's faces. An empty
+// span is 0. The positive faces' words come first, right to left (the fill takes them in reverse), then
+// zeros, then the negative faces' words in their slots. Columns of a box clipped to its bin fit 13 bits.
+constexpr int kSpanEndShift = 2, kSpanFirstShift = 15, kRowWords = 4;
 static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
-inline uint32_t span_word(PixelSpan sp, int slot) {
-  return sp.last < sp.first ? 0u
-                            : static_cast<uint32_t>(sp.first) << kSpanFirstShift |
-                                  static_cast<uint32_t>(sp.last + 1) << kSpanEndShift | static_cast<uint32_t>(slot);
+
+// One row's memo words from its bounds (8 × int16, the EdgeLines lanes): slot f's span is [max of its
+// lower bounds, min of its upper bounds), each picked by a byte shuffle (pick[k] holds slot f's k-th lower
+// bound in 16-bit lane f, its k-th upper bound in lane 4 + f; an unused slot takes width and 0, which no
+// span survives). `positive` and `negative` select the slots' lanes. Returns the row's covered columns
+// [first, end): the union of the spans, which those of either orientation tile. SSE4.1 is all either lane
+// policy needs here; each inlines it in its own instruction set.
+[[gnu::target("sse4.1")]] inline std::pair<int, int> row_words(__m128i bounds, const __m128i* pick, __m128i positive,
+                                                              __m128i negative, int width, uint32_t* memo) {
+  const __m128i p0 = _mm_shuffle_epi8(bounds, pick[0]), p1 = _mm_shuffle_epi8(bounds, pick[1]),
+                p2 = _mm_shuffle_epi8(bounds, pick[2]);
+  const __m128i first = _mm_cvtepi16_epi32(_mm_max_epi16(p0, _mm_max_epi16(p1, p2)));
+  const __m128i end = _mm_cvtepi16_epi32(_mm_srli_si128(_mm_min_epi16(p0, _mm_min_epi16(p1, p2)), 8));
+  const __m128i live = _mm_cmpgt_epi32(end, first);
+  const __m128i word = _mm_and_si128(
+      live, _mm_or_si128(_mm_or_si128(_mm_slli_epi32(first, kSpanFirstShift), _mm_slli_epi32(end, kSpanEndShift)),
+                         _mm_setr_epi32(0, 1, 2, 3)));
+  // The positive words sorted descending by a 4-lane network: (0,1)(2,3), (0,2)(1,3), (1,2).
+  __m128i v = _mm_and_si128(word, positive), t;
+  t = _mm_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1));
+  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0xCC);
+  t = _mm_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2));
+  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0xF0);
+  t = _mm_shuffle_epi32(v, _MM_SHUFFLE(3, 1, 2, 0));
+  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0x30);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(memo), _mm_or_si128(v, _mm_and_si128(word, negative)));
+  __m128i lo = _mm_blendv_epi8(_mm_set1_epi32(width), first, live), hi = _mm_and_si128(end, live);
+  lo = _mm_min_epi32(lo, _mm_shuffle_epi32(lo, _MM_SHUFFLE(1, 0, 3, 2)));
+  hi = _mm_max_epi32(hi, _mm_shuffle_epi32(hi, _MM_SHUFFLE(1, 0, 3, 2)));
+  lo = _mm_min_epi32(lo, _mm_shuffle_epi32(lo, _MM_SHUFFLE(2, 3, 0, 1)));
+  hi = _mm_max_epi32(hi, _mm_shuffle_epi32(hi, _MM_SHUFFLE(2, 3, 0, 1)));
+  return {_mm_cvtsi128_si32(lo), _mm_cvtsi128_si32(hi)};
 }
 
-// Count pass: walk the edges down the rows, count each row's covered pixels, leave every face's span in
-// the memo.
-template <class L, class T, class Face>
+// Count pass: each row's edge bounds, from the edge lines (cells within ±2^30 units of their box) or the
+// __int128 walk, turned into the faces' spans in the memo; each row's covered pixels counted.
+template <class L, class Face>
 [[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
                                              const std::array<int, 6>& to, const std::array<Face, 4>& faces,
-                                             const Rows& rows, const ListMap& lists, int clip_end,
+                                             const Rows& rows, bool small, const ListMap& lists, int clip_end,
                                              const CountEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
-  std::array<EdgeWalk<L, T>, 6> walk;
-  for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);
-  const int width = xs.last - xs.first + 1;
-  const int per_row = rows.npos + rows.nneg;
-  uint32_t* memo = emit.memo->reserve(static_cast<std::size_t>(ys.last - ys.first + 1) * per_row);
-  emit.memo->commit(static_cast<std::size_t>(ys.last - ys.first + 1) * per_row);
+  const int width = xs.last - xs.first + 1, height = ys.last - ys.first + 1;
+  uint32_t* memo = emit.memo->reserve(static_cast<std::size_t>(height) * kRowWords);
+  emit.memo->commit(static_cast<std::size_t>(height) * kRowWords);
 
-  // A face's span on a row is [max of its lower bounds, min of its upper bounds − 1], read branch-free
-  // from the row's bounds: bound[e] for edge e (clamped to the box, which changes no span), and for a
-  // horizontal edge, whose test holds for a whole row or none of it, 0 where it holds and width where it
-  // fails, for either orientation (bound[e] for +, bound[6 + e] for −); bound[12] = 0 and bound[13] =
-  // width stand in for edges a face does not bound on that side.
-  std::array<int, 14> bound{};
-  bound[13] = width;
-  std::array<std::array<uint8_t, 6>, 4> use{};  // per face slot: three lower, three upper bound indices
+  alignas(16) uint8_t pick_bytes[3][16];
+  alignas(16) int32_t positive[4], negative[4];
   for (int k = 0; k < 4; ++k) {
-    use[k] = {12, 12, 12, 13, 13, 13};
-    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
-    int nl = 0, nh = 3;
-    for (const FaceEdge& fe : faces[k].edges) {
-      if (walk[fe.edge].horizontal) use[k][nl++] = static_cast<uint8_t>(fe.orientation > 0 ? fe.edge : 6 + fe.edge);
-      else if (fe.lower) use[k][nl++] = static_cast<uint8_t>(fe.edge);
-      else use[k][nh++] = static_cast<uint8_t>(fe.edge);
+    positive[k] = k < rows.npos ? -1 : 0;
+    negative[k] = k >= 4 - rows.nneg ? -1 : 0;
+    int lower[3] = {6, 6, 6}, upper[3] = {7, 7, 7}, nl = 0, nh = 0;
+    if (!positive[k] && !negative[k]) lower[0] = 7, upper[0] = 6;
+    else
+      for (const FaceEdge& fe : faces[k].edges) (fe.lower ? lower[nl++] : upper[nh++]) = fe.edge;
+    for (int c = 0; c < 3; ++c) {
+      pick_bytes[c][2 * k] = static_cast<uint8_t>(2 * lower[c]), pick_bytes[c][2 * k + 1] = static_cast<uint8_t>(2 * lower[c] + 1);
+      pick_bytes[c][8 + 2 * k] = static_cast<uint8_t>(2 * upper[c]);
+      pick_bytes[c][9 + 2 * k] = static_cast<uint8_t>(2 * upper[c] + 1);
     }
   }
-  auto span_of = [&](int k) {
-    const auto& u = use[k];
-    return PixelSpan{std::max({bound[u[0]], bound[u[1]], bound[u[2]]}),
-                     std::min({bound[u[3]], bound[u[4]], bound[u[5]]}) - 1};
-  };
+  const __m128i pick[3] = {_mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[0])),
+                           _mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[1])),
+                           _mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[2]))};
+  const __m128i pos = _mm_load_si128(reinterpret_cast<const __m128i*>(positive));
+  const __m128i neg = _mm_load_si128(reinterpret_cast<const __m128i*>(negative));
 
-  for (int j = ys.first; j <= ys.last; ++j) {
-    for (int e = 0; e < 6; ++e) {
-      const EdgeWalk<L, T>& w = walk[e];
-      if (!w.horizontal) {
-        bound[e] = static_cast<int>(std::clamp<T>(w.Q, 0, width));
-      } else {
-        bound[e] = w.C > 0 || (w.C == 0 && w.dx > 0) ? 0 : width;
-        bound[6 + e] = -w.C > 0 || (w.C == 0 && w.dx < 0) ? 0 : width;
-      }
-    }
-    // At most three positive faces: a compare-exchange network on their words orders them left to right.
-    uint32_t a = span_word(span_of(0), 0), b = 0, c = 0;
-    if (rows.npos > 1) b = span_word(span_of(1), 1);
-    if (rows.npos > 2) c = span_word(span_of(2), 2);
-    auto order = [](uint32_t& u, uint32_t& v) {
-      const uint32_t lo = std::min(u, v);
-      v = std::max(u, v), u = lo;
-    };
-    order(a, b);
-    order(b, c);
-    order(a, b);
-    const uint32_t sorted[3] = {a, b, c};
-    // Empty spans (0) sort first: the faces' words are the last npos.
-    for (int k = 0; k < rows.npos; ++k) memo[k] = sorted[3 - rows.npos + k];
-    // The negative faces' spans tile the row's covered pixels (each is covered by one face of each
-    // orientation), so one run over their union counts them all.
-    int first = width, last = -1;
-    for (int k = 4 - rows.nneg; k < 4; ++k) {
-      const PixelSpan sp = span_of(k);
-      memo[rows.npos + k - (4 - rows.nneg)] = span_word(sp, k);
-      const bool empty = sp.last < sp.first;
-      first = std::min(first, empty ? width : sp.first);
-      last = std::max(last, empty ? -1 : sp.last);
-    }
+  auto count_row = [&](__m128i bounds, int j) __attribute__((always_inline)) {
+    const auto [first, end] = row_words(bounds, pick, pos, neg, width, memo);
+    memo += kRowWords;
     // Runs within one tile are runs of consecutive lists; those past the run up to the bin's edge are
     // this thread's too.
-    for (int i = first; i <= last;) {
+    for (int i = first; i < end;) {
       const int x = xs.first + i;
       const int tile_end = lists.tile_end(x);
-      const int run = std::min(last - i + 1, tile_end - x);
+      const int run = std::min(end - i, tile_end - x);
       L::count(emit.count + lists.list(x, j), run, std::min(tile_end, clip_end) - x);
       i += run;
     }
-    memo += per_row;
-    for (auto& w : walk) w.next_row();
+  };
+  if (small) {
+    EdgeLines lines;
+    lines.set(q, from, to, height);
+    for (int r = 0; r < height; ++r) count_row(L::bounds(lines, r, width), ys.first + r);
+  } else {
+    std::array<EdgeWalk, 6> walk;
+    for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);
+    for (int r = 0; r < height; ++r) {
+      int16_t b[6];
+      for (int e = 0; e < 6; ++e) b[e] = static_cast<int16_t>(walk[e].bound(width)), walk[e].next_row();
+      count_row(_mm_setr_epi16(b[0], b[1], b[2], b[3], b[4], b[5], 0, static_cast<int16_t>(width)), ys.first + r);
+    }
   }
 }
 
@@ -270,9 +318,8 @@ template <class L, class Face>
   // dropped), where copying n values into a temporary first stalled every step on store forwarding.
   const std::size_t padded = static_cast<std::size_t>(width) + L::width;
   if (row.z.size() < padded) row.z.resize(padded), row.s.resize(padded);
-  const int per_row = rows.npos + rows.nneg;
   const uint32_t* memo = emit.memo->data() + emit.memo_read;
-  emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * per_row;
+  emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * kRowWords;
   constexpr uint32_t kColumn = (1u << (kSpanFirstShift - kSpanEndShift)) - 1;
 
   // Pre-stepped interpolation: each face's depth and scalar at the row's first pixel centre, stepped by
@@ -283,18 +330,18 @@ template <class L, class Face>
     z_row[k] = faces[k].z.at(xs.first + 0.5, ys.first + 0.5), z_dy[k] = faces[k].z.vy;
     s_row[k] = faces[k].s.at(xs.first + 0.5, ys.first + 0.5), s_dy[k] = faces[k].s.vy;
   }
-  for (int j = ys.first; j <= ys.last; ++j, memo += per_row) {
+  for (int j = ys.first; j <= ys.last; ++j, memo += kRowWords) {
     // Back buffer: each step stores whole lanes, its excess landing past the span's end, so the spans
     // (disjoint, adjacent) go left to right and the next one overwrites it; lanes past the last span are
     // never used.
-    for (int k = 0; k < rows.npos; ++k) {
+    for (int k = rows.npos - 1; k >= 0; --k) {
       const uint32_t w = memo[k];
       const Face& f = faces[w & 3];
       const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
       for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width)
         L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.z.data() + i, row.s.data() + i);
     }
-    for (int k = rows.npos; k < per_row; ++k) {
+    for (int k = 4 - rows.nneg; k < 4; ++k) {
       const uint32_t w = memo[k];
       const Face& f = faces[w & 3];
       const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
@@ -359,8 +406,9 @@ template <class L, class Emit>
       const int e = kFaceEdges[fi][k];
       const int o = from[e] == f[k] ? sign : -sign;
       const int64_t dy = q[to[e]].y - q[from[e]].y;
-      // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0.
-      face.edges[k] = {e, o, dy != 0 && ((o > 0) == (dy < 0))};
+      // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0; a horizontal edge's test
+      // holds on its + side.
+      face.edges[k] = {e, dy != 0 ? (o > 0) == (dy < 0) : o > 0};
     }
     if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
   }
@@ -368,8 +416,7 @@ template <class L, class Emit>
 
   const Rows rows{xs, ys, npos, nneg};
   if constexpr (Emit::counting) {
-    if (small) count_rows<L, int64_t>(q, from, to, faces, rows, lists, clip.x1 + 1, emit);
-    else count_rows<L, i128>(q, from, to, faces, rows, lists, clip.x1 + 1, emit);
+    count_rows<L>(q, from, to, faces, rows, small, lists, clip.x1 + 1, emit);
   } else {
     fill_rows<L>(faces, rows, p, s, lists, row, emit);
   }

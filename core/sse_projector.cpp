@@ -18,7 +18,19 @@ struct SseLanes {
     f();
   }
 
-  // Whole lanes: zd and sd have slack past the span (see rasterise).
+  // Row r's edge bounds from the cell's edge lines (span::EdgeLines), clamped to [0, width], as 8 × int16.
+  [[gnu::target("sse4.1")]] static __m128i bounds(const span::EdgeLines& l, int r, int width) {
+    const __m128d row = _mm_set1_pd(r), zero = _mm_setzero_pd(), w = _mm_set1_pd(width);
+    __m128i quarter[4];
+    for (int h = 0; h < 4; ++h) {
+      const __m128d x = _mm_add_pd(_mm_load_pd(l.a + 2 * h), _mm_mul_pd(_mm_load_pd(l.b + 2 * h), row));
+      const __m128d c = _mm_round_pd(_mm_div_pd(x, _mm_load_pd(l.d + 2 * h)), _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+      quarter[h] = _mm_cvtpd_epi32(_mm_min_pd(_mm_max_pd(c, zero), w));
+    }
+    return _mm_packs_epi32(_mm_unpacklo_epi64(quarter[0], quarter[1]), _mm_unpacklo_epi64(quarter[2], quarter[3]));
+  }
+
+  // Whole lanes: zd and sd have slack past the span (see fill_rows).
   [[gnu::target("sse4.1")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
     _mm_storeu_pd(zd, _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0))));
