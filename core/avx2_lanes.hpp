@@ -56,11 +56,19 @@ struct Avx2Lanes {
     }
   }
 
-  // Four pixels: depths of the buffered (a) and this face's (f) fragments, scalars likewise; n of them
-  // (1 to 4) go to the consecutive lists whose cursors start at `cursor`.
+  // n consecutive lists' indices from `first`, whole lanes (d has slack).
+  [[gnu::target("avx2")]]
+  static void lists(uint32_t* d, uint32_t first, int n) {
+    for (int i = 0; i < n; i += 8)
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + i),
+                          _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(first) + i), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7)));
+  }
+
+  // Four pixels: depths of the buffered (a) and the front (f) fragments, scalars likewise; n of them (1 to
+  // 4) go to the lists list[0, n).
   [[gnu::target("avx2")]]
   static void four(__m256d za, __m256d zf, __m128 sa, __m128 sf, __m256d lo, __m256d hi, __m128 smin, __m128 smax, int n,
-                   Segment** cursor) {
+                   const uint32_t* list, Segment** cursor) {
     const __m256d ge = _mm256_cmp_pd(za, zf, _CMP_GE_OQ);
     const __m128 a_back = _mm256_castps256_ps128(
         _mm256_permutevar8x32_ps(_mm256_castpd_ps(ge), _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
@@ -73,15 +81,16 @@ struct Avx2Lanes {
     __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
     _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
     const __m128 seg[4] = {z_back, length, s_front, s_back};
-    // The live lanes' cursors, each advanced by a segment (masked: lists past n may be another thread's).
-    const __m256i live = _mm256_cmpgt_epi64(_mm256_set1_epi64x(n), _mm256_setr_epi64x(0, 1, 2, 3));
-    long long* c = reinterpret_cast<long long*>(cursor);
-    const __m256i at = _mm256_maskload_epi64(c, live);
-    _mm256_maskstore_epi64(c, live, _mm256_add_epi64(at, _mm256_set1_epi64x(sizeof(Segment))));
-    // A dead lane stores into lane 0's slot, before lane 0 does (lanes go from 3 down): four stores whatever
-    // n is, where a loop of n mispredicted its exit.
-    alignas(32) Segment* out[4];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(out), _mm256_blendv_epi8(_mm256_permute4x64_epi64(at, 0), at, live));
+    // A dead lane takes lane 0's list: its cursor update repeats lane 0's, and its store lands in lane 0's
+    // slot before lane 0's does (lanes go from 3 down). Four stores whatever n is, where a loop of n
+    // mispredicted its exit.
+    const __m128i live = _mm_cmpgt_epi32(_mm_set1_epi32(n), _mm_setr_epi32(0, 1, 2, 3));
+    const __m128i at = _mm_loadu_si128(reinterpret_cast<const __m128i*>(list));
+    alignas(16) uint32_t to[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(to), _mm_blendv_epi8(_mm_shuffle_epi32(at, 0), at, live));
+    Segment* out[4];
+    for (int k = 0; k < 4; ++k) out[k] = cursor[to[k]];
+    for (int k = 0; k < 4; ++k) cursor[to[k]] = out[k] + 1;
     // Each list's next cache line is fetched for writing long before its next segment arrives (else the
     // read-for-ownership of every fresh line stalls the store).
     for (int k = 3; k >= 0; --k) {
@@ -90,23 +99,19 @@ struct Avx2Lanes {
     }
   }
 
-  // zbuf and sbuf hold 8 readable entries even where n < 8 (the row buffer's slack).
+  // n (1 to 8) packed pixels' segments from their back (za, sa) and front (zf, sf) fragments, clamped to
+  // the cell's ranges, into the lists list[0, n). Every buffer holds 8 readable entries.
   [[gnu::target("avx2")]]
-  static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
-                      double zhi, float slo, float shi, Segment** cursor) {
-    const __m256d vz0 = _mm256_set1_pd(z0), vzx = _mm256_set1_pd(zx);
-    const __m256d zf03 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(3, 2, 1, 0)));
-    const __m256d zf47 = _mm256_add_pd(vz0, _mm256_mul_pd(vzx, _mm256_set_pd(7, 6, 5, 4)));
-    const __m256 sf =
-        _mm256_add_ps(_mm256_set1_ps(float(s0)), _mm256_mul_ps(_mm256_set1_ps(float(sx)), _mm256_set_ps(7, 6, 5, 4, 3, 2, 1, 0)));
-    const __m256 sa = _mm256_loadu_ps(sbuf);
+  static void combine(const double* za, const float* sa, const double* zf, const float* sf, const uint32_t* list, int n,
+                      double zlo, double zhi, float slo, float shi, Segment** cursor) {
+    const __m256 a = _mm256_loadu_ps(sa), f = _mm256_loadu_ps(sf);
     const __m256d lo = _mm256_set1_pd(zlo), hi = _mm256_set1_pd(zhi);
     const __m128 smin = _mm_set1_ps(slo), smax = _mm_set1_ps(shi);
-    four(_mm256_loadu_pd(zbuf), zf03, _mm256_castps256_ps128(sa), _mm256_castps256_ps128(sf), lo, hi, smin, smax,
-         std::min(n, 4), cursor);
+    four(_mm256_loadu_pd(za), _mm256_loadu_pd(zf), _mm256_castps256_ps128(a), _mm256_castps256_ps128(f), lo, hi, smin, smax,
+         std::min(n, 4), list, cursor);
     if (n > 4)
-      four(_mm256_loadu_pd(zbuf + 4), zf47, _mm256_extractf128_ps(sa, 1), _mm256_extractf128_ps(sf, 1), lo, hi, smin, smax,
-           n - 4, cursor + 4);
+      four(_mm256_loadu_pd(za + 4), _mm256_loadu_pd(zf + 4), _mm256_extractf128_ps(a, 1), _mm256_extractf128_ps(f, 1), lo, hi,
+           smin, smax, n - 4, list + 4, cursor);
   }
 };
 

@@ -162,11 +162,19 @@ inline std::pair<Plane, Plane> planes(const glm::dvec3& a, const glm::dvec3& b, 
   return {make(a.z, b.z, d.z), make(sa, sb, sd)};
 }
 
-// Per-thread scratch: the row buffer B of the paper.
+// Per-thread scratch: the paper's buffer B of back fragments (z, s), with the front fragments (zf, sf) and
+// the list of each pixel, packed: a cell's covered pixels row after row, so that the combining steps are
+// full however short its rows are.
 struct RowBuffer {
-  std::vector<double> z;
-  std::vector<float> s;
+  std::vector<double> z, zf;
+  std::vector<float> s, sf;
+  std::vector<uint32_t> list;
+  void reserve(std::size_t n) {
+    if (z.size() < n) z.resize(n), zf.resize(n), s.resize(n), sf.resize(n), list.resize(n);
+  }
 };
+// How many packed pixels a cell's fill gathers before it combines them (more in a row wider than this).
+constexpr int kPackedPixels = 1024;
 
 // Row r's list index of pixel i is row_base[r·tiles_x + tile column of i] + i (lists are stored tile by
 // tile, row-major within a tile).
@@ -205,7 +213,7 @@ struct Rows {
 // the fill walks no edge again: one word a span, its first local column in the high bits so that words
 // order as their spans do, then one past its last, then the face's slot in project_cell's faces. An empty
 // span is 0. The positive faces' words come first, right to left (the fill takes them in reverse), then
-// zeros, then the negative faces' words in their slots. Columns of a box clipped to its bin fit 13 bits.
+// zeros, then the negative faces' words left to right. Columns of a box clipped to its bin fit 13 bits.
 constexpr int kSpanEndShift = 2, kSpanFirstShift = 15, kRowWords = 4;
 static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
 
@@ -225,15 +233,21 @@ static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
   const __m128i word = _mm_and_si128(
       live, _mm_or_si128(_mm_or_si128(_mm_slli_epi32(first, kSpanFirstShift), _mm_slli_epi32(end, kSpanEndShift)),
                          _mm_setr_epi32(0, 1, 2, 3)));
-  // The positive words sorted descending by a 4-lane network: (0,1)(2,3), (0,2)(1,3), (1,2).
-  __m128i v = _mm_and_si128(word, positive), t;
+  // One 4-lane network, (0,1)(2,3), (0,2)(1,3), (1,2), sorts keys that order the positive words descending
+  // (complemented, dead ones last), then the unused slots, then the negative words ascending (dead first).
+  constexpr uint32_t kWord = (1u << 28) - 1;
+  const __m128i bits = _mm_set1_epi32(kWord);
+  __m128i v = _mm_blendv_epi8(_mm_blendv_epi8(_mm_set1_epi32(1 << 30), _mm_or_si128(word, _mm_set1_epi32(INT32_MIN)), negative),
+                              _mm_andnot_si128(word, bits), positive),
+          t;
   t = _mm_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1));
-  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0xCC);
+  v = _mm_blend_epi16(_mm_min_epu32(v, t), _mm_max_epu32(v, t), 0xCC);
   t = _mm_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2));
-  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0xF0);
+  v = _mm_blend_epi16(_mm_min_epu32(v, t), _mm_max_epu32(v, t), 0xF0);
   t = _mm_shuffle_epi32(v, _MM_SHUFFLE(3, 1, 2, 0));
-  v = _mm_blend_epi16(_mm_max_epu32(v, t), _mm_min_epu32(v, t), 0x30);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(memo), _mm_or_si128(v, _mm_and_si128(word, negative)));
+  v = _mm_blend_epi16(_mm_min_epu32(v, t), _mm_max_epu32(v, t), 0x30);
+  // Sorted, the slots' kinds lie where they were: the positive ones first.
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(memo), _mm_and_si128(_mm_xor_si128(v, _mm_and_si128(positive, bits)), bits));
   __m128i lo = _mm_blendv_epi8(_mm_set1_epi32(width), first, live), hi = _mm_and_si128(end, live);
   lo = _mm_min_epi32(lo, _mm_shuffle_epi32(lo, _MM_SHUFFLE(1, 0, 3, 2)));
   hi = _mm_max_epi32(hi, _mm_shuffle_epi32(hi, _MM_SHUFFLE(1, 0, 3, 2)));
@@ -303,8 +317,11 @@ template <class L, class Face>
   }
 }
 
-// Fill pass from the memo: per row, the positive faces' fragments into the row buffer, then the negative
-// faces' against it, W pixels per step, the last step masked to the effective count (the paper's nb_f).
+// Fill pass from the memo. Per row, the fragments of the faces of one orientation go into the buffer B,
+// those of the other into the front buffer, both at the row's packed place, W pixels per step (pre-stepped
+// values, whole lanes: spans of an orientation go left to right, so the next overwrites a step's excess);
+// then B and the front fragments are combined into segments W pixels per step, the last step masked to
+// the effective count (the paper's nb_f).
 template <class L, class Face>
 [[gnu::always_inline]] inline void fill_rows(const std::array<Face, 4>& faces, const Rows& rows,
                                             const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s,
@@ -314,13 +331,19 @@ template <class L, class Face>
   const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
   const float shi = static_cast<float>(std::max({s[0], s[1], s[2], s[3]}));
   const int width = xs.last - xs.first + 1;
-  // L::width entries of slack: combine loads whole lanes past a span's end (lanes beyond n are computed and
-  // dropped), where copying n values into a temporary first stalled every step on store forwarding.
-  const std::size_t padded = static_cast<std::size_t>(width) + L::width;
-  if (row.z.size() < padded) row.z.resize(padded), row.s.resize(padded);
+  const int capacity = std::max(kPackedPixels, width);
+  // 2·W entries of slack: a step's excess past the last row, and combine's whole-lane loads past it.
+  row.reserve(static_cast<std::size_t>(capacity) + 2 * L::width);
   const uint32_t* memo = emit.memo->data() + emit.memo_read;
   emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * kRowWords;
   constexpr uint32_t kColumn = (1u << (kSpanFirstShift - kSpanEndShift)) - 1;
+  int packed = 0;
+  auto combine = [&]() __attribute__((always_inline)) {
+    for (int k = 0; k < packed; k += L::width)
+      L::combine(row.z.data() + k, row.s.data() + k, row.zf.data() + k, row.sf.data() + k, row.list.data() + k,
+                 std::min(L::width, packed - k), zlo, zhi, slo, shi, emit.cursor);
+    packed = 0;
+  };
 
   // Pre-stepped interpolation: each face's depth and scalar at the row's first pixel centre, stepped by
   // their planes' y slopes from row to row.
@@ -331,31 +354,42 @@ template <class L, class Face>
     s_row[k] = faces[k].s.at(xs.first + 0.5, ys.first + 0.5), s_dy[k] = faces[k].s.vy;
   }
   for (int j = ys.first; j <= ys.last; ++j, memo += kRowWords) {
-    // Back buffer: each step stores whole lanes, its excess landing past the span's end, so the spans
-    // (disjoint, adjacent) go left to right and the next one overwrites it; lanes past the last span are
-    // never used.
-    for (int k = rows.npos - 1; k >= 0; --k) {
-      const uint32_t w = memo[k];
-      const Face& f = faces[w & 3];
-      const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
-      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end; i += L::width)
-        L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.z.data() + i, row.s.data() + i);
-    }
-    for (int k = 4 - rows.nneg; k < 4; ++k) {
-      const uint32_t w = memo[k];
-      const Face& f = faces[w & 3];
-      const int end = static_cast<int>(w >> kSpanEndShift & kColumn);
-      for (int i = static_cast<int>(w >> kSpanFirstShift); i < end;) {
-        // Within a tile, consecutive pixels' lists are consecutive: a step stops at a tile's edge.
-        const int x0 = xs.first + i;
-        const int n = std::min({L::width, end - i, lists.tile_end(x0) - x0});
-        L::combine(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, n, row.z.data() + i,
-                   row.s.data() + i, zlo, zhi, slo, shi, emit.cursor + lists.list(x0, j));
-        i += n;
+    // The row's covered columns: from the first live negative span to the end of the last (memo[3]).
+    int first = width;
+    for (int k = 4 - rows.nneg; k < 4; ++k)
+      if (memo[k] != 0) first = std::min(first, static_cast<int>(memo[k] >> kSpanFirstShift));
+    const int end = static_cast<int>(memo[3] >> kSpanEndShift & kColumn);
+    if (first < end) {
+      if (packed + end - first > capacity) combine();
+      const int base = packed - first;
+      for (int k = rows.npos - 1; k >= 0; --k) {
+        const uint32_t w = memo[k];
+        const Face& f = faces[w & 3];
+        const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
+        for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
+          L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.z.data() + base + i,
+                  row.s.data() + base + i);
       }
+      for (int k = 4 - rows.nneg; k < 4; ++k) {
+        const uint32_t w = memo[k];
+        const Face& f = faces[w & 3];
+        const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
+        for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
+          L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.zf.data() + base + i,
+                  row.sf.data() + base + i);
+      }
+      // Within a tile, consecutive pixels' lists are consecutive.
+      for (int i = first; i < end;) {
+        const int x = xs.first + i;
+        const int run = std::min(end - i, lists.tile_end(x) - x);
+        L::lists(row.list.data() + base + i, static_cast<uint32_t>(lists.list(x, j)), run);
+        i += run;
+      }
+      packed += end - first;
     }
     for (int k = 0; k < 4; ++k) z_row[k] += z_dy[k], s_row[k] += s_dy[k];
   }
+  combine();
 }
 
 template <class L, class Emit>

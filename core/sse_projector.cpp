@@ -43,16 +43,21 @@ struct SseLanes {
     for (int m = 0; m < n; ++m) ++counts[m];
   }
 
-  // zbuf and sbuf hold 4 readable entries even where n < 4 (the row buffer's slack); the n (1 to 4)
-  // segments go to the consecutive lists whose cursors start at `cursor`.
+  // n consecutive lists' indices from `first`, whole lanes (d has slack).
+  static void lists(uint32_t* d, uint32_t first, int n) {
+    for (int i = 0; i < n; i += 4)
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(d + i),
+                       _mm_add_epi32(_mm_set1_epi32(static_cast<int>(first) + i), _mm_setr_epi32(0, 1, 2, 3)));
+  }
+
+  // n (1 to 4) packed pixels' segments from their back (za, sa) and front (zf, sf) fragments, clamped to
+  // the cell's ranges, into the lists list[0, n). Every buffer holds 4 readable entries.
   [[gnu::target("sse4.1")]]
-  static void combine(double z0, double zx, double s0, double sx, int n, const double* zbuf, const float* sbuf, double zlo,
-                      double zhi, float slo, float shi, Segment** cursor) {
-    const __m128d za01 = _mm_loadu_pd(zbuf), za23 = _mm_loadu_pd(zbuf + 2);
-    const __m128d zf01 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(1.0, 0.0)));
-    const __m128d zf23 = _mm_add_pd(_mm_set1_pd(z0), _mm_mul_pd(_mm_set1_pd(zx), _mm_set_pd(3.0, 2.0)));
-    const __m128 sa = _mm_loadu_ps(sbuf);
-    const __m128 sf = _mm_add_ps(_mm_set1_ps(float(s0)), _mm_mul_ps(_mm_set1_ps(float(sx)), _mm_set_ps(3, 2, 1, 0)));
+  static void combine(const double* za, const float* sa, const double* zf, const float* sf, const uint32_t* list, int n,
+                      double zlo, double zhi, float slo, float shi, Segment** cursor) {
+    const __m128d za01 = _mm_loadu_pd(za), za23 = _mm_loadu_pd(za + 2);
+    const __m128d zf01 = _mm_loadu_pd(zf), zf23 = _mm_loadu_pd(zf + 2);
+    const __m128 sa4 = _mm_loadu_ps(sa), sf4 = _mm_loadu_ps(sf);
     // The buffered fragment is the exit where its depth is the larger one (ties go to it, as in the reference).
     const __m128 a_back = _mm_shuffle_ps(_mm_castpd_ps(_mm_cmpge_pd(za01, zf01)), _mm_castpd_ps(_mm_cmpge_pd(za23, zf23)),
                                          _MM_SHUFFLE(2, 0, 2, 0));
@@ -65,15 +70,20 @@ struct SseLanes {
     __m128 z_back = _mm_add_ps(_mm_movelh_ps(_mm_cvtpd_ps(b01), _mm_cvtpd_ps(b23)), zero);
     __m128 length = _mm_add_ps(_mm_movelh_ps(_mm_cvtpd_ps(_mm_sub_pd(b01, f01)), _mm_cvtpd_ps(_mm_sub_pd(b23, f23))), zero);
     const __m128 smin = _mm_set1_ps(slo), smax = _mm_set1_ps(shi);
-    __m128 s_back = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sf, sa, a_back), smin), smax), zero);
-    __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
+    __m128 s_back = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sf4, sa4, a_back), smin), smax), zero);
+    __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa4, sf4, a_back), smin), smax), zero);
     _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
     const __m128 seg[4] = {z_back, length, s_front, s_back};
-    // A dead lane stores into lane 0's slot, before lane 0 does (lanes go from 3 down): four stores whatever
-    // n is, where a loop of n mispredicted its exit.
+    // A dead lane takes lane 0's list: its cursor update repeats lane 0's, and its store lands in lane 0's
+    // slot before lane 0's does (lanes go from 3 down). Four stores whatever n is, where a loop of n
+    // mispredicted its exit.
+    const __m128i live = _mm_cmpgt_epi32(_mm_set1_epi32(n), _mm_setr_epi32(0, 1, 2, 3));
+    const __m128i at = _mm_loadu_si128(reinterpret_cast<const __m128i*>(list));
+    alignas(16) uint32_t to[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(to), _mm_blendv_epi8(_mm_shuffle_epi32(at, 0), at, live));
     Segment* out[4];
-    for (int m = 0; m < 4; ++m) out[m] = m < n ? cursor[m]++ : nullptr;
-    for (int m = 1; m < 4; ++m) out[m] = out[m] ? out[m] : out[0];
+    for (int k = 0; k < 4; ++k) out[k] = cursor[to[k]];
+    for (int k = 0; k < 4; ++k) cursor[to[k]] = out[k] + 1;
     // Each list's next cache line is fetched for writing long before its next segment arrives (else the
     // read-for-ownership of every fresh line stalls the store).
     for (int k = 3; k >= 0; --k) {
