@@ -268,26 +268,25 @@ template <class L, class Face>
   uint32_t* memo = emit.memo->reserve(static_cast<std::size_t>(height) * kRowWords);
   emit.memo->commit(static_cast<std::size_t>(height) * kRowWords);
 
-  alignas(16) uint8_t pick_bytes[3][16];
-  alignas(16) int32_t positive[4], negative[4];
+  // pick[c]'s 16-bit lanes as two 64-bit halves, lane code 0x0100 + 0x0202·t picking bound lane t.
+  auto code = [](int t) { return static_cast<uint64_t>(0x0100 + 0x0202 * t); };
+  uint64_t lower_lanes[3] = {}, upper_lanes[3] = {};
   for (int k = 0; k < 4; ++k) {
-    positive[k] = k < rows.npos ? -1 : 0;
-    negative[k] = k >= 4 - rows.nneg ? -1 : 0;
-    int lower[3] = {6, 6, 6}, upper[3] = {7, 7, 7}, nl = 0, nh = 0;
-    if (!positive[k] && !negative[k]) lower[0] = 7, upper[0] = 6;
-    else
-      for (const FaceEdge& fe : faces[k].edges) (fe.lower ? lower[nl++] : upper[nh++]) = fe.edge;
-    for (int c = 0; c < 3; ++c) {
-      pick_bytes[c][2 * k] = static_cast<uint8_t>(2 * lower[c]), pick_bytes[c][2 * k + 1] = static_cast<uint8_t>(2 * lower[c] + 1);
-      pick_bytes[c][8 + 2 * k] = static_cast<uint8_t>(2 * upper[c]);
-      pick_bytes[c][9 + 2 * k] = static_cast<uint8_t>(2 * upper[c] + 1);
+    uint64_t lower[3] = {code(6), code(6), code(6)}, upper[3] = {code(7), code(7), code(7)};
+    if (k >= rows.npos && k < 4 - rows.nneg) {
+      lower[0] = code(7), upper[0] = code(6);  // no face in this slot
+    } else {
+      int nl = 0, nh = 0;
+      for (const FaceEdge& fe : faces[k].edges) (fe.lower ? lower[nl++] : upper[nh++]) = code(fe.edge);
     }
+    for (int c = 0; c < 3; ++c) lower_lanes[c] |= lower[c] << 16 * k, upper_lanes[c] |= upper[c] << 16 * k;
   }
-  const __m128i pick[3] = {_mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[0])),
-                           _mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[1])),
-                           _mm_load_si128(reinterpret_cast<const __m128i*>(pick_bytes[2]))};
-  const __m128i pos = _mm_load_si128(reinterpret_cast<const __m128i*>(positive));
-  const __m128i neg = _mm_load_si128(reinterpret_cast<const __m128i*>(negative));
+  const __m128i pick[3] = {_mm_set_epi64x(static_cast<int64_t>(upper_lanes[0]), static_cast<int64_t>(lower_lanes[0])),
+                           _mm_set_epi64x(static_cast<int64_t>(upper_lanes[1]), static_cast<int64_t>(lower_lanes[1])),
+                           _mm_set_epi64x(static_cast<int64_t>(upper_lanes[2]), static_cast<int64_t>(lower_lanes[2]))};
+  const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+  const __m128i pos = _mm_cmpgt_epi32(_mm_set1_epi32(rows.npos), lane);
+  const __m128i neg = _mm_cmpgt_epi32(lane, _mm_set1_epi32(3 - rows.nneg));
 
   auto count_row = [&](__m128i bounds, int j) __attribute__((always_inline)) {
     const auto [first, end] = row_words(bounds, pick, pos, neg, width, memo);
@@ -392,19 +391,38 @@ template <class L, class Face>
   combine();
 }
 
-template <class L, class Emit>
-[[gnu::always_inline]] inline void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
-                  RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+// A cell's record in the memo ahead of its rows: its box within the bin (12 bits a bound), how many faces
+// of each orientation, and the face in each slot; or one 0 for a cell the count pass dropped, so that the
+// fill neither finds its box nor classifies its faces again.
+struct CellHeader {
+  static constexpr int kWords = 2;
+  static void write(Memo& memo, const Rows& rows, const Clip& clip, const std::array<int, 4>& slot_face) {
+    uint32_t* m = memo.reserve(kWords);
+    m[0] = static_cast<uint32_t>(rows.xs.first - clip.x0) | static_cast<uint32_t>(rows.xs.last - clip.x0) << 12 |
+           static_cast<uint32_t>(rows.npos) << 24 | static_cast<uint32_t>(rows.nneg) << 27;
+    m[1] = static_cast<uint32_t>(rows.ys.first - clip.y0) | static_cast<uint32_t>(rows.ys.last - clip.y0) << 12;
+    for (int k = 0; k < 4; ++k) m[1] |= static_cast<uint32_t>(slot_face[k]) << (24 + 2 * k);
+    memo.commit(kWords);
+  }
+  static void drop(Memo& memo) {
+    *memo.reserve(1) = 0;
+    memo.commit(1);
+  }
+};
+static_assert(kMaxBin <= 1 << 12);
+
+// Count pass over one cell clipped to one bin: its box, faces classified by the sign of their snapped area
+// (positive ones in slots [0, npos), negative ones in [4 − nneg, 4)), then its rows.
+template <class L>
+[[gnu::always_inline]] inline void count_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
+                                             const ListMap& lists, std::size_t c, const Clip& clip, const CountEmit& emit) {
   const glm::uvec4 t = mesh.tets[c];
   std::array<SnappedPoint, 4> q;
   PixelSpan xs, ys;
-  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return;
-  std::array<glm::dvec3, 4> p{};
-  std::array<double, 4> s{};
-  if constexpr (!Emit::counting) cell_values(mesh, screen, c, p, s);
+  if (!cell_box(mesh, screen, camera, c, q, xs, ys)) return CellHeader::drop(*emit.memo);
   xs = {std::max(xs.first, clip.x0), std::min(xs.last, clip.x1)};
   ys = {std::max(ys.first, clip.y0), std::min(ys.last, clip.y1)};
-  if (xs.last < xs.first || ys.last < ys.first) return;
+  if (xs.last < xs.first || ys.last < ys.first) return CellHeader::drop(*emit.memo);
   // Local coordinates: origin at the corner of the first pixel centre's cell, so pixel i of the span is
   // local column i − xs.first. Edge functions and areas are unchanged by an integer translation, and
   // small enough here for 64-bit arithmetic in all but huge cells.
@@ -418,13 +436,13 @@ template <class L, class Emit>
 
   struct Face {
     std::array<FaceEdge, 3> edges;
-    Plane z, s;
   };
   std::array<Face, 4> faces;
-  int npos = 0, nneg = 0;  // positive faces fill faces[0, npos), negative ones faces[4 − nneg, 4)
+  std::array<int, 4> slot_face{};
+  int npos = 0, nneg = 0;
   // Canonical direction of local edge e: from the vertex with the lower global id.
   std::array<int, 6> from, to;
-  for (int e = 0; e < 6 && Emit::counting; ++e) {
+  for (int e = 0; e < 6; ++e) {
     from[e] = kEdges[e][0], to[e] = kEdges[e][1];
     if (t[from[e]] > t[to[e]]) std::swap(from[e], to[e]);
   }
@@ -435,25 +453,58 @@ template <class L, class Emit>
                                  ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x) < 0)
                            : (orient2d(a, b, d) > 0) - (orient2d(a, b, d) < 0);
     if (sign == 0) continue;
-    Face& face = sign > 0 ? faces[npos++] : faces[3 - nneg++];
-    for (int k = 0; k < 3 && Emit::counting; ++k) {
+    const int slot = sign > 0 ? npos++ : 3 - nneg++;
+    slot_face[slot] = fi;
+    for (int k = 0; k < 3; ++k) {
       const int e = kFaceEdges[fi][k];
       const int o = from[e] == f[k] ? sign : -sign;
       const int64_t dy = q[to[e]].y - q[from[e]].y;
       // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0; a horizontal edge's test
       // holds on its + side.
-      face.edges[k] = {e, dy != 0 ? (o > 0) == (dy < 0) : o > 0};
+      faces[slot].edges[k] = {e, dy != 0 ? (o > 0) == (dy < 0) : o > 0};
     }
-    if constexpr (!Emit::counting) std::tie(face.z, face.s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
   }
-  if (npos == 0 || nneg == 0) return;
-
+  if (npos == 0 || nneg == 0) return CellHeader::drop(*emit.memo);
   const Rows rows{xs, ys, npos, nneg};
-  if constexpr (Emit::counting) {
-    count_rows<L>(q, from, to, faces, rows, small, lists, clip.x1 + 1, emit);
-  } else {
-    fill_rows<L>(faces, rows, p, s, lists, row, emit);
+  CellHeader::write(*emit.memo, rows, clip, slot_face);
+  count_rows<L>(q, from, to, faces, rows, small, lists, clip.x1 + 1, emit);
+}
+
+// Fill pass over one cell clipped to one bin, from its record in the memo: the faces' depth and scalar
+// planes, then its rows.
+template <class L>
+[[gnu::always_inline]] inline void fill_cell(const Mesh& mesh, const ScreenVertices& screen, const ListMap& lists,
+                                            RowBuffer& row, std::size_t c, const Clip& clip, const FillEmit& emit) {
+  const uint32_t* m = emit.memo->data() + emit.memo_read;
+  if (m[0] == 0) {
+    emit.memo_read += 1;
+    return;
   }
+  emit.memo_read += CellHeader::kWords;
+  const Rows rows{{clip.x0 + static_cast<int>(m[0] & 0xfff), clip.x0 + static_cast<int>(m[0] >> 12 & 0xfff)},
+                  {clip.y0 + static_cast<int>(m[1] & 0xfff), clip.y0 + static_cast<int>(m[1] >> 12 & 0xfff)},
+                  static_cast<int>(m[0] >> 24 & 7), static_cast<int>(m[0] >> 27 & 7)};
+  std::array<glm::dvec3, 4> p;
+  std::array<double, 4> s;
+  cell_values(mesh, screen, c, p, s);
+  struct Face {
+    Plane z, s;
+  };
+  std::array<Face, 4> faces{};
+  for (int k = 0; k < 4; ++k) {
+    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
+    const auto& f = kFaces[m[1] >> (24 + 2 * k) & 3];
+    std::tie(faces[k].z, faces[k].s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+  }
+  fill_rows<L>(faces, rows, p, s, lists, row, emit);
+}
+
+template <class L, class Emit>
+[[gnu::always_inline]] inline void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
+                                               const ListMap& lists, RowBuffer& row, std::size_t c, const Clip& clip,
+                                               const Emit& emit) {
+  if constexpr (Emit::counting) count_cell<L>(mesh, screen, camera, lists, c, clip, emit);
+  else fill_cell<L>(mesh, screen, lists, row, c, clip, emit);
 }
 
 // A projector module around a cell kernel: Kernel::project(mesh, screen, camera, lists, row, cell, clip,
