@@ -7,6 +7,7 @@
 
 #include <algorithm>
 
+#include "projection_driver.hpp"
 #include "segment.hpp"
 
 namespace strata {
@@ -32,6 +33,44 @@ struct Avx2Lanes {
       half[h] = _mm256_cvtpd_epi32(_mm256_min_pd(_mm256_max_pd(c, zero), w));
     }
     return _mm_packs_epi32(half[0], half[1]);
+  }
+
+  // The planes of the faces in a cell's slots (span::face_planes), one slot a lane: the same operations in
+  // the same order, so the same values.
+  template <class Points, class Values, class Planes>
+  [[gnu::target("avx2")]] static void face_planes(const Points& p, const Values& s, uint32_t slot_faces, double x, double y,
+                                                  Planes& out) {
+    const __m256d X = _mm256_setr_pd(p[0].x, p[1].x, p[2].x, p[3].x), Y = _mm256_setr_pd(p[0].y, p[1].y, p[2].y, p[3].y);
+    const __m256d Z = _mm256_setr_pd(p[0].z, p[1].z, p[2].z, p[3].z), S = _mm256_loadu_pd(s.data());
+    // Each slot's face index in both 32-bit halves of its lane, then the face's c-th vertex, then the
+    // permutation picking that vertex's double.
+    const __m256i face = _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(static_cast<int>(slot_faces)), _mm256_setr_epi32(0, 0, 2, 2, 4, 4, 6, 6)),
+                                          _mm256_set1_epi32(3));
+    __m256d v[3][4];
+    for (int c = 0; c < 3; ++c) {
+      const __m256i corner = _mm256_setr_epi32(kFaces[0][c], kFaces[1][c], kFaces[2][c], kFaces[3][c], 0, 0, 0, 0);
+      const __m256i vertex = _mm256_permutevar8x32_epi32(corner, face);
+      const __m256i pick = _mm256_add_epi32(_mm256_add_epi32(vertex, vertex), _mm256_setr_epi32(0, 1, 0, 1, 0, 1, 0, 1));
+      v[c][0] = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(X), pick));
+      v[c][1] = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(Y), pick));
+      v[c][2] = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(Z), pick));
+      v[c][3] = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(S), pick));
+    }
+    const __m256d bx = _mm256_sub_pd(v[1][0], v[0][0]), by = _mm256_sub_pd(v[1][1], v[0][1]);
+    const __m256d dx = _mm256_sub_pd(v[2][0], v[0][0]), dy = _mm256_sub_pd(v[2][1], v[0][1]);
+    const __m256d inv = _mm256_div_pd(_mm256_set1_pd(1.0), _mm256_sub_pd(_mm256_mul_pd(bx, dy), _mm256_mul_pd(by, dx)));
+    const __m256d px = _mm256_sub_pd(_mm256_set1_pd(x), v[0][0]), py = _mm256_sub_pd(_mm256_set1_pd(y), v[0][1]);
+    double* at[2] = {out.z0, out.s0};
+    double* across[2] = {out.zx, out.sx};
+    double* down[2] = {out.zy, out.sy};
+    for (int q = 0; q < 2; ++q) {
+      const __m256d a = v[0][2 + q], db = _mm256_sub_pd(v[1][2 + q], a), dd = _mm256_sub_pd(v[2][2 + q], a);
+      const __m256d vx = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(db, dy), _mm256_mul_pd(dd, by)), inv);
+      const __m256d vy = _mm256_mul_pd(_mm256_sub_pd(_mm256_mul_pd(dd, bx), _mm256_mul_pd(db, dx)), inv);
+      _mm256_store_pd(at[q], _mm256_add_pd(_mm256_add_pd(a, _mm256_mul_pd(vx, px)), _mm256_mul_pd(vy, py)));
+      _mm256_store_pd(across[q], vx);
+      _mm256_store_pd(down[q], vy);
+    }
   }
 
   // Whole lanes: zd and sd have slack past the span (see fill_rows).

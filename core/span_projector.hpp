@@ -162,6 +162,22 @@ inline std::pair<Plane, Plane> planes(const glm::dvec3& a, const glm::dvec3& b, 
   return {make(a.z, b.z, d.z), make(sa, sb, sd)};
 }
 
+// The planes of the faces in a cell's four slots (span::planes): depth and scalar at the first pixel
+// centre of the cell's box and their steps per column and per row. The lane policies compute them (`L::
+// face_planes`), each slot from the face its header names; values in an unused slot are never read.
+struct FacePlanes {
+  alignas(32) double z0[4], zx[4], zy[4], s0[4], sx[4], sy[4];
+};
+inline void face_planes(const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s, uint32_t slot_faces,
+                        double x, double y, FacePlanes& out) {
+  for (int k = 0; k < 4; ++k) {
+    const auto& f = kFaces[slot_faces >> 2 * k & 3];
+    const auto [z, v] = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
+    out.z0[k] = z.at(x, y), out.zx[k] = z.vx, out.zy[k] = z.vy;
+    out.s0[k] = v.at(x, y), out.sx[k] = v.vx, out.sy[k] = v.vy;
+  }
+}
+
 // Per-thread scratch: the paper's buffer B of back fragments (z, s), with the front fragments (zf, sf) and
 // the list of each pixel, packed: a cell's covered pixels row after row, so that the combining steps are
 // full however short its rows are.
@@ -321,8 +337,8 @@ template <class L, class Face>
 // values, whole lanes: spans of an orientation go left to right, so the next overwrites a step's excess);
 // then B and the front fragments are combined into segments W pixels per step, the last step masked to
 // the effective count (the paper's nb_f).
-template <class L, class Face>
-[[gnu::always_inline]] inline void fill_rows(const std::array<Face, 4>& faces, const Rows& rows,
+template <class L>
+[[gnu::always_inline]] inline void fill_rows(const FacePlanes& faces, const Rows& rows,
                                             const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s,
                                             const ListMap& lists, RowBuffer& row, const FillEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
@@ -346,12 +362,8 @@ template <class L, class Face>
 
   // Pre-stepped interpolation: each face's depth and scalar at the row's first pixel centre, stepped by
   // their planes' y slopes from row to row.
-  std::array<double, 4> z_row{}, s_row{}, z_dy{}, s_dy{};
-  for (int k = 0; k < 4; ++k) {
-    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
-    z_row[k] = faces[k].z.at(xs.first + 0.5, ys.first + 0.5), z_dy[k] = faces[k].z.vy;
-    s_row[k] = faces[k].s.at(xs.first + 0.5, ys.first + 0.5), s_dy[k] = faces[k].s.vy;
-  }
+  std::array<double, 4> z_row, s_row;
+  std::copy_n(faces.z0, 4, z_row.begin()), std::copy_n(faces.s0, 4, s_row.begin());
   for (int j = ys.first; j <= ys.last; ++j, memo += kRowWords) {
     // The row's covered columns: from the first live negative span to the end of the last (memo[3]).
     int first = width;
@@ -362,19 +374,17 @@ template <class L, class Face>
       if (packed + end - first > capacity) combine();
       const int base = packed - first;
       for (int k = rows.npos - 1; k >= 0; --k) {
-        const uint32_t w = memo[k];
-        const Face& f = faces[w & 3];
+        const uint32_t w = memo[k], f = w & 3;
         const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
         for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
-          L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.z.data() + base + i,
+          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], row.z.data() + base + i,
                   row.s.data() + base + i);
       }
       for (int k = 4 - rows.nneg; k < 4; ++k) {
-        const uint32_t w = memo[k];
-        const Face& f = faces[w & 3];
+        const uint32_t w = memo[k], f = w & 3;
         const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
         for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
-          L::fill(z_row[w & 3] + f.z.vx * i, f.z.vx, s_row[w & 3] + f.s.vx * i, f.s.vx, row.zf.data() + base + i,
+          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], row.zf.data() + base + i,
                   row.sf.data() + base + i);
       }
       // Within a tile, consecutive pixels' lists are consecutive.
@@ -386,7 +396,7 @@ template <class L, class Face>
       }
       packed += end - first;
     }
-    for (int k = 0; k < 4; ++k) z_row[k] += z_dy[k], s_row[k] += s_dy[k];
+    for (int k = 0; k < 4; ++k) z_row[k] += faces.zy[k], s_row[k] += faces.sy[k];
   }
   combine();
 }
@@ -487,15 +497,8 @@ template <class L>
   std::array<glm::dvec3, 4> p;
   std::array<double, 4> s;
   cell_values(mesh, screen, c, p, s);
-  struct Face {
-    Plane z, s;
-  };
-  std::array<Face, 4> faces{};
-  for (int k = 0; k < 4; ++k) {
-    if (k >= rows.npos && k < 4 - rows.nneg) continue;  // no face in this slot
-    const auto& f = kFaces[m[1] >> (24 + 2 * k) & 3];
-    std::tie(faces[k].z, faces[k].s) = planes(p[f[0]], p[f[1]], p[f[2]], s[f[0]], s[f[1]], s[f[2]]);
-  }
+  FacePlanes faces;
+  L::face_planes(p, s, m[1] >> 24, rows.xs.first + 0.5, rows.ys.first + 0.5, faces);
   fill_rows<L>(faces, rows, p, s, lists, row, emit);
 }
 

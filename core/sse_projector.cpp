@@ -30,6 +30,11 @@ struct SseLanes {
     return _mm_packs_epi32(_mm_unpacklo_epi64(quarter[0], quarter[1]), _mm_unpacklo_epi64(quarter[2], quarter[3]));
   }
 
+  static void face_planes(const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s, uint32_t slot_faces, double x,
+                          double y, span::FacePlanes& out) {
+    span::face_planes(p, s, slot_faces, x, y, out);
+  }
+
   // Whole lanes: zd and sd have slack past the span (see fill_rows).
   [[gnu::target("sse4.1")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
