@@ -364,6 +364,9 @@ template <class L>
   // their planes' y slopes from row to row.
   std::array<double, 4> z_row, s_row;
   std::copy_n(faces.z0, 4, z_row.begin()), std::copy_n(faces.s0, 4, s_row.begin());
+  // A box within one tile column (most are): each row's lists from one base, list(x, j) = base + x.
+  const bool one_tile = lists.tile_end(xs.first) > xs.last;
+  const int64_t* row_base = lists.row_base.data() + static_cast<std::size_t>(ys.first) * lists.tiles_x + lists.tile_col[xs.first];
   for (int j = ys.first; j <= ys.last; ++j, memo += kRowWords) {
     // The row's covered columns: from the first live negative span to the end of the last (memo[3]).
     int first = width;
@@ -387,16 +390,22 @@ template <class L>
           L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], row.zf.data() + base + i,
                   row.sf.data() + base + i);
       }
-      // Within a tile, consecutive pixels' lists are consecutive.
-      for (int i = first; i < end;) {
-        const int x = xs.first + i;
-        const int run = std::min(end - i, lists.tile_end(x) - x);
-        L::lists(row.list.data() + base + i, static_cast<uint32_t>(lists.list(x, j)), run);
-        i += run;
+      // Within a tile, consecutive pixels' lists are consecutive (and lists number below 2^32: the image
+      // is at most 32768² pixels).
+      if (one_tile) {
+        L::lists(row.list.data() + packed, static_cast<uint32_t>(*row_base + xs.first + first), end - first);
+      } else {
+        for (int i = first; i < end;) {
+          const int x = xs.first + i;
+          const int run = std::min(end - i, lists.tile_end(x) - x);
+          L::lists(row.list.data() + base + i, static_cast<uint32_t>(lists.list(x, j)), run);
+          i += run;
+        }
       }
       packed += end - first;
     }
     for (int k = 0; k < 4; ++k) z_row[k] += faces.zy[k], s_row[k] += faces.sy[k];
+    row_base += lists.tiles_x;
   }
   combine();
 }
