@@ -6,9 +6,11 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
 
 #include "projection_driver.hpp"
 #include "segment.hpp"
+#include "span_projector.hpp"
 
 namespace strata {
 namespace {
@@ -71,6 +73,43 @@ struct Avx2Lanes {
       _mm256_store_pd(across[q], vx);
       _mm256_store_pd(down[q], vy);
     }
+  }
+
+  // Rows r and r + 1 at once: their bounds (as `bounds`) and memo words (as span::row_words, one row a
+  // 128-bit half), and each row's covered columns [first, end).
+  static constexpr bool row_pairs = true;
+  template <class Lines>
+  [[gnu::target("avx2")]] static std::array<int, 4> row_pair(const Lines& l, int r, int width, const __m128i* pick,
+                                                             __m128i positive, __m128i negative, uint32_t* memo) {
+    const __m256i b = _mm256_set_m128i(bounds(l, r + 1, width), bounds(l, r, width));
+    const __m256i p0 = _mm256_shuffle_epi8(b, _mm256_broadcastsi128_si256(pick[0]));
+    const __m256i p1 = _mm256_shuffle_epi8(b, _mm256_broadcastsi128_si256(pick[1]));
+    const __m256i p2 = _mm256_shuffle_epi8(b, _mm256_broadcastsi128_si256(pick[2]));
+    const __m256i lo = _mm256_max_epi16(p0, _mm256_max_epi16(p1, p2)), hi = _mm256_min_epi16(p0, _mm256_min_epi16(p1, p2));
+    const __m256i first = _mm256_srai_epi32(_mm256_unpacklo_epi16(lo, lo), 16);
+    const __m256i end = _mm256_srai_epi32(_mm256_unpackhi_epi16(hi, hi), 16);
+    const __m256i live = _mm256_cmpgt_epi32(end, first);
+    const __m256i word = _mm256_and_si256(
+        live, _mm256_or_si256(_mm256_or_si256(_mm256_slli_epi32(first, span::kSpanFirstShift), _mm256_slli_epi32(end, span::kSpanEndShift)),
+                              _mm256_setr_epi32(0, 1, 2, 3, 0, 1, 2, 3)));
+    const __m256i pos = _mm256_broadcastsi128_si256(positive), neg = _mm256_broadcastsi128_si256(negative);
+    const __m256i bits = _mm256_set1_epi32(span::kWordBits);
+    __m256i v = _mm256_blendv_epi8(_mm256_blendv_epi8(_mm256_set1_epi32(1 << 30), _mm256_or_si256(word, _mm256_set1_epi32(INT32_MIN)), neg),
+                                   _mm256_andnot_si256(word, bits), pos),
+            t;
+    t = _mm256_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1));
+    v = _mm256_blend_epi16(_mm256_min_epu32(v, t), _mm256_max_epu32(v, t), 0xCC);
+    t = _mm256_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2));
+    v = _mm256_blend_epi16(_mm256_min_epu32(v, t), _mm256_max_epu32(v, t), 0xF0);
+    t = _mm256_shuffle_epi32(v, _MM_SHUFFLE(3, 1, 2, 0));
+    v = _mm256_blend_epi16(_mm256_min_epu32(v, t), _mm256_max_epu32(v, t), 0x30);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(memo), _mm256_and_si256(_mm256_xor_si256(v, _mm256_and_si256(pos, bits)), bits));
+    __m256i a = _mm256_blendv_epi8(_mm256_set1_epi32(width), first, live), z = _mm256_and_si256(end, live);
+    a = _mm256_min_epi32(a, _mm256_shuffle_epi32(a, _MM_SHUFFLE(1, 0, 3, 2)));
+    z = _mm256_max_epi32(z, _mm256_shuffle_epi32(z, _MM_SHUFFLE(1, 0, 3, 2)));
+    a = _mm256_min_epi32(a, _mm256_shuffle_epi32(a, _MM_SHUFFLE(2, 3, 0, 1)));
+    z = _mm256_max_epi32(z, _mm256_shuffle_epi32(z, _MM_SHUFFLE(2, 3, 0, 1)));
+    return {_mm256_cvtsi256_si32(a), _mm256_cvtsi256_si32(z), _mm256_extract_epi32(a, 4), _mm256_extract_epi32(z, 4)};
   }
 
   // Whole lanes: zd and sd have slack past the span (see fill_rows).

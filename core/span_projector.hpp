@@ -230,7 +230,7 @@ struct Rows {
 // order as their spans do, then one past its last, then the face's slot in project_cell's faces. An empty
 // span is 0. The positive faces' words come first, right to left (the fill takes them in reverse), then
 // zeros, then the negative faces' words left to right. Columns of a box clipped to its bin fit 13 bits.
-constexpr int kSpanEndShift = 2, kSpanFirstShift = 15, kRowWords = 4;
+constexpr int kSpanEndShift = 2, kSpanFirstShift = 15, kRowWords = 4, kWordBits = (1 << 28) - 1;
 static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
 
 // One row's memo words from its bounds (8 × int16, the EdgeLines lanes): slot f's span is [max of its
@@ -251,8 +251,7 @@ static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
                          _mm_setr_epi32(0, 1, 2, 3)));
   // One 4-lane network, (0,1)(2,3), (0,2)(1,3), (1,2), sorts keys that order the positive words descending
   // (complemented, dead ones last), then the unused slots, then the negative words ascending (dead first).
-  constexpr uint32_t kWord = (1u << 28) - 1;
-  const __m128i bits = _mm_set1_epi32(kWord);
+  const __m128i bits = _mm_set1_epi32(kWordBits);
   __m128i v = _mm_blendv_epi8(_mm_blendv_epi8(_mm_set1_epi32(1 << 30), _mm_or_si128(word, _mm_set1_epi32(INT32_MIN)), negative),
                               _mm_andnot_si128(word, bits), positive),
           t;
@@ -304,9 +303,7 @@ template <class L, class Face>
   const __m128i pos = _mm_cmpgt_epi32(_mm_set1_epi32(rows.npos), lane);
   const __m128i neg = _mm_cmpgt_epi32(lane, _mm_set1_epi32(3 - rows.nneg));
 
-  auto count_row = [&](__m128i bounds, int j) __attribute__((always_inline)) {
-    const auto [first, end] = row_words(bounds, pick, pos, neg, width, memo);
-    memo += kRowWords;
+  auto count_run = [&](int first, int end, int j) __attribute__((always_inline)) {
     // Runs within one tile are runs of consecutive lists; those past the run up to the bin's edge are
     // this thread's too.
     for (int i = first; i < end;) {
@@ -317,10 +314,22 @@ template <class L, class Face>
       i += run;
     }
   };
+  auto count_row = [&](__m128i bounds, int j) __attribute__((always_inline)) {
+    const auto [first, end] = row_words(bounds, pick, pos, neg, width, memo);
+    memo += kRowWords;
+    count_run(first, end, j);
+  };
   if (small) {
     EdgeLines lines;
     lines.set(q, from, to, height);
-    for (int r = 0; r < height; ++r) count_row(L::bounds(lines, r, width), ys.first + r);
+    int r = 0;
+    if constexpr (L::row_pairs)
+      for (; r + 1 < height; r += 2, memo += 2 * kRowWords) {
+        const auto run = L::row_pair(lines, r, width, pick, pos, neg, memo);
+        count_run(run[0], run[1], ys.first + r);
+        count_run(run[2], run[3], ys.first + r + 1);
+      }
+    for (; r < height; ++r) count_row(L::bounds(lines, r, width), ys.first + r);
   } else {
     std::array<EdgeWalk, 6> walk;
     for (int e = 0; e < 6; ++e) walk[e].start(q[from[e]], q[to[e]]);

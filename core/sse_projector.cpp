@@ -35,6 +35,8 @@ struct SseLanes {
     span::face_planes(p, s, slot_faces, x, y, out);
   }
 
+  static constexpr bool row_pairs = false;  // span::row_words, a row at a time
+
   // Whole lanes: zd and sd have slack past the span (see fill_rows).
   [[gnu::target("sse4.1")]]
   static void fill(double z0, double zx, double s0, double sx, double* zd, float* sd) {
