@@ -7,13 +7,18 @@
 // standard library) carries AVX2 instructions into code that runs on a CPU without them.
 //
 // Per cell: project the 4 vertices, reject the cell if its box misses the image, classify the faces by
-// the sign of their snapped area, then scanline by scanline: rasterise the faces of one orientation into a
-// row buffer of (depth, scalar) fragments and the faces of the other against it, W pixels per step, the
+// the sign of their snapped area, then scanline by scanline: rasterise the faces of one orientation into
+// the buffer B of (depth, scalar) fragments and the faces of the other against it, W pixels per step, the
 // last step masked to the effective count (the paper's nb_f), values pre-stepped from row to row. Span
-// ends are exact: each edge's first covered pixel on a row is ceil of an exact rational, walked from row
-// to row in integers (quotient and remainder), so coverage is bit for bit the scalar reference's top-left
-// rule (coverage.hpp). The edges are walked once, in the count pass, which leaves each row's face spans in
-// the bin's memo for the fill.
+// ends are exact: each edge's first covered pixel on a row is the ceiling of an exact rational, computed
+// for every row at once from the edge's line (EdgeLines: one double division per edge and row, exact
+// once the subpixel scale is divided out; huge cells walk their edges in __int128), so coverage is bit for
+// bit the scalar reference's top-left rule (coverage.hpp). The edges are rasterised once, in the count
+// pass, which leaves each cell's face slots and each row's face spans in the bin's memo for the fill. The
+// fill packs a cell's covered pixels row after row, so its combining steps are full even where rows are
+// a few pixels long.
+#include <immintrin.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -96,12 +101,27 @@ struct EdgeWalk {
   }
 };
 
-// A face's use of one edge: as the lower bound of its spans (the face lies where F·sign(G) grows, or for
-// a horizontal edge, where its test holds) or as the upper bound.
-struct FaceEdge {
-  int edge;
-  bool lower;
+// The byte-shuffle lane codes (0x0100 + 0x0202·t picks 16-bit bound lane t) that give face f's spans, for
+// each set of its edges bounding it from below (bit k: edge kFaceEdges[f][k]; the others bound it from
+// above): its lower bounds then lane 6 (0), its upper bounds then lane 7 (the width). A table, because which
+// edges bound a face from below varies from cell to cell too irregularly for branches to predict.
+constexpr uint64_t pick_code(int lane) { return static_cast<uint64_t>(0x0100 + 0x0202 * lane); }
+struct SlotPicks {
+  uint64_t lower[3], upper[3];
 };
+inline constexpr auto kSlotPicks = [] {
+  std::array<std::array<SlotPicks, 8>, 4> t{};
+  for (int f = 0; f < 4; ++f)
+    for (int m = 0; m < 8; ++m) {
+      SlotPicks& p = t[f][m];
+      int nl = 0, nh = 0;
+      for (int c = 0; c < 3; ++c) p.lower[c] = pick_code(6), p.upper[c] = pick_code(7);
+      for (int k = 0; k < 3; ++k) (m >> k & 1 ? p.lower[nl++] : p.upper[nh++]) = pick_code(kFaceEdges[f][k]);
+    }
+  return t;
+}();
+// A slot no face fills: lower bound the width, upper bound 0, so no span survives.
+inline constexpr SlotPicks kEmptySlot{{pick_code(7), pick_code(6), pick_code(6)}, {pick_code(6), pick_code(7), pick_code(7)}};
 
 // ceil(n / (d·2^24)) = ceil(m / d) for d > 0, with m = floor(n / 2^24) + [n mod 2^24 ≠ 0]: for integers m,
 // c·d and 0 ≤ ε < 1, c·d ≥ m + ε exactly when c·d ≥ m + [ε > 0]. Dividing out the subpixel scale leaves
@@ -273,9 +293,14 @@ static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
 
 // Count pass: each row's edge bounds, from the edge lines (cells within ±2^30 units of their box) or the
 // __int128 walk, turned into the faces' spans in the memo; each row's covered pixels counted.
-template <class L, class Face>
+// A face slot as the count pass sees it: the face, and which of its edges bound it from below (kSlotPicks).
+struct Slot {
+  int face, lower;
+};
+
+template <class L>
 [[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
-                                             const std::array<int, 6>& to, const std::array<Face, 4>& faces,
+                                             const std::array<int, 6>& to, const std::array<Slot, 4>& slots,
                                              const Rows& rows, bool small, const ListMap& lists, int clip_end,
                                              const CountEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
@@ -283,18 +308,11 @@ template <class L, class Face>
   uint32_t* memo = emit.memo->reserve(static_cast<std::size_t>(height) * kRowWords);
   emit.memo->commit(static_cast<std::size_t>(height) * kRowWords);
 
-  // pick[c]'s 16-bit lanes as two 64-bit halves, lane code 0x0100 + 0x0202·t picking bound lane t.
-  auto code = [](int t) { return static_cast<uint64_t>(0x0100 + 0x0202 * t); };
+  // pick[c]'s 16-bit lanes as two 64-bit halves.
   uint64_t lower_lanes[3] = {}, upper_lanes[3] = {};
   for (int k = 0; k < 4; ++k) {
-    uint64_t lower[3] = {code(6), code(6), code(6)}, upper[3] = {code(7), code(7), code(7)};
-    if (k >= rows.npos && k < 4 - rows.nneg) {
-      lower[0] = code(7), upper[0] = code(6);  // no face in this slot
-    } else {
-      int nl = 0, nh = 0;
-      for (const FaceEdge& fe : faces[k].edges) (fe.lower ? lower[nl++] : upper[nh++]) = code(fe.edge);
-    }
-    for (int c = 0; c < 3; ++c) lower_lanes[c] |= lower[c] << 16 * k, upper_lanes[c] |= upper[c] << 16 * k;
+    const SlotPicks& sp = k >= rows.npos && k < 4 - rows.nneg ? kEmptySlot : kSlotPicks[slots[k].face][slots[k].lower];
+    for (int c = 0; c < 3; ++c) lower_lanes[c] |= sp.lower[c] << 16 * k, upper_lanes[c] |= sp.upper[c] << 16 * k;
   }
   const __m128i pick[3] = {_mm_set_epi64x(static_cast<int64_t>(upper_lanes[0]), static_cast<int64_t>(lower_lanes[0])),
                            _mm_set_epi64x(static_cast<int64_t>(upper_lanes[1]), static_cast<int64_t>(lower_lanes[1])),
@@ -424,12 +442,12 @@ template <class L>
 // fill neither finds its box nor classifies its faces again.
 struct CellHeader {
   static constexpr int kWords = 2;
-  static void write(Memo& memo, const Rows& rows, const Clip& clip, const std::array<int, 4>& slot_face) {
+  static void write(Memo& memo, const Rows& rows, const Clip& clip, const std::array<Slot, 4>& slots) {
     uint32_t* m = memo.reserve(kWords);
     m[0] = static_cast<uint32_t>(rows.xs.first - clip.x0) | static_cast<uint32_t>(rows.xs.last - clip.x0) << 12 |
            static_cast<uint32_t>(rows.npos) << 24 | static_cast<uint32_t>(rows.nneg) << 27;
     m[1] = static_cast<uint32_t>(rows.ys.first - clip.y0) | static_cast<uint32_t>(rows.ys.last - clip.y0) << 12;
-    for (int k = 0; k < 4; ++k) m[1] |= static_cast<uint32_t>(slot_face[k]) << (24 + 2 * k);
+    for (int k = 0; k < 4; ++k) m[1] |= static_cast<uint32_t>(slots[k].face) << (24 + 2 * k);
     memo.commit(kWords);
   }
   static void drop(Memo& memo) {
@@ -462,11 +480,7 @@ template <class L>
   }
   const bool small = reach < (int64_t{1} << 30) - kSubpixel;
 
-  struct Face {
-    std::array<FaceEdge, 3> edges;
-  };
-  std::array<Face, 4> faces;
-  std::array<int, 4> slot_face{};
+  std::array<Slot, 4> slots{};
   int npos = 0, nneg = 0;
   // Canonical direction of local edge e: from the vertex with the lower global id.
   std::array<int, 6> from, to;
@@ -481,21 +495,21 @@ template <class L>
                                  ((b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x) < 0)
                            : (orient2d(a, b, d) > 0) - (orient2d(a, b, d) < 0);
     if (sign == 0) continue;
-    const int slot = sign > 0 ? npos++ : 3 - nneg++;
-    slot_face[slot] = fi;
+    int lower = 0;
     for (int k = 0; k < 3; ++k) {
       const int e = kFaceEdges[fi][k];
       const int o = from[e] == f[k] ? sign : -sign;
       const int64_t dy = q[to[e]].y - q[from[e]].y;
       // G = −dy·2^24: the face's side of the edge grows with i where o·G > 0; a horizontal edge's test
       // holds on its + side.
-      faces[slot].edges[k] = {e, dy != 0 ? (o > 0) == (dy < 0) : o > 0};
+      lower |= (dy != 0 ? (o > 0) == (dy < 0) : o > 0) << k;
     }
+    slots[sign > 0 ? npos++ : 3 - nneg++] = {fi, lower};
   }
   if (npos == 0 || nneg == 0) return CellHeader::drop(*emit.memo);
   const Rows rows{xs, ys, npos, nneg};
-  CellHeader::write(*emit.memo, rows, clip, slot_face);
-  count_rows<L>(q, from, to, faces, rows, small, lists, clip.x1 + 1, emit);
+  CellHeader::write(*emit.memo, rows, clip, slots);
+  count_rows<L>(q, from, to, slots, rows, small, lists, clip.x1 + 1, emit);
 }
 
 // Fill pass over one cell clipped to one bin, from its record in the memo: the faces' depth and scalar
