@@ -159,22 +159,7 @@ struct Avx2Lanes {
     __m128 s_front = _mm_add_ps(_mm_min_ps(_mm_max_ps(_mm_blendv_ps(sa, sf, a_back), smin), smax), zero);
     _MM_TRANSPOSE4_PS(z_back, length, s_front, s_back);
     const __m128 seg[4] = {z_back, length, s_front, s_back};
-    // A dead lane takes lane 0's list: its cursor update repeats lane 0's, and its store lands in lane 0's
-    // slot before lane 0's does (lanes go from 3 down). Four stores whatever n is, where a loop of n
-    // mispredicted its exit.
-    const __m128i live = _mm_cmpgt_epi32(_mm_set1_epi32(n), _mm_setr_epi32(0, 1, 2, 3));
-    const __m128i at = _mm_loadu_si128(reinterpret_cast<const __m128i*>(list));
-    alignas(16) uint32_t to[4];
-    _mm_store_si128(reinterpret_cast<__m128i*>(to), _mm_blendv_epi8(_mm_shuffle_epi32(at, 0), at, live));
-    Segment* out[4];
-    for (int k = 0; k < 4; ++k) out[k] = cursor[to[k]];
-    for (int k = 0; k < 4; ++k) cursor[to[k]] = out[k] + 1;
-    // Each list's next cache line is fetched for writing long before its next segment arrives (else the
-    // read-for-ownership of every fresh line stalls the store).
-    for (int k = 3; k >= 0; --k) {
-      _mm_storeu_ps(reinterpret_cast<float*>(out[k]), seg[k]);
-      _mm_prefetch(reinterpret_cast<const char*>(out[k] + 4), _MM_HINT_ET0);
-    }
+    span::store_segments(seg, n, list, cursor);
   }
 
   // n (1 to 8) packed pixels' segments from their back (za, sa) and front (zf, sf) fragments, clamped to
