@@ -5,7 +5,7 @@
 // agree with its orientation, and a covered pixel takes its values from the one face of each orientation
 // that covers it. Coverage is bit for bit the scalar reference's; values come from the faces' planes as
 // in the span rasteriser. Per cell this costs a few integer products and no divisions, where the span
-// rasteriser's exact span ends cost twelve; per row it costs no span bookkeeping. The count pass leaves a
+// rasteriser's exact span ends cost one per edge and row; per row it costs no span bookkeeping. The count pass leaves a
 // memo of each covered pixel and its two faces, so the fill computes values at covered pixels only, a
 // register of them at a time, and tests no edge again. Cells whose box is too large for 64-bit edge values
 // go to the avx2 span rasteriser, which handles any size.
