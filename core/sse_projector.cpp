@@ -87,8 +87,8 @@ struct SseLanes {
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
     {"sse",
-     "the paper's SIMD rasteriser (SSE, 4 pixels per step): exact span ends, back faces into a row buffer, "
-     "front faces against it",
+     "the paper's SIMD rasteriser (SSE, 4 pixels per step): exact span ends, back faces into the buffer B, "
+     "front faces against it, a cell's pixels packed across its rows",
      projector_params(), [](const ModuleEnv& env) {
        __builtin_cpu_init();
        if (!__builtin_cpu_supports("sse4.1"))
