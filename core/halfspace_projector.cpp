@@ -5,9 +5,9 @@
 // agree with its orientation, and a covered pixel takes its values from the one face of each orientation
 // that covers it. Coverage is bit for bit the scalar reference's; values come from the faces' planes as
 // in the span rasteriser. Per cell this costs a few integer products and no divisions, where the span
-// rasteriser's exact span ends cost one per edge and row; per row it costs no span bookkeeping. The count pass leaves a
-// memo of each covered pixel and its two faces, so the fill computes values at covered pixels only, a
-// register of them at a time, and tests no edge again. Cells whose box is too large for 64-bit edge values
+// rasteriser's exact span ends cost one per edge and row; per row it costs no span bookkeeping. The count
+// pass leaves a memo of each covered pixel and its two faces, so the fill computes values at covered
+// pixels only, a register of them at a time, and tests no edge again. Cells whose box is too large for 64-bit edge values
 // go to the avx2 span rasteriser, which handles any size.
 #include <immintrin.h>
 
@@ -419,10 +419,10 @@ struct BoxKernel {
   static constexpr int lanes = Lanes;
   template <class Emit>
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const span::ListMap& lists,
-                      span::RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+                      span::FillBuffer& buffer, std::size_t c, const Clip& clip, const Emit& emit) {
     Box b;
     const Setup setup = box_setup<Emit::counting>(mesh, screen, camera, c, clip, Lanes, b);
-    if (setup == Setup::span) span::SpanKernel<Avx2Lanes>::project(mesh, screen, camera, lists, row, c, clip, emit);
+    if (setup == Setup::span) span::SpanKernel<Avx2Lanes>::project(mesh, screen, camera, lists, buffer, c, clip, emit);
     if (setup != Setup::box) return;
     if constexpr (Emit::counting) {
       if constexpr (Lanes == 4) box_count4(b, lists, clip, emit);

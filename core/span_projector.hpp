@@ -37,8 +37,8 @@ namespace strata::span {
 
 using i128 = __int128;
 
-// floor(a / b) for b > 0, far cheaper in doubles than an integer division, which the setup of every cell
-// needs twelve of. For |a|, b < 2^51 the rounded quotient's floor is exact: a/b = m + r/b with 0 < r < b
+// floor(a / b) for b > 0, far cheaper in doubles than an integer division (the edge lines' horizontal
+// edges and the huge cells' walks need it). For |a|, b < 2^51 the rounded quotient's floor is exact: a/b = m + r/b with 0 < r < b
 // lies at least 1/b below m + 1, more than half an ulp of m + 1 since b·|m + 1| ≤ |a| + 2b < 2^53, so it
 // cannot round up to m + 1 (and an exact m stays m).
 template <class T>
@@ -201,7 +201,7 @@ inline void face_planes(const std::array<glm::dvec3, 4>& p, const std::array<dou
 // Per-thread scratch: the paper's buffer B of back fragments (z, s), with the front fragments (zf, sf) and
 // the list of each pixel, packed: a cell's covered pixels row after row, so that the combining steps are
 // full however short its rows are.
-struct RowBuffer {
+struct FillBuffer {
   std::vector<double> z, zf;
   std::vector<float> s, sf;
   std::vector<uint32_t> list;
@@ -247,7 +247,7 @@ struct Rows {
 
 // The count pass leaves, per row of a cell, each face slot's span in the bin's memo, four words a row, so
 // the fill walks no edge again: one word a span, its first local column in the high bits so that words
-// order as their spans do, then one past its last, then the face's slot in project_cell's faces. An empty
+// order as their spans do, then one past its last, then the face's slot (Slot). An empty
 // span is 0. The positive faces' words come first, right to left (the fill takes them in reverse), then
 // zeros, then the negative faces' words left to right. Columns of a box clipped to its bin fit 13 bits.
 constexpr int kSpanEndShift = 2, kSpanFirstShift = 15, kRowWords = 4, kWordBits = (1 << 28) - 1;
@@ -311,13 +311,13 @@ static_assert(kMaxBin < (1 << (kSpanFirstShift - kSpanEndShift)));
   }
 }
 
-// Count pass: each row's edge bounds, from the edge lines (cells within ±2^30 units of their box) or the
-// __int128 walk, turned into the faces' spans in the memo; each row's covered pixels counted.
 // A face slot as the count pass sees it: the face, and which of its edges bound it from below (kSlotPicks).
 struct Slot {
   int face, lower;
 };
 
+// Count pass: each row's edge bounds, from the edge lines (cells within ±2^30 units of their box) or the
+// __int128 walk, turned into the faces' spans in the memo; each row's covered pixels counted.
 template <class L>
 [[gnu::always_inline]] inline void count_rows(const std::array<SnappedPoint, 4>& q, const std::array<int, 6>& from,
                                              const std::array<int, 6>& to, const std::array<Slot, 4>& slots,
@@ -387,7 +387,7 @@ template <class L>
 template <class L>
 [[gnu::always_inline]] inline void fill_rows(const FacePlanes& faces, const Rows& rows,
                                             const std::array<glm::dvec3, 4>& p, const std::array<double, 4>& s,
-                                            const ListMap& lists, RowBuffer& row, const FillEmit& emit) {
+                                            const ListMap& lists, FillBuffer& buffer, const FillEmit& emit) {
   const PixelSpan xs = rows.xs, ys = rows.ys;
   const double zlo = std::min({p[0].z, p[1].z, p[2].z, p[3].z}), zhi = std::max({p[0].z, p[1].z, p[2].z, p[3].z});
   const float slo = static_cast<float>(std::min({s[0], s[1], s[2], s[3]}));
@@ -395,14 +395,14 @@ template <class L>
   const int width = xs.last - xs.first + 1;
   const int capacity = std::max(kPackedPixels, width);
   // 2·W entries of slack: a step's excess past the last row, and combine's whole-lane loads past it.
-  row.reserve(static_cast<std::size_t>(capacity) + 2 * L::width);
+  buffer.reserve(static_cast<std::size_t>(capacity) + 2 * L::width);
   const uint32_t* memo = emit.memo->data() + emit.memo_read;
   emit.memo_read += static_cast<std::size_t>(ys.last - ys.first + 1) * kRowWords;
   constexpr uint32_t kColumn = (1u << (kSpanFirstShift - kSpanEndShift)) - 1;
   int packed = 0;
   auto combine = [&]() __attribute__((always_inline)) {
     for (int k = 0; k < packed; k += L::width)
-      L::combine(row.z.data() + k, row.s.data() + k, row.zf.data() + k, row.sf.data() + k, row.list.data() + k,
+      L::combine(buffer.z.data() + k, buffer.s.data() + k, buffer.zf.data() + k, buffer.sf.data() + k, buffer.list.data() + k,
                  std::min(L::width, packed - k), zlo, zhi, slo, shi, emit.cursor);
     packed = 0;
   };
@@ -427,25 +427,25 @@ template <class L>
         const uint32_t w = memo[k], f = w & 3;
         const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
         for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
-          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], row.z.data() + base + i,
-                  row.s.data() + base + i);
+          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], buffer.z.data() + base + i,
+                  buffer.s.data() + base + i);
       }
       for (int k = 4 - rows.nneg; k < 4; ++k) {
         const uint32_t w = memo[k], f = w & 3;
         const int span_end = static_cast<int>(w >> kSpanEndShift & kColumn);
         for (int i = static_cast<int>(w >> kSpanFirstShift); i < span_end; i += L::width)
-          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], row.zf.data() + base + i,
-                  row.sf.data() + base + i);
+          L::fill(z_row[f] + faces.zx[f] * i, faces.zx[f], s_row[f] + faces.sx[f] * i, faces.sx[f], buffer.zf.data() + base + i,
+                  buffer.sf.data() + base + i);
       }
       // Within a tile, consecutive pixels' lists are consecutive (and lists number below 2^32: the image
       // is at most 32768² pixels).
       if (one_tile) {
-        L::lists(row.list.data() + packed, static_cast<uint32_t>(*row_base + xs.first + first), end - first);
+        L::lists(buffer.list.data() + packed, static_cast<uint32_t>(*row_base + xs.first + first), end - first);
       } else {
         for (int i = first; i < end;) {
           const int x = xs.first + i;
           const int run = std::min(end - i, lists.tile_end(x) - x);
-          L::lists(row.list.data() + base + i, static_cast<uint32_t>(lists.list(x, j)), run);
+          L::lists(buffer.list.data() + base + i, static_cast<uint32_t>(lists.list(x, j)), run);
           i += run;
         }
       }
@@ -536,7 +536,7 @@ template <class L>
 // planes, then its rows.
 template <class L>
 [[gnu::always_inline]] inline void fill_cell(const Mesh& mesh, const ScreenVertices& screen, const ListMap& lists,
-                                            RowBuffer& row, std::size_t c, const Clip& clip, const FillEmit& emit) {
+                                            FillBuffer& buffer, std::size_t c, const Clip& clip, const FillEmit& emit) {
   const uint32_t* m = emit.memo->data() + emit.memo_read;
   if (m[0] == 0) {
     emit.memo_read += 1;
@@ -551,18 +551,18 @@ template <class L>
   cell_values(mesh, screen, c, p, s);
   FacePlanes faces;
   L::face_planes(p, s, m[1] >> 24, rows.xs.first + 0.5, rows.ys.first + 0.5, faces);
-  fill_rows<L>(faces, rows, p, s, lists, row, emit);
+  fill_rows<L>(faces, rows, p, s, lists, buffer, emit);
 }
 
 template <class L, class Emit>
 [[gnu::always_inline]] inline void project_cell(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
-                                               const ListMap& lists, RowBuffer& row, std::size_t c, const Clip& clip,
+                                               const ListMap& lists, FillBuffer& buffer, std::size_t c, const Clip& clip,
                                                const Emit& emit) {
   if constexpr (Emit::counting) count_cell<L>(mesh, screen, camera, lists, c, clip, emit);
-  else fill_cell<L>(mesh, screen, lists, row, c, clip, emit);
+  else fill_cell<L>(mesh, screen, lists, buffer, c, clip, emit);
 }
 
-// A projector module around a cell kernel: Kernel::project(mesh, screen, camera, lists, row, cell, clip,
+// A projector module around a cell kernel: Kernel::project(mesh, screen, camera, lists, buffer, cell, clip,
 // emit) rasterises one cell clipped to one bin; Kernel::lanes (pixels per step) goes into the run record.
 template <class Kernel>
 class CellProjector final : public Projector {
@@ -575,8 +575,8 @@ class CellProjector final : public Projector {
     const ListMap lists(layout);
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), memo_,
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
-                           thread_local RowBuffer row;
-                           Kernel::project(mesh, screen, camera, lists, row, c, clip, emit);
+                           thread_local FillBuffer buffer;
+                           Kernel::project(mesh, screen, camera, lists, buffer, c, clip, emit);
                          });
   }
 
@@ -599,9 +599,9 @@ struct SpanKernel {
   static constexpr int lanes = L::width;
   template <class Emit>
   static void project(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera, const ListMap& lists,
-                      RowBuffer& row, std::size_t c, const Clip& clip, const Emit& emit) {
+                      FillBuffer& buffer, std::size_t c, const Clip& clip, const Emit& emit) {
     // Inlined into the policy's instruction set, and the lane functions into it.
-    L::run([&]() __attribute__((always_inline)) { project_cell<L>(mesh, screen, camera, lists, row, c, clip, emit); });
+    L::run([&]() __attribute__((always_inline)) { project_cell<L>(mesh, screen, camera, lists, buffer, c, clip, emit); });
   }
 };
 template <class L>
