@@ -71,13 +71,12 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   state.counters["fill_s"] = report["seconds"]["fill"].get<double>();
 }
 
-// Each figure is the median of this many frames, one frame per repetition: run with
+// Each figure is the median of a scene's frames, one frame per repetition: run with
 // --benchmark_enable_random_interleaving (as `make bench-projectors` does), so that a noisy spell on this
-// shared machine spreads over every projector instead of landing on one.
-constexpr int kRepetitions = 5;
-
+// shared machine spreads over every projector instead of landing on one. as1's frames are ten times
+// shorter than the lattice's, so a spell covers more of them: it takes three times the frames.
 void register_all() {
-  for (const char* sc : {"lattice80", "as1_assembly"})
+  for (auto [sc, repetitions] : {std::pair{"lattice80", 5}, std::pair{"as1_assembly", 15}})
     for (const auto* e : ProjectorRegistry::instance().entries())
       for (int t : {1, 2})
         benchmark::RegisterBenchmark((std::string("project/") + sc + "/" + e->name + "/threads:" + std::to_string(t)).c_str(),
@@ -85,7 +84,7 @@ void register_all() {
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime()
             ->Iterations(1)
-            ->Repetitions(kRepetitions);
+            ->Repetitions(repetitions);
 }
 
 }  // namespace

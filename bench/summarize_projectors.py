@@ -33,16 +33,16 @@ def main(path):
             "segments": first["segments"], "peak_over_bound": first["peak_over_bound"],
             "count_s": statistics.median(r["count_s"] for r in runs), "fill_s": statistics.median(r["fill_s"] for r in runs)}
     print_header("Projector benchmark", context_lines(ctx))
-    frames_each = min((len(v) for v in frames.values()), default=0)
-    print(f"- time: the whole projection, lists built; "
-          f"median of {frames_each} frames, the benchmarks' frames interleaved at random (best: the fastest frame)\n")
+    print("- time: the whole projection, lists built; the median of a benchmark's frames "
+          "(their number is given for each scene), the benchmarks' frames interleaved at random (best: the fastest frame)\n")
     for line in sorted(skipped):
         print(f"- not run: {line}")
     if skipped:
         print()
     for scene, r in rows.items():
         seg = int(next(iter(r.values()))["segments"])
-        print(f"## {scene}: {seg:,} segments at 1024²\n")
+        frames_each = min(v["frames"] for v in r.values())
+        print(f"## {scene}: {seg:,} segments at 1024², median of {frames_each} frames\n")
         print("| projector | threads | ms | best ms | count s | fill s | M segments/s | M tets/s | × scalar (same threads) | × scalar, best frames | peak / bound |")
         print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for (name, t), b in sorted(r.items(), key=lambda kv: (kv[0][1], kv[0][0])):

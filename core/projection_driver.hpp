@@ -61,6 +61,14 @@ class Memo {
   std::vector<uint32_t, BufferAllocator<uint32_t>> words_;
   std::size_t size_ = 0;
 };
+
+// What a projector keeps from frame to frame so that the next frame neither faults nor zeroes it again on
+// one thread: the bins' memos, the per-list counts and the fill's per-list cursors.
+struct ProjectionBuffers {
+  std::vector<Memo> memo;
+  std::vector<uint32_t, BufferAllocator<uint32_t>> counts;
+  std::vector<Segment*, BufferAllocator<Segment*>> cursor;
+};
 // The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
 // `counting` to skip computing values that the first pass throws away. Both carry the bin's memo;
 // `memo_read` is where the fill pass has got to in it.
@@ -162,11 +170,11 @@ inline void cell_values(const Mesh& mesh, const ScreenVertices& screen, std::siz
 
 // Runs `project_cell(cell, clip, emit)` for every cell and each bin it meets, where emit(list, segment)
 // appends to a list. The kernel is called once per pass (count, fill) and must emit the same both times.
-// `memo`: the bins' memos, kept from frame to frame so that their memory is not faulted in again.
+// `kept`: the buffers kept from frame to frame.
 template <class Kernel>
 SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const Camera& camera,
                            const std::vector<uint32_t>& order, const TileLayout& layout, int threads, int bin,
-                           ProjectionStats& stats, SegmentLists&& spare, std::vector<Memo>& memo, Kernel&& project_cell) {
+                           ProjectionStats& stats, SegmentLists&& spare, ProjectionBuffers& kept, Kernel&& project_cell) {
   const std::size_t cells = mesh.tets.size(), pixels = layout.pixel_count();
   const int t_count = threads > 0 ? threads : hardware_threads();
   const int bx = (camera.width + bin - 1) / bin, by = (camera.height + bin - 1) / bin;
@@ -233,8 +241,12 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   const std::size_t rect_bytes = rect.size() * sizeof(uint64_t);
   rect = {};
 
+  std::vector<Memo>& memo = kept.memo;
   memo.resize(bins);
   for (Memo& m : memo) m.clear();
+  // Per-pixel passes over the image run on every thread too: on a small scene the frame is short enough
+  // for serial ones to cost the second thread a tenth of its speed-up.
+  constexpr std::size_t kPixelGrain = std::size_t{1} << 16;
   auto over_bins = [&](const auto& each) {
     parallel_for(bins, t_count, 1, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
@@ -263,16 +275,17 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     });
   };
   const auto t_binned = Clock::now();
-  std::vector<uint32_t> counts(pixels, 0);
+  std::vector<uint32_t, BufferAllocator<uint32_t>>& counts = kept.counts;
+  counts.resize(pixels);
+  parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
+    std::fill(counts.begin() + static_cast<std::ptrdiff_t>(b), counts.begin() + static_cast<std::ptrdiff_t>(e), 0u);
+  });
   over_bins(CountEmit{counts.data()});
   const auto t_counted = Clock::now();
   SegmentLists lists;
-  lists.allocate(layout, counts, std::move(spare));
-  counts = {};
-  // Per-pixel passes over the image run on every thread too: on a small scene the frame is short enough
-  // for serial ones to cost the second thread a tenth of its speed-up.
-  constexpr std::size_t kPixelGrain = std::size_t{1} << 16;
-  std::vector<Segment*, BufferAllocator<Segment*>> cursor(pixels);
+  lists.allocate(layout, counts, std::move(spare), t_count);
+  std::vector<Segment*, BufferAllocator<Segment*>>& cursor = kept.cursor;
+  cursor.resize(pixels);
   parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
     for (std::size_t p = b; p < e; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
   });
@@ -315,11 +328,11 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     stats.histogram.assign(histogram.begin(), histogram.begin() + static_cast<std::ptrdiff_t>(used));
   }
   // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
-  // The memos stay from frame to frame, so they count in both stages.
+  // The kept buffers stay from frame to frame, so they count in both stages.
   stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
-                     bin_begin.size() * sizeof(std::size_t) + memo_bytes +
-                     std::max(rect_bytes, pixels * sizeof(Segment*) + lists.offsets.size() * sizeof(uint64_t) +
-                                              lists.segments.size() * sizeof(Segment));
+                     bin_begin.size() * sizeof(std::size_t) + memo_bytes + counts.size() * sizeof(uint32_t) +
+                     cursor.size() * sizeof(Segment*) +
+                     std::max(rect_bytes, lists.offsets.size() * sizeof(uint64_t) + lists.segments.size() * sizeof(Segment));
   return lists;
 }
 

@@ -1,8 +1,10 @@
 #include "segment_lists.hpp"
 
 #include <algorithm>
+#include <numeric>
 
 #include "error.hpp"
+#include "parallel_for.hpp"
 
 namespace strata {
 
@@ -15,10 +17,28 @@ void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& co
   segments.resize(offsets.back());
 }
 
-void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& counts, SegmentLists&& spare) {
+void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> counts, SegmentLists&& spare, int threads) {
+  if (counts.size() != l.pixel_count()) throw Error("internal: list counts do not match the image size");
+  layout = l;
   offsets = std::move(spare.offsets);
   segments = std::move(spare.segments);
-  allocate(l, counts);
+  offsets.resize(counts.size() + 1);
+  // Each chunk's total, then each chunk's offsets from the sum of the totals before it.
+  constexpr std::size_t kGrain = std::size_t{1} << 16;
+  const std::size_t chunks = (counts.size() + kGrain - 1) / kGrain;
+  std::vector<uint64_t> base(chunks + 1, 0);
+  parallel_for(counts.size(), threads, kGrain, [&](std::size_t b, std::size_t e) {
+    uint64_t sum = 0;
+    for (std::size_t i = b; i < e; ++i) sum += counts[i];
+    base[b / kGrain + 1] = sum;
+  });
+  std::partial_sum(base.begin(), base.end(), base.begin());
+  parallel_for(counts.size(), threads, kGrain, [&](std::size_t b, std::size_t e) {
+    uint64_t sum = base[b / kGrain];
+    for (std::size_t i = b; i < e; ++i) offsets[i] = sum, sum += counts[i];
+  });
+  offsets.back() = base.back();
+  segments.resize(offsets.back());
 }
 
 ListStats list_stats(const SegmentLists& lists) {

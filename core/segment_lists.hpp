@@ -22,9 +22,9 @@ struct SegmentLists {
   std::span<const Segment> list(std::size_t i) const { return {segments.data() + offsets[i], list_size(i)}; }
 
   // Count-then-fill: turns per-list counts into offsets and sizes the segment array to fit exactly.
-  // `spare`: lists of an earlier frame whose memory may be reused.
   void allocate(const TileLayout& layout, const std::vector<uint32_t>& counts);
-  void allocate(const TileLayout& layout, const std::vector<uint32_t>& counts, SegmentLists&& spare);
+  // The same on `threads` threads (0: all cores), reusing the memory of an earlier frame's lists `spare`.
+  void allocate(const TileLayout& layout, std::span<const uint32_t> counts, SegmentLists&& spare, int threads);
 };
 
 struct ListStats {

@@ -573,7 +573,7 @@ class CellProjector final : public Projector {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
     const ScreenVertices screen = screen_positions(mesh, camera, settings_.threads);
     const ListMap lists(layout);
-    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), memo_,
+    return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), kept_,
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
                            thread_local FillBuffer buffer;
                            Kernel::project(mesh, screen, camera, lists, buffer, c, clip, emit);
@@ -590,7 +590,7 @@ class CellProjector final : public Projector {
  private:
   ProjectorSettings settings_;
   ProjectionStats stats_;
-  std::vector<Memo> memo_;
+  ProjectionBuffers kept_;
 };
 
 // The `sse` and `avx2` modules: project_cell with lane policy L.

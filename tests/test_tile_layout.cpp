@@ -2,6 +2,7 @@
 
 #include <set>
 
+#include "segment_lists.hpp"
 #include "tile_layout.hpp"
 
 namespace strata {
@@ -64,6 +65,29 @@ TEST(TileLayout, RefusesBadCounts) {
   EXPECT_THROW(TileLayout(10, 10, 0, 1), std::exception);
   EXPECT_THROW(TileLayout(10, 10, 11, 1), std::exception);
   EXPECT_THROW(TileLayout(10, 10, 2, 2, 0), std::exception);
+}
+
+// The threaded allocate (chunks of 2^16 lists summed apart, then offset) against a running sum, over
+// several chunks and a ragged last one, reusing a spare larger or smaller than the new frame.
+TEST(SegmentLists, ThreadedAllocateGivesTheRunningSums) {
+  const TileLayout layout(700, 300, 3, 2);
+  std::vector<uint32_t> counts(layout.pixel_count());
+  for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = static_cast<uint32_t>(i * 2654435761u) >> 27;
+  std::vector<uint64_t> expected(counts.size() + 1, 0);
+  for (std::size_t i = 0; i < counts.size(); ++i) expected[i + 1] = expected[i] + counts[i];
+  for (int threads : {1, 2, 3}) {
+    for (std::size_t spare_size : {std::size_t{0}, std::size_t{10}, std::size_t{5000000}}) {
+      SegmentLists spare;
+      spare.offsets.assign(spare_size, 7);
+      spare.segments.resize(spare_size);
+      SegmentLists lists;
+      lists.allocate(layout, counts, std::move(spare), threads);
+      EXPECT_EQ(lists.offsets, expected) << threads << " threads";
+      EXPECT_EQ(lists.segments.size(), expected.back());
+    }
+  }
+  SegmentLists lists;
+  EXPECT_THROW(lists.allocate(layout, std::span<const uint32_t>(counts).first(10), SegmentLists{}, 2), std::exception);
 }
 
 }  // namespace
