@@ -1,6 +1,6 @@
 // Every registered projector at 1 and 2 threads on a lattice of 3 M cells at 1024² and on the largest
 // shared real mesh: tets/s, segments/s for the whole projection (lists built), and its peak memory
-// against 1.5 × (mesh bytes + 16 B per segment).
+// against 1.5 × (mesh bytes + 16 B per segment); and a probe of how much a second thread gets here.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -8,6 +8,7 @@
 
 #include "error.hpp"
 #include "mesh_source.hpp"
+#include "parallel_for.hpp"
 #include "pipeline.hpp"
 #include "projector.hpp"
 #include "benchmark_main.hpp"
@@ -71,6 +72,27 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   state.counters["fill_s"] = report["seconds"]["fill"].get<double>();
 }
 
+// What this machine gives a second thread while the benchmarks run: the same fixed integer loop (four
+// chains of xorshift, no memory) on each of `threads` threads, started as the projectors start theirs. On a
+// shared host one vCPU may run slower while both are busy; the loop's 2-thread ratio says by how much,
+// measured among the projectors' frames.
+void machine_probe(benchmark::State& state, int threads) {
+  constexpr uint64_t kSteps = uint64_t{1} << 25;
+  for (auto _ : state) {
+    std::vector<uint64_t> out(static_cast<std::size_t>(threads));
+    parallel_for(out.size(), threads, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t k = b; k < e; ++k) {
+        uint64_t x[4] = {k + 1, k + 2, k + 3, k + 4};
+        for (uint64_t n = 0; n < kSteps; ++n)
+          for (uint64_t& v : x) v ^= v << 13, v ^= v >> 7, v ^= v << 17;
+        out[k] = x[0] ^ x[1] ^ x[2] ^ x[3];
+      }
+    });
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * threads * kSteps));
+}
+
 // Each figure is the median of a scene's frames, one frame per repetition: run with
 // --benchmark_enable_random_interleaving (as `make bench-projectors` does), so that a noisy spell on this
 // shared machine spreads over every projector instead of landing on one. as1's frames are ten times
@@ -85,6 +107,13 @@ void register_all() {
             ->UseRealTime()
             ->Iterations(1)
             ->Repetitions(repetitions);
+  for (int t : {1, 2})
+    benchmark::RegisterBenchmark(("machine/probe/integer_loop/threads:" + std::to_string(t)).c_str(),
+                                 [t](benchmark::State& s) { machine_probe(s, t); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->Iterations(1)
+        ->Repetitions(15);
 }
 
 }  // namespace

@@ -14,11 +14,15 @@ def main(path):
     # One frame per repetition: each figure is the median over a benchmark's repetitions (its ms, and
     # the rates from it), the fastest frame alongside.
     frames = defaultdict(list)
+    probe = defaultdict(list)  # threads: the machine probe's frame times
     skipped = set()
     for b in data["benchmarks"]:
         if b.get("run_type") == "aggregate":
             continue
-        _, scene, name, threads = b["name"].split("/")[:4]
+        kind, scene, name, threads = b["name"].split("/")[:4]
+        if kind == "machine":
+            probe[int(threads.split(":")[1])].append(b["real_time"])
+            continue
         if b.get("error_occurred"):  # a projector this CPU cannot run
             skipped.add(f"{scene}/{name}/{threads}: {b.get('error_message', '')}")
             continue
@@ -35,6 +39,14 @@ def main(path):
     print_header("Projector benchmark", context_lines(ctx))
     print("- time: the whole projection, lists built; the median of a benchmark's frames "
           "(their number is given for each scene), the benchmarks' frames interleaved at random (best: the fastest frame)\n")
+    if probe.get(1) and probe.get(2):
+        # Each thread runs the same loop, so 2 threads at full speed take the time of one.
+        spread = statistics.pstdev(probe[2]) / statistics.mean(probe[2]) * 100
+        print(f"- machine probe (the same integer loop on each thread, no memory; {len(probe[2])} frames interleaved with the rest): "
+              f"2 threads = {2 * statistics.median(probe[1]) / statistics.median(probe[2]):.2f} × 1 thread "
+              f"({2 * min(probe[1]) / min(probe[2]):.2f} from the best frames; their 2-thread frames vary by {spread:.0f} % "
+              f"against {statistics.pstdev(probe[1]) / statistics.mean(probe[1]) * 100:.0f} % for 1 thread). "
+              f"A projector whose work divides evenly between the threads can at best match it.\n")
     for line in sorted(skipped):
         print(f"- not run: {line}")
     if skipped:
