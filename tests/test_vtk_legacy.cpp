@@ -539,7 +539,7 @@ TEST_F(VtkLegacy, HexahedronSplitIsConforming) {
     text += "CELLS 2 18\n";
     for (const auto& h : hexes) {
       text += "8";
-      for (int k : h) text += " " + std::to_string(label[k]);
+      for (int k : h) text.append(" ").append(std::to_string(label[k]));
       text += "\n";
     }
     text += "CELL_TYPES 2\n12 12\nCELL_DATA 2\nSCALARS c float 1\nLOOKUP_TABLE default\n0 1\n";

@@ -154,7 +154,8 @@ std::string ascii_values(const Array& a) {
     const auto r = a.type == "Float32"   ? std::to_chars(tmp, tmp + sizeof tmp, static_cast<float>(v))
                    : a.type == "Float64" ? std::to_chars(tmp, tmp + sizeof tmp, v)
                                          : std::to_chars(tmp, tmp + sizeof tmp, static_cast<std::int64_t>(v));
-    out += (out.empty() ? "" : " ") + std::string(tmp, r.ptr);
+    if (!out.empty()) out += ' ';
+    out.append(tmp, r.ptr);
   }
   return out;
 }
