@@ -61,14 +61,6 @@ class Memo {
   std::vector<uint32_t, BufferAllocator<uint32_t>> words_;
   std::size_t size_ = 0;
 };
-
-// What a projector keeps from frame to frame so that the next frame neither faults nor zeroes it again on
-// one thread: the bins' memos, the per-list counts and the fill's per-list cursors.
-struct ProjectionBuffers {
-  std::vector<Memo> memo;
-  std::vector<uint32_t, BufferAllocator<uint32_t>> counts;
-  std::vector<Segment*, BufferAllocator<Segment*>> cursor;
-};
 // The two ways a cell's segments are emitted: counted (first pass) or written (second). A kernel may test
 // `counting` to skip computing values that the first pass throws away. Both carry the bin's memo;
 // `memo_read` is where the fill pass has got to in it.
@@ -119,12 +111,22 @@ inline constexpr int kFaceEdges[4][3] = {{3, 5, 4}, {2, 5, 1}, {0, 4, 2}, {1, 3,
 // has no exact snap and is marked far (x = kFarVertex).
 constexpr int64_t kFarVertex = INT64_MIN;
 struct ScreenVertices {
-  std::vector<glm::dvec3> position;
-  std::vector<SnappedPoint> snapped;
+  std::vector<glm::dvec3, BufferAllocator<glm::dvec3>> position;
+  std::vector<SnappedPoint, BufferAllocator<SnappedPoint>> snapped;
   const glm::dvec3& operator[](std::size_t v) const { return position[v]; }
   std::size_t bytes() const { return position.size() * (sizeof(glm::dvec3) + sizeof(SnappedPoint)); }
 };
-ScreenVertices screen_positions(const Mesh& mesh, const Camera& camera, int threads);
+// Fills `out` on `threads` threads, reusing its memory.
+void screen_positions(const Mesh& mesh, const Camera& camera, int threads, ScreenVertices& out);
+
+// What a projector keeps from frame to frame so that the next frame neither faults nor zeroes it again on
+// one thread: the vertices on screen, the bins' memos, the per-list counts and the fill's per-list cursors.
+struct ProjectionBuffers {
+  ScreenVertices screen;
+  std::vector<Memo> memo;
+  std::vector<uint32_t, BufferAllocator<uint32_t>> counts;
+  std::vector<Segment*, BufferAllocator<Segment*>> cursor;
+};
 
 // A cell's snapped vertices and the pixel centres its box covers within the image; false when it covers
 // none. Only the snapped positions are read (one cache line per vertex, where counting needs no more),

@@ -17,8 +17,7 @@ nlohmann::json ProjectionStats::to_json() const {
 
 namespace strata {
 
-ScreenVertices screen_positions(const Mesh& mesh, const Camera& camera, int threads) {
-  ScreenVertices out;
+void screen_positions(const Mesh& mesh, const Camera& camera, int threads, ScreenVertices& out) {
   out.position.resize(mesh.positions.size());
   out.snapped.resize(mesh.positions.size());
   parallel_for(out.position.size(), threads, 4096, [&](std::size_t b, std::size_t e) {
@@ -29,7 +28,6 @@ ScreenVertices screen_positions(const Mesh& mesh, const Camera& camera, int thre
       out.snapped[i] = near ? SnappedPoint{snap(p.x), snap(p.y)} : SnappedPoint{kFarVertex, 0};
     }
   });
-  return out;
 }
 
 }  // namespace strata

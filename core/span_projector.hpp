@@ -571,7 +571,8 @@ class CellProjector final : public Projector {
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
-    const ScreenVertices screen = screen_positions(mesh, camera, settings_.threads);
+    screen_positions(mesh, camera, settings_.threads, kept_.screen);
+    const ScreenVertices& screen = kept_.screen;
     const ListMap lists(layout);
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), kept_,
                          [&](std::size_t c, const Clip& clip, const auto& emit) {
