@@ -5,6 +5,7 @@ import json
 import sys
 from collections import defaultdict
 
+from method_table import print_method_table
 from summary_header import context_lines, print_header
 
 
@@ -19,16 +20,7 @@ def main(path):
     print("- time: the compositor's own per frame (device: GPU timestamps; host: wall), median of 3 iterations after a warm-up")
     print("- RMSE: premultiplied RGBA against the reference compositor on the same sorted lists\n")
     for scene, methods in rows.items():
-        any_b = next(iter(methods.values()))
-        print(f"## {scene}: {int(any_b['segments']):,} segments, longest list {int(any_b['longest_list'])}\n")
-        print("| method | where | ms | M segments/s | × reference | RMSE |")
-        print("| --- | --- | ---: | ---: | ---: | ---: |")
-        base = methods.get("reference", {}).get("items_per_second")
-        for m, b in sorted(methods.items(), key=lambda kv: -kv[1]["items_per_second"]):
-            speed = b["items_per_second"]
-            ratio = f"{speed / base:.1f}" if base else "–"
-            where = "device" if b["device"] else "host"
-            print(f"| {m} | {where} | {b['real_time']:.2f} | {speed / 1e6:.1f} | {ratio} | {b['rmse_vs_reference']:.2e} |")
+        print_method_table(scene, methods, "reference", "RMSE", lambda b: f"{b['rmse_vs_reference']:.2e}")
         print()
 
 

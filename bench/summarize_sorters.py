@@ -6,6 +6,7 @@ import json
 import sys
 from collections import defaultdict
 
+from method_table import print_method_table
 from summary_header import context_lines, print_header
 
 
@@ -19,16 +20,7 @@ def main(path):
     print_header("Sorter benchmark", context_lines(ctx, device=True))
     print(f"- time: the sorter's own per frame (device sorters: GPU timestamps; host sorters: wall), median of 3 iterations after a warm-up\n")
     for scene, methods in rows.items():
-        any_b = next(iter(methods.values()))
-        print(f"## {scene}: {int(any_b['segments']):,} segments, longest list {int(any_b['longest_list'])}\n")
-        print("| method | where | ms | M segments/s | × bitonic | inversions |")
-        print("| --- | --- | ---: | ---: | ---: | ---: |")
-        base = methods.get("bitonic", {}).get("items_per_second")
-        for m, b in sorted(methods.items(), key=lambda kv: -kv[1]["items_per_second"]):
-            speed = b["items_per_second"]
-            ratio = f"{speed / base:.1f}" if base else "–"
-            where = "device" if b["device"] else "host"
-            print(f"| {m} | {where} | {b['real_time']:.2f} | {speed / 1e6:.1f} | {ratio} | {int(b['inversions'])} |")
+        base = print_method_table(scene, methods, "bitonic", "inversions", lambda b: str(int(b["inversions"])))
         exact = {m: b for m, b in methods.items() if b["inversions"] == 0 and m != "bucketed"}
         best = max(exact.items(), key=lambda kv: kv[1]["items_per_second"]) if exact else None
         if best and "bucketed" in methods:

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "device_lists.hpp"
+#include "long_lists.hpp"
 #include "vulkan_context.hpp"
 
 namespace strata {
@@ -34,18 +35,9 @@ void PiecewiseGpuCompositor::begin_frame(const TransferFunction& tf) {
 
 void PiecewiseGpuCompositor::composite(const Batch& batch, std::span<glm::vec4> rgba) {
   const DeviceLists& dev = *batch.device;
-  const SegmentLists& lists = *batch.lists;
-  std::vector<uint32_t> longs;
-  std::size_t longest = 0;
-  for (std::size_t i = batch.list_begin; i < batch.list_end; ++i)
-    if (lists.list_size(i) > window_) {
-      longs.push_back(static_cast<uint32_t>(i - batch.list_begin));
-      longest = std::max(longest, lists.list_size(i));
-    }
-  windowed_ += longs.size();
+  const LongLists longs = upload_long_lists(ctx_, longs_, batch, window_);
+  windowed_ += longs.index.size();
   ensure_capacity(ctx_, out_, rgba.size() * sizeof(glm::vec4), "composited colour buffer");
-  ensure_capacity(ctx_, longs_, longs.size() * sizeof(uint32_t), "long-list table");
-  std::copy(longs.begin(), longs.end(), longs_.as<uint32_t>());
   std::vector<const Buffer*> bufs = {&dev.segments(), &dev.offsets(), &points_, &out_, &longs_};
   for (const Buffer* b : extra_buffers()) bufs.push_back(b);
   auto dispatch = [&](VkCommandBuffer cmd, const Push& push, uint64_t n) {
@@ -59,11 +51,11 @@ void PiecewiseGpuCompositor::composite(const Batch& batch, std::span<glm::vec4> 
     timer_.reset(cmd);
     timer_.write(cmd, 0);
     dispatch(cmd, Push{dev.list_count(), points_count_, range_min_, range_scale_, window_, 0, 0, extra_push()}, dev.list_count());
-    for (std::size_t w = 0; w < longest; w += window_)
+    for (std::size_t w = 0; w < longs.longest; w += window_)
       dispatch(cmd,
-               Push{static_cast<uint32_t>(longs.size()), points_count_, range_min_, range_scale_, window_, 1,
+               Push{static_cast<uint32_t>(longs.index.size()), points_count_, range_min_, range_scale_, window_, 1,
                     static_cast<uint32_t>(w), extra_push()},
-               longs.size());
+               longs.index.size());
     timer_.write(cmd, 1);
   });
   device_seconds_ += timer_.seconds(0, 1);

@@ -7,6 +7,7 @@
 #include "compositor.hpp"
 #include "compute_kernel.hpp"
 #include "device_lists.hpp"
+#include "long_lists.hpp"
 #include "error.hpp"
 #include "timestamp_queries.hpp"
 #include "vulkan_buffer.hpp"
@@ -59,28 +60,19 @@ class SampledCompositor final : public Compositor {
 
   void composite(const Batch& batch, std::span<glm::vec4> rgba) override {
     const DeviceLists& dev = *batch.device;
-    const SegmentLists& lists = *batch.lists;
-    std::vector<uint32_t> longs;
-    std::size_t longest = 0;
-    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i)
-      if (lists.list_size(i) > window_) {
-        longs.push_back(static_cast<uint32_t>(i - batch.list_begin));
-        longest = std::max(longest, lists.list_size(i));
-      }
-    windowed_ += longs.size();
+    const LongLists longs = upload_long_lists(ctx_, longs_, batch, window_);
+    windowed_ += longs.index.size();
     ensure_capacity(ctx_, out_, rgba.size() * sizeof(glm::vec4), "composited colour buffer");
-    ensure_capacity(ctx_, longs_, longs.size() * sizeof(uint32_t), "long-list table");
-    std::copy(longs.begin(), longs.end(), longs_.as<uint32_t>());
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       const Push push{dev.list_count(), samples_, table_size_, range_min_, range_scale_, window_, 0, 0};
       kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &push, dev.list_count());
       compute_barrier(cmd);
-      for (std::size_t w = 0; w < longest; w += window_) {
-        const Push wp{static_cast<uint32_t>(longs.size()), samples_, table_size_, range_min_, range_scale_, window_, 1,
+      for (std::size_t w = 0; w < longs.longest; w += window_) {
+        const Push wp{static_cast<uint32_t>(longs.index.size()), samples_, table_size_, range_min_, range_scale_, window_, 1,
                       static_cast<uint32_t>(w)};
-        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &wp, longs.size());
+        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &wp, longs.index.size());
         compute_barrier(cmd);
       }
       timer_.write(cmd, 1);
