@@ -23,10 +23,6 @@
 #include "mesh_compare.hpp"
 #include "scratch_dir.hpp"
 
-#ifndef STRATA_TEST_DATA_DIR
-#define STRATA_TEST_DATA_DIR "/work/main/tests/data"
-#endif
-
 namespace fs = std::filesystem;
 using testing::HasSubstr;
 
