@@ -114,15 +114,19 @@ struct ScreenVertices {
   std::vector<glm::dvec3, BufferAllocator<glm::dvec3>> position;
   std::vector<SnappedPoint, BufferAllocator<SnappedPoint>> snapped;
   const glm::dvec3& operator[](std::size_t v) const { return position[v]; }
-  std::size_t bytes() const { return position.size() * (sizeof(glm::dvec3) + sizeof(SnappedPoint)); }
+  std::size_t bytes() const { return position.capacity() * sizeof(glm::dvec3) + snapped.capacity() * sizeof(SnappedPoint); }
 };
 // Fills `out` on `threads` threads, reusing its memory.
 void screen_positions(const Mesh& mesh, const Camera& camera, int threads, ScreenVertices& out);
 
 // What a projector keeps from frame to frame so that the next frame neither faults nor zeroes it again on
-// one thread: the vertices on screen, the bins' memos, the per-list counts and the fill's per-list cursors.
+// one thread (a frame that frees and re-allocates them spends up to a twentieth of its time in the kernel,
+// zeroing the pages again): the vertices on screen, each cell's bin rectangle, the bins' cells and memos,
+// the per-list counts and the fill's per-list cursors.
 struct ProjectionBuffers {
   ScreenVertices screen;
+  std::vector<uint64_t, BufferAllocator<uint64_t>> rect;
+  std::vector<uint32_t, BufferAllocator<uint32_t>> bin_cells;
   std::vector<Memo> memo;
   std::vector<uint32_t, BufferAllocator<uint32_t>> counts;
   std::vector<Segment*, BufferAllocator<Segment*>> cursor;
@@ -192,7 +196,8 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   std::vector<std::vector<uint32_t>> per_run(runs, std::vector<uint32_t>(bins + 1, 0));
   // Each cell's bin rectangle, found once for both binning passes (bin columns and rows fit 16 bits: an
   // image side is at most 32768 pixels); a cell that misses the image gets an empty one.
-  std::vector<uint64_t, BufferAllocator<uint64_t>> rect(cells);
+  std::vector<uint64_t, BufferAllocator<uint64_t>>& rect = kept.rect;
+  rect.resize(cells);
   auto for_bins = [&](std::size_t c, auto&& f) {
     const uint64_t r = rect[c];
     const int i0 = static_cast<int>(r & 0xffff), i1 = static_cast<int>(r >> 16 & 0xffff);
@@ -228,7 +233,8 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     }
     bin_begin[bins] = sum;
   }
-  std::vector<uint32_t> bin_cells(bin_begin[bins]);
+  std::vector<uint32_t, BufferAllocator<uint32_t>>& bin_cells = kept.bin_cells;
+  bin_cells.resize(bin_begin[bins]);
   parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t r = b; r < e; ++r) {
       auto [c0, c1] = run_of(r);
@@ -240,8 +246,6 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   });
   per_run.clear();
   per_run.shrink_to_fit();
-  const std::size_t rect_bytes = rect.size() * sizeof(uint64_t);
-  rect = {};
 
   std::vector<Memo>& memo = kept.memo;
   memo.resize(bins);
@@ -329,12 +333,12 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     while (used > 1 && histogram[used - 1] == 0) --used;
     stats.histogram.assign(histogram.begin(), histogram.begin() + static_cast<std::ptrdiff_t>(used));
   }
-  // The binning's cell rectangles are gone before the lists are allocated; the larger of the two stages.
-  // The kept buffers stay from frame to frame, so they count in both stages.
-  stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + bin_cells.size() * sizeof(uint32_t) +
-                     bin_begin.size() * sizeof(std::size_t) + memo_bytes + counts.size() * sizeof(uint32_t) +
-                     cursor.size() * sizeof(Segment*) +
-                     std::max(rect_bytes, lists.offsets.size() * sizeof(uint64_t) + lists.segments.size() * sizeof(Segment));
+  // Every buffer of the projection lives through the whole frame, the kept ones and the lists' (reused from
+  // frame to frame) at their capacity, which an earlier, larger frame may have left above this one's need.
+  stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + rect.capacity() * sizeof(uint64_t) +
+                     bin_cells.capacity() * sizeof(uint32_t) + bin_begin.size() * sizeof(std::size_t) + memo_bytes +
+                     counts.capacity() * sizeof(uint32_t) + cursor.capacity() * sizeof(Segment*) +
+                     lists.offsets.capacity() * sizeof(uint64_t) + lists.segments.capacity() * sizeof(Segment);
   return lists;
 }
 
