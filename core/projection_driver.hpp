@@ -205,18 +205,25 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     for (int j = j0; j < j1; ++j)
       for (int i = i0; i < i1; ++i) f(static_cast<std::size_t>(j) * bx + i);
   };
+  // Out of storage order (centroid), each cell's reads miss: fetch them ahead, as the bins' passes do.
+  const bool ordered = !order.empty();
   parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t r = b; r < e; ++r) {
       auto [c0, c1] = run_of(r);
       for (std::size_t n = c0; n < c1; ++n) {
+        if (ordered && n + 16 < c1) {
+          __builtin_prefetch(&mesh.tets[order[n + 16]]);
+          const glm::uvec4 t = mesh.tets[order[n + 8]];
+          for (int v = 0; v < 4; ++v) __builtin_prefetch(&screen.snapped[t[v]]);
+        }
         const std::size_t c = cell_at(n);
         PixelSpan xs, ys;
         std::array<SnappedPoint, 4> q;
-        rect[c] = 0;
+        rect[n] = 0;
         if (cell_box(mesh, screen, camera, c, q, xs, ys))
-          rect[c] = static_cast<uint64_t>(xs.first / bin) | static_cast<uint64_t>(xs.last / bin + 1) << 16 |
+          rect[n] = static_cast<uint64_t>(xs.first / bin) | static_cast<uint64_t>(xs.last / bin + 1) << 16 |
                     static_cast<uint64_t>(ys.first / bin) << 32 | static_cast<uint64_t>(ys.last / bin + 1) << 48;
-        for_bins(c, [&](std::size_t k) { ++per_run[r][k]; });
+        for_bins(n, [&](std::size_t k) { ++per_run[r][k]; });
       }
     }
   });
@@ -240,7 +247,7 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
       auto [c0, c1] = run_of(r);
       for (std::size_t n = c0; n < c1; ++n) {
         const std::size_t c = cell_at(n);
-        for_bins(c, [&](std::size_t k) { bin_cells[bin_begin[k] + per_run[r][k]++] = static_cast<uint32_t>(c); });
+        for_bins(n, [&](std::size_t k) { bin_cells[bin_begin[k] + per_run[r][k]++] = static_cast<uint32_t>(c); });
       }
     }
   });
