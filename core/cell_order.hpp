@@ -1,4 +1,5 @@
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -17,7 +18,10 @@ enum class CellOrder { incoming, centroid };
 CellOrder parse_cell_order(const std::string& name);
 const char* to_string(CellOrder order);
 
-// Cell indices in visiting order (for `incoming`, empty: visit 0..n−1).
-std::vector<uint32_t> cell_order(const Mesh& mesh, const Camera& camera, CellOrder order);
+// Cell indices in visiting order (for `incoming`, empty: visit 0..n−1), found on `threads` threads (0: all
+// cores); the order does not depend on the thread count.
+std::vector<uint32_t> cell_order(const Mesh& mesh, const Camera& camera, CellOrder order, int threads);
+// Bytes per cell the centroid sort holds besides its result while it runs (a frame's peak counts them).
+constexpr std::size_t kCellOrderScratchBytes = 2 * sizeof(uint64_t);
 
 }  // namespace strata

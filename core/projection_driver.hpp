@@ -341,8 +341,9 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     stats.histogram.assign(histogram.begin(), histogram.begin() + static_cast<std::ptrdiff_t>(used));
   }
   // Every buffer of the projection lives through the whole frame, the kept ones and the lists' (reused from
-  // frame to frame) at their capacity, which an earlier, larger frame may have left above this one's need.
-  stats.peak_bytes = screen.bytes() + order.size() * sizeof(uint32_t) + rect.capacity() * sizeof(uint64_t) +
+  // frame to frame) at their capacity, which an earlier, larger frame may have left above this one's need;
+  // the centroid sort's scratch is gone before the binning starts, but the kept buffers are there with it.
+  stats.peak_bytes = screen.bytes() + order.size() * (sizeof(uint32_t) + kCellOrderScratchBytes) + rect.capacity() * sizeof(uint64_t) +
                      bin_cells.capacity() * sizeof(uint32_t) + bin_begin.size() * sizeof(std::size_t) + memo_bytes +
                      counts.capacity() * sizeof(uint32_t) + cursor.capacity() * sizeof(Segment*) +
                      lists.offsets.capacity() * sizeof(uint64_t) + lists.segments.capacity() * sizeof(Segment);

@@ -107,7 +107,7 @@ class ScalarProjector final : public Projector {
   explicit ScalarProjector(const ModuleParams& p) : settings_(p) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
+    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order, settings_.threads);
     screen_positions(mesh, camera, settings_.threads, kept_.screen);
     const ScreenVertices& screen = kept_.screen;
     return project_cells(mesh, screen, camera, order, layout, settings_.threads, settings_.bin, stats_, std::move(spare_), kept_,

@@ -570,7 +570,7 @@ class CellProjector final : public Projector {
   explicit CellProjector(const ModuleParams& p) : settings_(p) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order);
+    const std::vector<uint32_t> order = cell_order(mesh, camera, settings_.order, settings_.threads);
     screen_positions(mesh, camera, settings_.threads, kept_.screen);
     const ScreenVertices& screen = kept_.screen;
     const ListMap lists(layout);

@@ -7,6 +7,7 @@ add_executable(strata_tests
   test_config.cpp
   test_convert.cpp
   test_cpu_list_sort.cpp
+  test_cell_order.cpp
   test_edge_lines.cpp
   test_exact_list.cpp
   test_gmsh_tetgen.cpp
