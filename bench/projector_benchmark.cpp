@@ -1,5 +1,5 @@
-// Every registered projector at 1 and 2 threads on a lattice of 3 M cells at 1024² and on the largest
-// shared real mesh: tets/s, segments/s for the whole projection (lists built), and its peak memory
+// Every registered projector at 1 and 2 threads on a lattice of 3 M cells at 1024² (in stored and in
+// centroid order) and on the largest shared real mesh: tets/s, segments/s for the whole projection (lists built), and its peak memory
 // against 1.5 × (mesh bytes + 16 B per segment); and a probe of how much a second thread gets here.
 #include <benchmark/benchmark.h>
 
@@ -39,9 +39,10 @@ const Loaded& scene(const std::string& name) {
   return cache.emplace(name, std::move(l)).first->second;
 }
 
-void run(benchmark::State& state, const std::string& scene_name, const std::string& projector, int threads) {
+void run(benchmark::State& state, const std::string& scene_name, const std::string& projector, int threads,
+         const std::string& order) {
   const Loaded& sc = scene(scene_name);
-  toml::table params{{"threads", threads}};
+  toml::table params{{"threads", threads}, {"order", order}};
   ModuleInstance<Projector> p;
   try {
     p = create_module<Projector>(projector, params, "bench", nullptr);
@@ -96,17 +97,26 @@ void machine_probe(benchmark::State& state, int threads) {
 // Each figure is the median of a scene's frames, one frame per repetition: run with
 // --benchmark_enable_random_interleaving (as `make bench-projectors` does), so that a noisy spell on this
 // shared machine spreads over every projector instead of landing on one. as1's frames are ten times
-// shorter than the lattice's, so a spell covers more of them: it takes three times the frames.
+// shorter than the lattice's, so a spell covers more of them: it takes three times the frames. The lattice
+// once more with order = centroid (the cells sorted back to front each frame, as the k-buffer wants):
+// three frames, for what the sort and the scattered visits cost.
 void register_all() {
-  for (auto [sc, repetitions] : {std::pair{"lattice80", 5}, std::pair{"as1_assembly", 15}})
+  struct Case {
+    const char* label;
+    const char* scene;
+    const char* order;
+    int repetitions;
+  };
+  for (const Case& c : {Case{"lattice80", "lattice80", "incoming", 5}, Case{"as1_assembly", "as1_assembly", "incoming", 15},
+                        Case{"lattice80_centroid", "lattice80", "centroid", 3}})
     for (const auto* e : ProjectorRegistry::instance().entries())
       for (int t : {1, 2})
-        benchmark::RegisterBenchmark((std::string("project/") + sc + "/" + e->name + "/threads:" + std::to_string(t)).c_str(),
-                                     [sc = std::string(sc), name = e->name, t](benchmark::State& s) { run(s, sc, name, t); })
+        benchmark::RegisterBenchmark((std::string("project/") + c.label + "/" + e->name + "/threads:" + std::to_string(t)).c_str(),
+                                     [c, name = e->name, t](benchmark::State& s) { run(s, c.scene, name, t, c.order); })
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime()
             ->Iterations(1)
-            ->Repetitions(repetitions);
+            ->Repetitions(c.repetitions);
   for (int t : {1, 2})
     benchmark::RegisterBenchmark(("machine/probe/integer_loop/threads:" + std::to_string(t)).c_str(),
                                  [t](benchmark::State& s) { machine_probe(s, t); })

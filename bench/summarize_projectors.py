@@ -55,6 +55,9 @@ def main(path):
         seg = int(next(iter(r.values()))["segments"])
         frames_each = min(v["frames"] for v in r.values())
         print(f"## {scene}: {seg:,} segments at 1024², median of {frames_each} frames\n")
+        if scene.endswith("_centroid"):
+            print("The same scene with order = centroid: its cells sorted back to front by centroid depth each frame "
+                  "(inside the time) and visited in that order.\n")
         print("| projector | threads | ms | best ms | count s | fill s | M segments/s | M tets/s | × scalar (same threads) | × scalar, best frames | peak / bound |")
         print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for (name, t), b in sorted(r.items(), key=lambda kv: (kv[0][1], kv[0][0])):
@@ -63,13 +66,15 @@ def main(path):
             best_ratio = base["best"] / b["best"] if base else float("nan")
             print(f"| {name} | {t} | {b['real_time']:.0f} | {b['best']:.0f} | {b['count_s']:.3f} | {b['fill_s']:.3f} | "
                   f"{b['items_per_second'] / 1e6:.1f} | {b['tets_per_s'] / 1e6:.2f} | {ratio:.2f} | {best_ratio:.2f} | {b['peak_over_bound']:.2f} |")
+        # The targets are for the cells in their stored order.
+        centroid = scene.endswith("_centroid")
         best = max(r.items(), key=lambda kv: kv[1]["items_per_second"])
         print(f"\nbest: {best[0][0]} with {best[0][1]} threads, {best[1]['items_per_second'] / 1e6:.0f} M segments/s "
-              f"({best[1]['segments'] / best[1]['best'] / 1e3:.0f} in its best frame; target ≥ 100).")
+              f"({best[1]['segments'] / best[1]['best'] / 1e3:.0f} in its best frame{'' if centroid else '; target ≥ 100'}).")
         for name in sorted({n for n, _ in r}):
             if (name, 1) in r and (name, 2) in r:
                 print(f"- {name}: 2 threads = {r[(name, 2)]['items_per_second'] / r[(name, 1)]['items_per_second']:.2f} × 1 thread "
-                      f"({r[(name, 1)]['best'] / r[(name, 2)]['best']:.2f} from the best frames; target ≥ 1.8)")
+                      f"({r[(name, 1)]['best'] / r[(name, 2)]['best']:.2f} from the best frames{'' if centroid else '; target ≥ 1.8'})")
         print()
 
 
