@@ -23,7 +23,8 @@ void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> count
   offsets = std::move(spare.offsets);
   segments = std::move(spare.segments);
   offsets.resize(counts.size() + 1);
-  // Each chunk's total, then each chunk's offsets from the sum of the totals before it.
+  // Each chunk's total, then each chunk's offsets from the sum of the totals before it. On one thread
+  // parallel_for passes the whole range at once: its total lands in chunk 0's slot and the rest stay 0.
   constexpr std::size_t kGrain = std::size_t{1} << 16;
   const std::size_t chunks = (counts.size() + kGrain - 1) / kGrain;
   std::vector<uint64_t> base(chunks + 1, 0);
