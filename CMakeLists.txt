@@ -42,8 +42,7 @@ function(strata_shader target source)
   endforeach()
   add_custom_command(OUTPUT ${out}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${out_dir}
-    COMMAND ${GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 ${defines} -I${PROJECT_SOURCE_DIR}/core
-            -I${CMAKE_CURRENT_SOURCE_DIR} --vn ${arg_NAME}_spv --depfile ${out}.d -o ${out}
+    COMMAND ${GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 ${defines} -I${PROJECT_SOURCE_DIR} --vn ${arg_NAME}_spv --depfile ${out}.d -o ${out}
             ${CMAKE_CURRENT_SOURCE_DIR}/${source}
     DEPENDS ${source}
     DEPFILE ${out}.d
@@ -55,17 +54,20 @@ endfunction()
 
 enable_testing()
 
+# The wings of DESIGN.md "Code layout", each folder one target; dependencies point one way.
+add_subdirectory(core/mesh)
 add_subdirectory(core)
-# Sorters and compositors register themselves from static initialisers, so they are object libraries
-# (an archive would let the linker drop the very files nobody names); strata_modules carries their
-# objects to every executable that links it.
+add_subdirectory(core/vulkan)
+add_subdirectory(core/pipeline)
+add_subdirectory(core/distributed)
+# Projectors, sorters and compositors register themselves from static initialisers, so each family is an
+# object library (an archive would let the linker drop the very files nobody names); strata_modules
+# carries their objects to every executable that links it.
 add_library(strata_modules INTERFACE)
+add_subdirectory(projectors)
 add_subdirectory(sorters)
 add_subdirectory(compositors)
-add_subdirectory(tests)
 add_subdirectory(bench)
+add_subdirectory(cli)
 add_subdirectory(viewer)
-
-# The front end links every module; modules register themselves, so the CLI names none of them.
-add_executable(strata core/strata_main.cpp)
-target_link_libraries(strata PRIVATE strata_core strata_modules strata_bench CLI11::CLI11)
+add_subdirectory(tests)

@@ -1,12 +1,12 @@
-#include "bench_matrix.hpp"
+#include "bench/bench_matrix.hpp"
 
 #include <algorithm>
 #include <sstream>
 
 #include <toml++/toml.h>
 
-#include "config.hpp"
-#include "error.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
 
 namespace strata::bench {
 

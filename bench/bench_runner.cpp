@@ -1,4 +1,4 @@
-#include "bench_runner.hpp"
+#include "bench/bench_runner.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,14 +8,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "config.hpp"
-#include "error.hpp"
-#include "image.hpp"
-#include "mesh_reader.hpp"
-#include "mesh_source.hpp"
-#include "pipeline.hpp"
-#include "provenance.hpp"
-#include "vulkan_context.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/image.hpp"
+#include "core/mesh/mesh_reader.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/pipeline/provenance.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata::bench {
 

@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <string>
 
-#include "bench_matrix.hpp"
+#include "bench/bench_matrix.hpp"
 
 namespace strata::bench {
 

@@ -1,10 +1,10 @@
-#include "bench_scenes.hpp"
+#include "bench/bench_scenes.hpp"
 
 #include <map>
 
-#include "mesh_source.hpp"
-#include "pipeline.hpp"
-#include "projector.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/projector.hpp"
 
 namespace strata::bench {
 

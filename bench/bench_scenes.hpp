@@ -3,8 +3,8 @@
 #include <string>
 #include <vector>
 
-#include "segment_lists.hpp"
-#include "transfer_function.hpp"
+#include "core/segment_lists.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata::bench {
 

@@ -1,10 +1,10 @@
-#include "benchmark_main.hpp"
+#include "bench/benchmark_main.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 
-#include "provenance.hpp"
+#include "core/pipeline/provenance.hpp"
 
 namespace strata::bench {
 

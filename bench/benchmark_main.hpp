@@ -1,7 +1,7 @@
 #pragma once
 // The main of every Google Benchmark executable here: the machine's provenance (CPU, Vulkan device, git
 // commit, load average at start and end) in the JSON context, then the benchmarks `register_all` adds.
-#include "vulkan_context.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata::bench {
 

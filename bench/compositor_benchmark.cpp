@@ -10,12 +10,12 @@
 #include <cmath>
 #include <map>
 
-#include "bench_scenes.hpp"
-#include "compositor.hpp"
-#include "cpu_list_sort.hpp"
-#include "device_lists.hpp"
-#include "benchmark_main.hpp"
-#include "vulkan_context.hpp"
+#include "bench/bench_scenes.hpp"
+#include "bench/benchmark_main.hpp"
+#include "core/compositor.hpp"
+#include "core/cpu_list_sort.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata::bench {
 namespace {

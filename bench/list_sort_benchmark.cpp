@@ -7,7 +7,7 @@
 
 #include <random>
 
-#include "cpu_list_sort.hpp"
+#include "core/cpu_list_sort.hpp"
 
 namespace strata::bench {
 namespace {

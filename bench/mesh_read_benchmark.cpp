@@ -10,9 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "error.hpp"
-#include "mesh.hpp"
-#include "mesh_reader.hpp"
+#include "core/error.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/mesh/mesh_reader.hpp"
 
 namespace {
 

@@ -6,12 +6,12 @@
 #include <chrono>
 #include <map>
 
-#include "error.hpp"
-#include "mesh_source.hpp"
-#include "parallel_for.hpp"
-#include "pipeline.hpp"
-#include "projector.hpp"
-#include "benchmark_main.hpp"
+#include "bench/benchmark_main.hpp"
+#include "core/error.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/parallel_for.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/projector.hpp"
 
 namespace strata::bench {
 namespace {

@@ -6,11 +6,11 @@
 
 #include <chrono>
 
-#include "bench_scenes.hpp"
-#include "device_lists.hpp"
-#include "benchmark_main.hpp"
-#include "sorter.hpp"
-#include "vulkan_context.hpp"
+#include "bench/bench_scenes.hpp"
+#include "bench/benchmark_main.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata::bench {
 namespace {

@@ -15,6 +15,6 @@ strata_shader(strata_compositors preintegrated_composite.comp)
 
 # The exact list kernel is cloned per instruction set; without contraction every clone rounds alike.
 set_source_files_properties(exact_list.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
-target_link_libraries(strata_compositors PUBLIC strata_core)
+target_link_libraries(strata_compositors PUBLIC strata_core strata_vulkan)
 target_sources(strata_modules INTERFACE $<TARGET_OBJECTS:strata_compositors>)
 target_link_libraries(strata_modules INTERFACE strata_compositors)

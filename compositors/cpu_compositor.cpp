@@ -4,11 +4,11 @@
 // is configured: the pipeline then skips the sorter, and the sort's time is part of `composite`.
 #include <chrono>
 
-#include "compositor.hpp"
-#include "cpu_list_sort.hpp"
-#include "exact_list.hpp"
-#include "parallel_for.hpp"
-#include "piecewise_light.hpp"
+#include "compositors/exact_list.hpp"
+#include "compositors/piecewise_light.hpp"
+#include "core/compositor.hpp"
+#include "core/cpu_list_sort.hpp"
+#include "core/parallel_for.hpp"
 
 namespace strata {
 namespace {

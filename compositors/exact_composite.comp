@@ -4,7 +4,7 @@
 // Ψ = ∫₀¹ e^(−T(x)) dx, taken by 4-point Gauss–Legendre on sub-intervals over which T grows by at most
 // about one (at most 32, up to T = 16, beyond which e^(−T) < 1e−7). Mode 0: one invocation per list;
 // mode 1: windows of long lists with the running colour carried (lavapipe's loop budget).
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer Segments { vec4 segments[]; };
@@ -12,7 +12,7 @@ layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 3) buffer Rgba { vec4 rgba[]; };
 layout(std430, binding = 4) readonly buffer Longs { uint longs[]; };
 
-#include "piecewise.glsl"
+#include "compositors/piecewise.glsl"
 
 layout(push_constant) uniform Push {
   uint count;  // lists (mode 0) or long lists (mode 1)

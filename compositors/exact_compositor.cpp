@@ -1,7 +1,7 @@
 // Exact compositing on Vulkan in fp32: segments split at the transfer function's control points, each
 // linear piece integrated in closed form up to one smooth integral (piecewise.glsl, exact_composite.comp).
-#include "piecewise_gpu.hpp"
-#include "vulkan_context.hpp"
+#include "compositors/piecewise_gpu.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 #include "exact_composite.spv.h"
 

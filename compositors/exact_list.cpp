@@ -1,4 +1,4 @@
-#include "exact_list.hpp"
+#include "compositors/exact_list.hpp"
 
 #include <algorithm>
 #include <array>

@@ -11,9 +11,9 @@
 
 #include <glm/vec4.hpp>
 
-#include "piecewise_light.hpp"
-#include "segment.hpp"
-#include "transfer_function.hpp"
+#include "compositors/piecewise_light.hpp"
+#include "core/segment.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata {
 

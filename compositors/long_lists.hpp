@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "batch.hpp"
-#include "segment_lists.hpp"
-#include "vulkan_buffer.hpp"
+#include "core/batch.hpp"
+#include "core/segment_lists.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
 
 namespace strata {
 

@@ -1,11 +1,11 @@
-#include "piecewise_gpu.hpp"
+#include "compositors/piecewise_gpu.hpp"
 
 #include <algorithm>
 #include <cstring>
 
-#include "device_lists.hpp"
-#include "long_lists.hpp"
-#include "vulkan_context.hpp"
+#include "compositors/long_lists.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
 

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "compositor.hpp"
-#include "compute_kernel.hpp"
-#include "timestamp_queries.hpp"
-#include "vulkan_buffer.hpp"
+#include "core/compositor.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
 
 namespace strata {
 

@@ -8,7 +8,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "transfer_function.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata {
 

@@ -3,7 +3,7 @@
 // Pre-integrated compositing after Moreland & Angel (2004): Ψ(τ_a·ℓ, τ_b·ℓ) from a 2-D table that does not
 // depend on the transfer function, bilinearly interpolated, axes mapped by d / (1 + d) onto [0, 1).
 // Segments are still split at control points, so the table's resolution is the only error.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer Segments { vec4 segments[]; };
@@ -12,7 +12,7 @@ layout(std430, binding = 3) buffer Rgba { vec4 rgba[]; };
 layout(std430, binding = 4) readonly buffer Longs { uint longs[]; };
 layout(std430, binding = 5) readonly buffer PsiTable { float psi_table[]; };
 
-#include "piecewise.glsl"
+#include "compositors/piecewise.glsl"
 
 layout(push_constant) uniform Push {
   uint count;

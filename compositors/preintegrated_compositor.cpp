@@ -1,10 +1,10 @@
 // Pre-integrated compositing after Moreland & Angel (2004) on Vulkan: the transfer-function-independent
 // table Ψ(τ_a·ℓ, τ_b·ℓ), built once in double precision, replaces the quadrature of `exact`; segments are
 // still split at control points, so the table's resolution (`table_size`²) is the method's only error.
-#include "error.hpp"
-#include "piecewise_gpu.hpp"
-#include "piecewise_light.hpp"
-#include "vulkan_context.hpp"
+#include "compositors/piecewise_gpu.hpp"
+#include "compositors/piecewise_light.hpp"
+#include "core/error.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 #include "preintegrated_composite.spv.h"
 

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <vector>
 
-#include "compositor.hpp"
-#include "optical_model.hpp"
-#include "parallel_for.hpp"
+#include "core/compositor.hpp"
+#include "core/optical_model.hpp"
+#include "core/parallel_for.hpp"
 
 namespace strata {
 namespace {

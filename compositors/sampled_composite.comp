@@ -5,7 +5,7 @@
 // precision, as in the paper's 16-bit framebuffer. Mode 0: one invocation per list. Mode 1: one window of
 // each long list per dispatch, the running colour carried between dispatches, so that no invocation
 // exceeds lavapipe's loop budget.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 #ifdef FP16
 #extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
 #define ACC f16vec4

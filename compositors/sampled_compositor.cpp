@@ -4,14 +4,14 @@
 #include <chrono>
 #include <cstring>
 
-#include "compositor.hpp"
-#include "compute_kernel.hpp"
-#include "device_lists.hpp"
-#include "long_lists.hpp"
-#include "error.hpp"
-#include "timestamp_queries.hpp"
-#include "vulkan_buffer.hpp"
-#include "vulkan_context.hpp"
+#include "compositors/long_lists.hpp"
+#include "core/compositor.hpp"
+#include "core/error.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 #include "sampled_composite.spv.h"
 #include "sampled_composite_fp16.spv.h"

@@ -1,8 +1,8 @@
-#include "batch.hpp"
+#include "core/batch.hpp"
 
 #include <string>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <span>
 
-#include "segment_lists.hpp"
+#include "core/segment_lists.hpp"
 
 namespace strata {
 

@@ -1,10 +1,10 @@
-#include "camera.hpp"
+#include "core/camera.hpp"
 
 #include <cmath>
 
 #include <glm/geometric.hpp>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -4,7 +4,7 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
-#include "mesh.hpp"
+#include "core/mesh/mesh.hpp"
 
 namespace strata {
 

@@ -4,9 +4,9 @@
 #include <glm/vec4.hpp>
 #include <nlohmann/json.hpp>
 
-#include "batch.hpp"
-#include "registry.hpp"
-#include "transfer_function.hpp"
+#include "core/batch.hpp"
+#include "core/registry.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata {
 

@@ -1,8 +1,8 @@
-#include "config.hpp"
+#include "core/config.hpp"
 
 #include <sstream>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "segment.hpp"
+#include "core/segment.hpp"
 
 namespace strata {
 

@@ -1,4 +1,4 @@
-#include "image.hpp"
+#include "core/image.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <ImfOutputFile.h>
 #include <stb_image_write.h>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -1,9 +1,9 @@
-#include "module_params.hpp"
+#include "core/module_params.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -1,4 +1,4 @@
-#include "optical_model.hpp"
+#include "core/optical_model.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,8 +4,8 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
-#include "segment.hpp"
-#include "transfer_function.hpp"
+#include "core/segment.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata {
 

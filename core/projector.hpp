@@ -1,10 +1,10 @@
 #pragma once
 #include <nlohmann/json.hpp>
 
-#include "camera.hpp"
-#include "mesh.hpp"
-#include "registry.hpp"
-#include "segment_lists.hpp"
+#include "core/camera.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/registry.hpp"
+#include "core/segment_lists.hpp"
 
 namespace strata {
 

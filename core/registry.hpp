@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "error.hpp"
-#include "module_params.hpp"
+#include "core/error.hpp"
+#include "core/module_params.hpp"
 
 namespace strata {
 

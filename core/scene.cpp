@@ -1,7 +1,7 @@
-#include "scene.hpp"
+#include "core/scene.hpp"
 
-#include "config.hpp"
-#include "error.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

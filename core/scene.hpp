@@ -8,18 +8,11 @@
 #include <glm/vec3.hpp>
 #include <toml++/toml.h>
 
-#include "camera.hpp"
-#include "lattice_generator.hpp"
-#include "transfer_function.hpp"
+#include "core/camera.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/transfer_function.hpp"
 
 namespace strata {
-
-struct MeshSource {
-  std::filesystem::path path;  // absolute; empty when generated
-  std::string generate;        // generator name ("lattice"), empty when read from a file
-  std::string scalar;          // array to render; empty: the first
-  LatticeOptions lattice;
-};
 
 struct ModuleChoice {
   std::string name;

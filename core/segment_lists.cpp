@@ -1,10 +1,10 @@
-#include "segment_lists.hpp"
+#include "core/segment_lists.hpp"
 
 #include <algorithm>
 #include <numeric>
 
-#include "error.hpp"
-#include "parallel_for.hpp"
+#include "core/error.hpp"
+#include "core/parallel_for.hpp"
 
 namespace strata {
 

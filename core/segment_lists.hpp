@@ -3,9 +3,9 @@
 #include <span>
 #include <vector>
 
-#include "buffer_allocator.hpp"
-#include "segment.hpp"
-#include "tile_layout.hpp"
+#include "core/buffer_allocator.hpp"
+#include "core/segment.hpp"
+#include "core/tile_layout.hpp"
 
 namespace strata {
 

@@ -3,8 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "batch.hpp"
-#include "registry.hpp"
+#include "core/batch.hpp"
+#include "core/registry.hpp"
 
 namespace strata {
 

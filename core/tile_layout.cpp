@@ -1,11 +1,11 @@
-#include "tile_layout.hpp"
+#include "core/tile_layout.hpp"
 
 #include <algorithm>
 #include <numeric>
 #include <random>
 #include <string>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -1,10 +1,10 @@
-#include "transfer_function.hpp"
+#include "core/transfer_function.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 

@@ -17,6 +17,6 @@ strata_shader(strata_sorters insertion_sort.comp)
 strata_shader(strata_sorters kbuffer_sort.comp)
 strata_shader(strata_sorters radix_sort.comp)
 
-target_link_libraries(strata_sorters PUBLIC strata_core)
+target_link_libraries(strata_sorters PUBLIC strata_core strata_vulkan)
 target_sources(strata_modules INTERFACE $<TARGET_OBJECTS:strata_sorters>)
 target_link_libraries(strata_modules INTERFACE strata_sorters)

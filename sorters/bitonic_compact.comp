@@ -3,12 +3,12 @@
 // Copies the sorted lists (or windows) back over the batch's compact lists. An entry's lists end in the
 // buffer its pass count leaves them in; with drop_tail, what lies beyond a list's window becomes nulls,
 // which contribute nothing (bitonic's on_overflow = "truncate").
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer SortA { vec4 sort_a[]; };
 layout(std430, binding = 1) readonly buffer SortB { vec4 sort_b[]; };
-#include "bitonic_rows.glsl"
+#include "sorters/bitonic_rows.glsl"
 layout(std430, binding = 3) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 4) writeonly buffer Segments { vec4 segments[]; };
 

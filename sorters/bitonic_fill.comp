@@ -2,12 +2,12 @@
 #extension GL_GOOGLE_include_directive : require
 // Copies each list (or window of a list) into its power-of-two slot of the sorting buffer, padded with
 // nulls; a list longer than its slot keeps the segments of its window.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer Segments { vec4 segments[]; };
 layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
-#include "bitonic_rows.glsl"
+#include "sorters/bitonic_rows.glsl"
 layout(std430, binding = 3) writeonly buffer Sorting { vec4 sorting[]; };
 
 layout(push_constant) uniform Push {

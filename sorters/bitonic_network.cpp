@@ -1,11 +1,11 @@
-#include "bitonic_network.hpp"
+#include "sorters/bitonic_network.hpp"
 
 #include <algorithm>
 
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "segment.hpp"
-#include "vulkan_context.hpp"
+#include "core/error.hpp"
+#include "core/segment.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 #include "bitonic_compact.spv.h"
 #include "bitonic_fill.spv.h"

@@ -2,10 +2,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "compute_kernel.hpp"
-#include "gpu_sort_stats.hpp"
-#include "timestamp_queries.hpp"
-#include "vulkan_buffer.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+#include "sorters/gpu_sort_stats.hpp"
 
 namespace strata {
 

@@ -7,11 +7,11 @@
 #include <bit>
 #include <chrono>
 
-#include "bitonic_network.hpp"
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "sorter.hpp"
-#include "vulkan_context.hpp"
+#include "core/error.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "sorters/bitonic_network.hpp"
 
 namespace strata {
 namespace {

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // One pass of Kipfer's bitonic network over every active list at once: each output element is its
 // input or its partner's, whichever the compare-exchange of (phase, step) puts there (ping-pong).
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer In { vec4 src[]; };

@@ -10,16 +10,16 @@
 #include <optional>
 #include <random>
 
-#include "bitonic_network.hpp"
-#include "compute_kernel.hpp"
-#include "cpu_list_sort.hpp"
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "parallel_for.hpp"
-#include "run_merger.hpp"
-#include "sorter.hpp"
-#include "timestamp_queries.hpp"
-#include "vulkan_context.hpp"
+#include "core/cpu_list_sort.hpp"
+#include "core/error.hpp"
+#include "core/parallel_for.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "sorters/bitonic_network.hpp"
+#include "sorters/run_merger.hpp"
 
 #include "insertion_sort.spv.h"
 

@@ -5,12 +5,12 @@
 #include <bit>
 #include <chrono>
 
-#include "bitonic_network.hpp"
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "run_merger.hpp"
-#include "sorter.hpp"
-#include "vulkan_context.hpp"
+#include "core/error.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "sorters/bitonic_network.hpp"
+#include "sorters/run_merger.hpp"
 
 namespace strata {
 namespace {

@@ -5,7 +5,7 @@
 // own run plus the partner elements that go before it (on ties, the left run's elements go first).
 // The lists ping-pong between the batch's segment buffer (indexed by list offset) and a scratch
 // buffer holding only the long lists (indexed from elem_base).
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };

@@ -2,9 +2,9 @@
 // depth or std::sort beyond), lists spread over threads: the honest baseline for a machine without a GPU.
 #include <chrono>
 
-#include "cpu_list_sort.hpp"
-#include "parallel_for.hpp"
-#include "sorter.hpp"
+#include "core/cpu_list_sort.hpp"
+#include "core/parallel_for.hpp"
+#include "core/sorter.hpp"
 
 namespace strata {
 namespace {

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // Insertion sort of each short list in one invocation, in place: for lists of a few tens of segments it
 // beats any network (no padding, no passes) and stays far inside lavapipe's loop budget.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };

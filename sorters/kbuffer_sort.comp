@@ -5,7 +5,7 @@
 // overtake reads, so a list is rewritten in place. Mode 0: one invocation streams a whole list. Mode 1:
 // one window of each long list per dispatch, the buffer carried between dispatches in a state record,
 // so that no invocation exceeds lavapipe's loop budget.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };

@@ -4,13 +4,13 @@
 #include <algorithm>
 #include <chrono>
 
-#include "compute_kernel.hpp"
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "gpu_sort_stats.hpp"
-#include "sorter.hpp"
-#include "timestamp_queries.hpp"
-#include "vulkan_context.hpp"
+#include "core/error.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "sorters/gpu_sort_stats.hpp"
 
 #include "kbuffer_sort.spv.h"
 

@@ -7,7 +7,7 @@
 // then re-sorted by the whole visibility order (s_back, s_front, length, depth: 32 stable passes),
 // which makes the result exact; with fewer bits, close depths share a key and keep their incoming order.
 // Runs are bounded so that one invocation stays within lavapipe's loop budget.
-#include "segment.glsl"
+#include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };

@@ -1,10 +1,10 @@
-#include "run_merger.hpp"
+#include "sorters/run_merger.hpp"
 
 #include <algorithm>
 
-#include "device_lists.hpp"
-#include "segment.hpp"
-#include "vulkan_context.hpp"
+#include "core/segment.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 #include "chunked_merge.spv.h"
 

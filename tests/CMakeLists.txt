@@ -22,7 +22,7 @@ add_executable(strata_tests
   test_tile_layout.cpp
   test_vtk_legacy.cpp
   test_vtu.cpp)
-target_link_libraries(strata_tests PRIVATE strata_core strata_modules strata_bench GTest::gtest GTest::gtest_main ZLIB::ZLIB)
+target_link_libraries(strata_tests PRIVATE strata_pipeline strata_modules strata_bench GTest::gtest GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(strata_tests PRIVATE
   STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -3,8 +3,8 @@
 // their instruction set is missing, and their tests are then skipped rather than failed.
 #include <string>
 
-#include "error.hpp"
-#include "projector.hpp"
+#include "core/error.hpp"
+#include "core/projector.hpp"
 
 namespace strata {
 

@@ -9,7 +9,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "mesh.hpp"
+#include "core/mesh/mesh.hpp"
 
 namespace strata::testing_support {
 

@@ -6,10 +6,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench_matrix.hpp"
-#include "bench_runner.hpp"
-#include "error.hpp"
-#include "image.hpp"
+#include "bench/bench_matrix.hpp"
+#include "bench/bench_runner.hpp"
+#include "core/error.hpp"
+#include "core/image.hpp"
 
 namespace strata {
 namespace {

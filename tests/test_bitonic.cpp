@@ -5,11 +5,11 @@
 #include <cstring>
 #include <random>
 
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "pipeline.hpp"
-#include "sorter.hpp"
-#include "vulkan_fixture.hpp"
+#include "core/error.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "tests/vulkan_fixture.hpp"
 
 namespace strata {
 namespace {

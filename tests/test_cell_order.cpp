@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <numeric>
 
-#include "cell_order.hpp"
-#include "mesh_source.hpp"
-#include "pipeline.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "projectors/cell_order.hpp"
 
 namespace strata {
 namespace {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstring>
 
-#include "config.hpp"
-#include "pipeline.hpp"
-#include "vulkan_fixture.hpp"
+#include "core/config.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "tests/vulkan_fixture.hpp"
 
 namespace strata {
 namespace {

@@ -4,10 +4,10 @@
 
 #include <fstream>
 
-#include "config.hpp"
-#include "error.hpp"
-#include "pipeline.hpp"
-#include "scene.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/scene.hpp"
 
 namespace strata {
 namespace {

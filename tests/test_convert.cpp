@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "mesh.hpp"
-#include "mesh_reader.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/mesh/mesh_reader.hpp"
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <random>
 
-#include "cpu_list_sort.hpp"
+#include "core/cpu_list_sort.hpp"
 
 namespace strata {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <random>
 
-#include "span_projector.hpp"
+#include "projectors/span_projector.hpp"
 
 namespace strata {
 namespace {

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "compositors/exact_list.hpp"
-#include "optical_model.hpp"
+#include "core/optical_model.hpp"
 
 namespace strata {
 namespace {

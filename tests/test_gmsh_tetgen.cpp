@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "cell_split.hpp"
-#include "error.hpp"
-#include "mesh.hpp"
-#include "mesh_reader.hpp"
-#include "scratch_dir.hpp"
+#include "core/error.hpp"
+#include "core/mesh/cell_split.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/mesh/mesh_reader.hpp"
+#include "tests/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using testing::HasSubstr;

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <map>
 
-#include "lattice_generator.hpp"
-#include "mesh.hpp"
+#include "core/mesh/lattice_generator.hpp"
+#include "core/mesh/mesh.hpp"
 
 namespace strata {
 namespace {

@@ -3,11 +3,11 @@
 
 #include <cmath>
 
-#include "compositor.hpp"
 #include "compositors/piecewise_light.hpp"
-#include "geometry_oracle.hpp"
-#include "optical_model.hpp"
-#include "projector.hpp"
+#include "core/compositor.hpp"
+#include "core/optical_model.hpp"
+#include "core/projector.hpp"
+#include "tests/geometry_oracle.hpp"
 
 namespace strata {
 namespace {

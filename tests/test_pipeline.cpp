@@ -3,10 +3,10 @@
 
 #include <fstream>
 
-#include "image.hpp"
-#include "pipeline.hpp"
-#include "run_record.hpp"
-#include "vulkan_fixture.hpp"
+#include "core/image.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/pipeline/run_record.hpp"
+#include "tests/vulkan_fixture.hpp"
 
 namespace strata {
 namespace {

@@ -5,12 +5,12 @@
 #include <random>
 #include <set>
 
-#include "cpu_support.hpp"
-#include "error.hpp"
-#include "geometry_oracle.hpp"
-#include "lattice_generator.hpp"
-#include "mesh.hpp"
-#include "projector.hpp"
+#include "core/error.hpp"
+#include "core/mesh/lattice_generator.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/projector.hpp"
+#include "tests/cpu_support.hpp"
+#include "tests/geometry_oracle.hpp"
 
 namespace strata {
 namespace {

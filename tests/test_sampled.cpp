@@ -4,12 +4,12 @@
 
 #include <cmath>
 
-#include "compositor.hpp"
-#include "config.hpp"
-#include "device_lists.hpp"
-#include "error.hpp"
-#include "pipeline.hpp"
-#include "vulkan_fixture.hpp"
+#include "core/compositor.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "tests/vulkan_fixture.hpp"
 
 namespace strata {
 namespace {

@@ -6,10 +6,10 @@
 #include <cfloat>
 #include <cstring>
 
-#include "cpu_support.hpp"
-#include "mesh_source.hpp"
-#include "pipeline.hpp"
-#include "projector.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/projector.hpp"
+#include "tests/cpu_support.hpp"
 
 namespace strata {
 namespace {

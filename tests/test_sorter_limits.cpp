@@ -6,12 +6,12 @@
 
 #include <glm/geometric.hpp>
 
-#include "config.hpp"
-#include "device_lists.hpp"
-#include "optical_model.hpp"
-#include "pipeline.hpp"
-#include "sorter.hpp"
-#include "vulkan_fixture.hpp"
+#include "core/config.hpp"
+#include "core/optical_model.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "tests/vulkan_fixture.hpp"
 
 namespace strata {
 namespace {

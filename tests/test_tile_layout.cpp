@@ -2,8 +2,8 @@
 
 #include <set>
 
-#include "segment_lists.hpp"
-#include "tile_layout.hpp"
+#include "core/segment_lists.hpp"
+#include "core/tile_layout.hpp"
 
 namespace strata {
 namespace {
@@ -93,8 +93,8 @@ TEST(SegmentLists, ThreadedAllocateGivesTheRunningSums) {
 }  // namespace
 }  // namespace strata
 
-#include "batch.hpp"
-#include "error.hpp"
+#include "core/batch.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 namespace {

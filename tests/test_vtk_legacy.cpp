@@ -18,11 +18,11 @@
 
 #include <glm/geometric.hpp>
 
-#include "error.hpp"
-#include "mesh.hpp"
-#include "mesh_reader.hpp"
-#include "mesh_compare.hpp"
-#include "scratch_dir.hpp"
+#include "core/error.hpp"
+#include "core/mesh/mesh.hpp"
+#include "core/mesh/mesh_reader.hpp"
+#include "tests/mesh_compare.hpp"
+#include "tests/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using testing::HasSubstr;

@@ -5,7 +5,7 @@
 
 #include <memory>
 
-#include "vulkan_context.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata::testing_support {
 

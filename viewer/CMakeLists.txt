@@ -3,4 +3,4 @@
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 find_package(glfw3 REQUIRED)
 add_executable(strata-view main.cpp render_worker.cpp swapchain_window.cpp viewer_app.cpp)
-target_link_libraries(strata-view PRIVATE strata_core strata_modules PkgConfig::IMGUI PkgConfig::STB glfw CLI11::CLI11)
+target_link_libraries(strata-view PRIVATE strata_pipeline strata_modules PkgConfig::IMGUI PkgConfig::STB glfw CLI11::CLI11)

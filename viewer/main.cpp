@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "viewer_app.hpp"
+#include "viewer/viewer_app.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"strata-view: render a scene interactively through the strata pipeline"};

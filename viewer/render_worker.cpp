@@ -1,9 +1,9 @@
-#include "render_worker.hpp"
+#include "viewer/render_worker.hpp"
 
 #include <sstream>
 
-#include "config.hpp"
-#include "mesh_source.hpp"
+#include "core/config.hpp"
+#include "core/mesh/mesh_source.hpp"
 
 namespace strata {
 

@@ -9,7 +9,7 @@
 
 #include <toml++/toml.h>
 
-#include "pipeline.hpp"
+#include "core/pipeline/pipeline.hpp"
 
 namespace strata {
 

@@ -1,4 +1,4 @@
-#include "swapchain_window.hpp"
+#include "viewer/swapchain_window.hpp"
 
 #include <algorithm>
 #include <cstring>
@@ -11,8 +11,8 @@
 
 #include <stb_image_write.h>
 
-#include "error.hpp"
-#include "vulkan_context.hpp"
+#include "core/error.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
 

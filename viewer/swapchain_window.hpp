@@ -6,7 +6,7 @@
 
 #include <vulkan/vulkan.h>
 
-#include "vulkan_buffer.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
 
 struct GLFWwindow;
 

@@ -1,4 +1,4 @@
-#include "viewer_app.hpp"
+#include "viewer/viewer_app.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -10,14 +10,14 @@
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_vulkan.h>
 
-#include "compositor.hpp"
-#include "config.hpp"
-#include "error.hpp"
-#include "projector.hpp"
-#include "provenance.hpp"
-#include "sorter.hpp"
-#include "swapchain_window.hpp"
-#include "vulkan_context.hpp"
+#include "core/compositor.hpp"
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/pipeline/provenance.hpp"
+#include "core/projector.hpp"
+#include "core/sorter.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "viewer/swapchain_window.hpp"
 
 namespace strata {
 

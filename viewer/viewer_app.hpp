@@ -6,8 +6,8 @@
 
 #include <toml++/toml.h>
 
-#include "render_worker.hpp"
-#include "scene.hpp"
+#include "core/scene.hpp"
+#include "viewer/render_worker.hpp"
 
 namespace strata {
 

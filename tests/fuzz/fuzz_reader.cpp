@@ -10,8 +10,8 @@
 #include <string>
 #include <string_view>
 
-#include "error.hpp"
-#include "mesh_reader.hpp"
+#include "core/error.hpp"
+#include "core/mesh/mesh_reader.hpp"
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <string>
 
-#include "error.hpp"
-#include "scene.hpp"
+#include "core/error.hpp"
+#include "core/scene.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/dev/shm/strata_fuzz_scene_" + std::to_string(getpid()) + ".toml";

@@ -1,0 +1,78 @@
+#include "core/pipeline/image_stage.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "core/projector.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+
+namespace strata {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+}
+
+bool scene_needs_vulkan(const Scene& scene) {
+  return ProjectorRegistry::instance().find(scene.projector.name).needs_vulkan ||
+         SorterRegistry::instance().find(scene.sorter.name).needs_vulkan ||
+         CompositorRegistry::instance().find(scene.compositor.name).needs_vulkan;
+}
+
+ImageStage::ImageStage(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
+  sorter_ = create_module<Sorter>(scene.sorter.name, scene.sorter.params, scene.sorter.where, vulkan);
+  compositor_ = create_module<Compositor>(scene.compositor.name, scene.compositor.params, scene.compositor.where, vulkan);
+  if (vulkan) device_lists_ = std::make_unique<DeviceLists>(*vulkan);
+}
+
+ImageStage::~ImageStage() = default;
+
+std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batch_count) {
+  const bool sort_on_device = sorter_->residence() == Residence::device;
+  const bool composite_on_device = compositor_->residence() == Residence::device;
+  uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
+  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
+  std::vector<Batch> batches = plan_batches(lists, max_segments);
+  batch_count = batches.size();
+  std::vector<glm::vec4> rgba(lists.list_count(), glm::vec4(0.0f));
+  auto timed = [](double& phase, auto&& work) {
+    const auto t0 = Clock::now();
+    work();
+    phase += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  // A compositor that sorts its own lists (fused) leaves the sorter idle.
+  const bool fused = compositor_->sorts_lists();
+  sorter_->begin_frame();
+  compositor_->begin_frame(tf);
+  for (Batch& batch : batches) {
+    batch.device = device_lists_.get();
+    if (!fused && sort_on_device) {
+      timed(phases.upload, [&] { device_lists_->upload(batch); });
+      timed(phases.sort, [&] { sorter_->sort(batch); });
+      // The host lists get the sorted order back: a host compositor needs it, and inversions are
+      // counted there (that copy, for the statistics alone, is left out of the phases).
+      if (composite_on_device) device_lists_->download(batch);
+      else timed(phases.upload, [&] { device_lists_->download(batch); });
+    } else if (!fused) {
+      timed(phases.sort, [&] { sorter_->sort(batch); });
+    }
+    if (composite_on_device && !sort_on_device) timed(phases.upload, [&] { device_lists_->upload(batch); });
+    timed(phases.composite, [&] {
+      compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
+    });
+  }
+  return rgba;
+}
+
+Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba) {
+  Image image(layout.width(), layout.height());
+  for (int tile = 0; tile < layout.tile_count(); ++tile) {
+    const TileRect rect = layout.tile(tile);
+    std::size_t k = layout.tile_begin(tile);
+    for (int y = rect.y0; y < rect.y1; ++y)
+      for (int x = rect.x0; x < rect.x1; ++x) image.at(x, y) = rgba[k++];
+  }
+  return image;
+}
+
+}  // namespace strata

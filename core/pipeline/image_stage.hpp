@@ -1,0 +1,51 @@
+#pragma once
+#include <memory>
+#include <vector>
+
+#include <glm/vec4.hpp>
+
+#include "core/compositor.hpp"
+#include "core/image.hpp"
+#include "core/scene.hpp"
+#include "core/sorter.hpp"
+#include "core/transfer_function.hpp"
+
+namespace strata {
+
+class DeviceLists;
+class VulkanContext;
+
+// Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
+struct PhaseTimes {
+  double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0;
+  double total() const { return project + upload + sort + composite + assemble; }
+};
+
+// Whether any module the scene names needs a Vulkan device.
+bool scene_needs_vulkan(const Scene& scene);
+
+// The paper's image-space stage in one process: the lists of a frame, batch by batch, through the sorter
+// and the compositor, moved between host and device as their residences ask.
+class ImageStage {
+ public:
+  ImageStage(const Scene& scene, VulkanContext* vulkan);
+  ~ImageStage();
+
+  // One premultiplied RGBA per list of `lists`, in list order; the lists end sorted. Adds to `phases`.
+  std::vector<glm::vec4> run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches);
+
+  const ModuleInstance<Sorter>& sorter() const { return sorter_; }
+  const ModuleInstance<Compositor>& compositor() const { return compositor_; }
+
+ private:
+  const Scene& scene_;
+  VulkanContext* vulkan_;
+  ModuleInstance<Sorter> sorter_;
+  ModuleInstance<Compositor> compositor_;
+  std::unique_ptr<DeviceLists> device_lists_;
+};
+
+// The image from per-list colours in list order (tile by tile).
+Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba);
+
+}  // namespace strata

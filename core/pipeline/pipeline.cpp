@@ -1,0 +1,160 @@
+#include "core/pipeline/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/mesh/mesh_source.hpp"
+#include "core/pipeline/provenance.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+
+namespace strata {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& stats) {
+  const double lo = scene.tf_range ? (*scene.tf_range)[0] : stats.scalar_min;
+  const double hi = scene.tf_range ? (*scene.tf_range)[1] : stats.scalar_max;
+  if (scene.tf_points) return TransferFunction(*scene.tf_points, lo, hi);
+  auto points = TransferFunction::default_points();
+  const double diagonal = glm::length(stats.bounds_max - stats.bounds_min);
+  const double scale = diagonal > 0.0 ? 2.0 * std::sqrt(3.0) / diagonal : 1.0;
+  for (auto& p : points) p.tau *= scale;
+  return TransferFunction(points, lo, hi);
+}
+
+Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
+  if (scene_needs_vulkan(scene_) && !vulkan_) {
+    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+    vulkan_ = own_vulkan_.get();
+  }
+  mesh_ = std::make_shared<const Mesh>(load_mesh(scene_.mesh, &mesh_info_));
+  init();
+}
+
+Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan, std::shared_ptr<const Mesh> mesh, const MeshFileInfo& info)
+    : scene_(scene), vulkan_(vulkan), mesh_(std::move(mesh)), mesh_info_(info) {
+  if (scene_needs_vulkan(scene_) && !vulkan_) {
+    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+    vulkan_ = own_vulkan_.get();
+  }
+  init();
+}
+
+void Pipeline::set_camera(const CameraConfig& camera) { camera_ = make_camera(camera, scene_.width, scene_.height, mesh_stats_); }
+
+void Pipeline::set_transfer_function(const TransferFunction& tf) { tf_ = std::make_unique<TransferFunction>(tf); }
+
+void Pipeline::init() {
+  mesh_stats_ = compute_stats(*mesh_, false);
+  camera_ = make_camera(scene_.camera, scene_.width, scene_.height, mesh_stats_);
+  tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, mesh_stats_));
+  layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, 1, scene_.seed);
+  projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, vulkan_);
+  stage_ = std::make_unique<ImageStage>(scene_, vulkan_);
+}
+
+Pipeline::~Pipeline() = default;
+
+FrameResult Pipeline::render() { return render(scene_.warmup); }
+
+FrameResult Pipeline::render(int warmup) {
+  const auto start = Clock::now();
+  for (int i = 0; i < warmup; ++i) render_frame();
+  const double warm = seconds_since(start);
+  FrameResult r = render_frame();
+  r.warmup_seconds = warm;
+  return r;
+}
+
+FrameResult Pipeline::render_frame() {
+  FrameResult r;
+  auto t = Clock::now();
+  SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
+  r.phases.project = seconds_since(t);
+
+  const ListStats ls = list_stats(lists);
+  r.stats.tets = mesh_->tets.size();
+  r.stats.segments = ls.segments;
+  r.stats.covered_pixels = ls.covered_pixels;
+  r.stats.longest_list = ls.longest_list;
+  if (record_lengths_) {
+    r.list_lengths.resize(layout_.pixel_count());
+    for (int y = 0; y < layout_.height(); ++y)
+      for (int x = 0; x < layout_.width(); ++x)
+        r.list_lengths[static_cast<std::size_t>(y) * layout_.width() + x] =
+            static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
+  }
+
+  const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, r.phases, r.batches);
+  r.stats.inversions = count_inversions(lists);
+
+  t = Clock::now();
+  r.image = assemble_image(layout_, rgba);
+  r.phases.assemble = seconds_since(t);
+  projector_->recycle(std::move(lists));
+  return r;
+}
+
+nlohmann::json Pipeline::run_record(const FrameResult& f) const {
+  auto module = [](const auto& m) {
+    nlohmann::json j = m.params.to_json();
+    return nlohmann::json{{"name", m.name}, {"params", j}};
+  };
+  nlohmann::json rec;
+  rec["scene"] = toml_to_json(scene_.table);
+  rec["modules"] = {{"projector", module(projector_)}, {"sorter", module(stage_->sorter())}, {"compositor", module(stage_->compositor())}};
+  // A fused compositor sorted the lists itself; the configured sorter did not run.
+  rec["modules"]["sorter"]["bypassed"] = stage_->compositor()->sorts_lists();
+  rec["stats"] = {{"tets", f.stats.tets},
+                  {"segments", f.stats.segments},
+                  {"covered_pixels", f.stats.covered_pixels},
+                  {"longest_list", f.stats.longest_list},
+                  {"inversions", f.stats.inversions}};
+  rec["phases"] = {{"project", f.phases.project},
+                   {"upload", f.phases.upload},
+                   {"sort", f.phases.sort},
+                   {"composite", f.phases.composite},
+                   {"assemble", f.phases.assemble}};
+  rec["warmup"] = scene_.warmup;
+  rec["warmup_s"] = f.warmup_seconds;
+  rec[projector_.name] = projector_->report();
+  const auto& sorter = stage_->sorter();
+  const auto& compositor = stage_->compositor();
+  rec[sorter.name] = sorter->report();
+  rec[sorter.name]["inversions"] = f.stats.inversions;
+  rec[sorter.name]["exact"] = sorter->exact();
+  rec[compositor.name] = compositor->report();
+  rec["image"] = {{"width", scene_.width}, {"height", scene_.height},
+                  {"background", {scene_.background.x, scene_.background.y, scene_.background.z}}};
+  rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},
+                 {"format", mesh_info_.format},
+                 {"scalar", mesh_->scalar_name},
+                 {"points", mesh_stats_.points},
+                 {"notes", mesh_info_.notes}};
+  rec["camera"] = {{"target", {camera_.target.x, camera_.target.y, camera_.target.z}},
+                   {"direction", {camera_.direction.x, camera_.direction.y, camera_.direction.z}},
+                   {"up", {camera_.up.x, camera_.up.y, camera_.up.z}},
+                   {"height", camera_.world_height},
+                   {"width", camera_.world_width}};
+  nlohmann::json points = nlohmann::json::array();
+  for (const auto& p : tf_->points()) points.push_back({p.s, p.r, p.g, p.b, p.tau});
+  rec["transfer_function"] = {{"range", {tf_->range_min(), tf_->range_max()}}, {"points", points}};
+  rec["tiles"] = {{"layout", {layout_.tiles_x(), layout_.tiles_y()}}, {"batches", f.batches}};
+  nlohmann::json prov = provenance();
+  prov["vulkan_device"] = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
+  prov["seeds"] = {{"render", scene_.seed}, {"mesh", scene_.mesh.generate.empty() ? 0 : scene_.mesh.lattice.seed}};
+  rec["provenance"] = prov;
+  return rec;
+}
+
+}  // namespace strata

@@ -1,0 +1,36 @@
+#pragma once
+#include <cstdint>
+
+#include "core/batch.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+
+namespace strata {
+
+class VulkanContext;
+
+// A batch's lists on the device, laid out as on the host: the segments of the batch, compact and in list
+// order, and list_count + 1 offsets relative to the batch's first segment. Buffers are reused from batch
+// to batch and frame to frame, and grow only when a batch needs more.
+class DeviceLists {
+ public:
+  explicit DeviceLists(const VulkanContext& ctx) : ctx_(ctx) {}
+
+  // Host → device (a copy into mapped memory).
+  void upload(const Batch& batch);
+  // Device → host: the batch's segments back into its host lists (after a device sort).
+  void download(const Batch& batch) const;
+
+  const Buffer& segments() const { return segments_; }
+  const Buffer& offsets() const { return offsets_; }
+  uint32_t list_count() const { return list_count_; }
+  uint32_t segment_count() const { return segment_count_; }
+  // The largest number of segments one batch may hold on this device.
+  static uint64_t max_segments(const VulkanContext& ctx);
+
+ private:
+  const VulkanContext& ctx_;
+  Buffer segments_, offsets_;
+  uint32_t list_count_ = 0, segment_count_ = 0;
+};
+
+}  // namespace strata

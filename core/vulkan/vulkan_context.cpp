@@ -1,0 +1,358 @@
+#include "core/vulkan/vulkan_context.hpp"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+
+#include "core/error.hpp"
+
+namespace strata {
+
+namespace {
+
+std::mutex g_message_mutex;
+
+std::string lower(std::string s) {
+  for (auto& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+const char* type_name(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
+    default: return "other";
+  }
+}
+
+int preference(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 1;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+    default: return 3;
+  }
+}
+
+bool has_layer(const char* name) {
+  uint32_t n = 0;
+  vkEnumerateInstanceLayerProperties(&n, nullptr);
+  std::vector<VkLayerProperties> layers(n);
+  vkEnumerateInstanceLayerProperties(&n, layers.data());
+  for (const auto& l : layers)
+    if (std::strcmp(l.layerName, name) == 0) return true;
+  return false;
+}
+
+bool has_device_extension(VkPhysicalDevice d, const char* name) {
+  uint32_t n = 0;
+  vkEnumerateDeviceExtensionProperties(d, nullptr, &n, nullptr);
+  std::vector<VkExtensionProperties> ext(n);
+  vkEnumerateDeviceExtensionProperties(d, nullptr, &n, ext.data());
+  for (const auto& e : ext)
+    if (std::strcmp(e.extensionName, name) == 0) return true;
+  return false;
+}
+
+VkInstance make_instance(bool validation, const std::vector<std::string>& wanted = {}) {
+  VkApplicationInfo app{};
+  app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
+  app.pApplicationName = "strata";
+  app.apiVersion = VK_API_VERSION_1_2;
+  std::vector<const char*> layers, extensions;
+  for (const auto& e : wanted) extensions.push_back(e.c_str());
+  if (validation) {
+    if (!has_layer("VK_LAYER_KHRONOS_validation"))
+      throw Error("the Vulkan validation layer was asked for but is not installed (Debian: vulkan-validationlayers)");
+    layers.push_back("VK_LAYER_KHRONOS_validation");
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  VkInstanceCreateInfo ci{};
+  ci.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
+  ci.pApplicationInfo = &app;
+  ci.enabledLayerCount = static_cast<uint32_t>(layers.size());
+  ci.ppEnabledLayerNames = layers.data();
+  ci.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+  ci.ppEnabledExtensionNames = extensions.data();
+  VkInstance instance = VK_NULL_HANDLE;
+  const VkResult r = vkCreateInstance(&ci, nullptr, &instance);
+  if (r == VK_ERROR_INCOMPATIBLE_DRIVER)
+    throw Error("no Vulkan driver found (Debian: mesa-vulkan-drivers provides lavapipe, a CPU driver)");
+  vk_check(r, "vkCreateInstance");
+#if defined(__SANITIZE_ADDRESS__)
+  // The loader unloads lavapipe when the instance goes; LeakSanitizer then cannot name the driver as the owner
+  // of the little it keeps for the process's life, and tests/lsan.supp (which suppresses by module) misses it.
+  // Pinning the driver, only in sanitizer builds, keeps its frames named.
+  dlopen("libvulkan_lvp.so", RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
+  return instance;
+}
+
+std::vector<VkPhysicalDevice> physical_devices(VkInstance instance) {
+  uint32_t n = 0;
+  vk_check(vkEnumeratePhysicalDevices(instance, &n, nullptr), "vkEnumeratePhysicalDevices");
+  std::vector<VkPhysicalDevice> devices(n);
+  vk_check(vkEnumeratePhysicalDevices(instance, &n, devices.data()), "vkEnumeratePhysicalDevices");
+  return devices;
+}
+
+}  // namespace
+
+void vk_check(VkResult result, const char* what) {
+  if (result == VK_SUCCESS) return;
+  if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
+    throw Error(std::string(what) + ": out of " + (result == VK_ERROR_OUT_OF_DEVICE_MEMORY ? "device" : "host") +
+                " memory");
+  throw Error(std::string(what) + " failed (VkResult " + std::to_string(result) + ")");
+}
+
+VKAPI_ATTR VkBool32 VKAPI_CALL VulkanContext::on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                         VkDebugUtilsMessageTypeFlagsEXT,
+                                                         const VkDebugUtilsMessengerCallbackDataEXT* data, void* self) {
+  // Info and verbose messages are the loader describing itself; warnings and errors are findings.
+  if (severity < VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) return VK_FALSE;
+  auto* ctx = static_cast<VulkanContext*>(self);
+  ++ctx->messages_;
+  std::lock_guard lock(g_message_mutex);
+  std::fprintf(stderr, "vulkan validation: %s\n", data->pMessage);
+  ctx->recent_.emplace_back(data->pMessage);
+  if (ctx->recent_.size() > 8) ctx->recent_.erase(ctx->recent_.begin());
+  return VK_FALSE;
+}
+
+std::vector<std::string> VulkanContext::last_messages() const {
+  std::lock_guard lock(g_message_mutex);
+  return recent_;
+}
+
+VulkanContext::VulkanContext(const Options& options) : validation_(options.validation) {
+  instance_ = make_instance(options.validation, options.instance_extensions);
+  try {
+    if (options.validation) {
+      VkDebugUtilsMessengerCreateInfoEXT mi{};
+      mi.sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT;
+      mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+      mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                       VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+      mi.pfnUserCallback = &VulkanContext::on_message;
+      mi.pUserData = this;
+      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+      if (!create) throw Error("VK_EXT_debug_utils is not available");
+      vk_check(create(instance_, &mi, nullptr, &messenger_), "vkCreateDebugUtilsMessengerEXT");
+    }
+
+    if (options.make_surface) surface_ = options.make_surface(instance_);
+    std::vector<VkPhysicalDevice> devices = physical_devices(instance_);
+    if (devices.empty()) throw Error("no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)");
+    std::vector<VkPhysicalDevice> usable;
+    for (auto d : devices)
+      if (has_device_extension(d, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME)) usable.push_back(d);
+    auto name_of = [](VkPhysicalDevice d) {
+      VkPhysicalDeviceProperties p;
+      vkGetPhysicalDeviceProperties(d, &p);
+      return std::string(p.deviceName);
+    };
+    if (options.device == "auto" || options.device.empty()) {
+      std::stable_sort(usable.begin(), usable.end(), [](VkPhysicalDevice a, VkPhysicalDevice b) {
+        VkPhysicalDeviceProperties pa, pb;
+        vkGetPhysicalDeviceProperties(a, &pa);
+        vkGetPhysicalDeviceProperties(b, &pb);
+        return preference(pa.deviceType) < preference(pb.deviceType);
+      });
+      if (!usable.empty()) physical_ = usable.front();
+    } else if (std::all_of(options.device.begin(), options.device.end(), ::isdigit)) {
+      const std::size_t i = std::stoul(options.device);
+      if (i < devices.size()) physical_ = devices[i];
+    } else {
+      for (auto d : devices)
+        if (lower(name_of(d)).find(lower(options.device)) != std::string::npos) {
+          physical_ = d;
+          break;
+        }
+    }
+    if (!physical_) {
+      std::string all;
+      for (std::size_t i = 0; i < devices.size(); ++i) all += (i ? ", " : "") + std::to_string(i) + ": " + name_of(devices[i]);
+      throw Error("no usable Vulkan device matches '" + options.device + "' (devices: " + all +
+                  "; a device needs compute and VK_KHR_push_descriptor)");
+    }
+    if (!has_device_extension(physical_, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME))
+      throw Error("Vulkan device '" + name_of(physical_) + "' lacks VK_KHR_push_descriptor");
+
+    VkPhysicalDeviceProperties2 props2{};
+
+    props2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+    driver_.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
+    props2.pNext = &driver_;
+    vkGetPhysicalDeviceProperties2(physical_, &props2);
+    properties_ = props2.properties;
+    if (driver_.driverID == VK_DRIVER_ID_MESA_LLVMPIPE) loop_limit_ = 65535;
+    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+
+    uint32_t nq = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);
+    std::vector<VkQueueFamilyProperties> families(nq);
+    vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, families.data());
+    bool found = false;
+    for (uint32_t i = 0; i < nq && !found; ++i) {
+      VkBool32 present = VK_TRUE;
+      if (surface_) vkGetPhysicalDeviceSurfaceSupportKHR(physical_, i, surface_, &present);
+      if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0 && present) {
+        queue_family_ = i;
+        found = true;
+      }
+    }
+    if (!found) throw Error("Vulkan device '" + name_of(physical_) + "' has no compute queue with timestamps");
+
+    VkPhysicalDeviceVulkan12Features f12{};
+
+    f12.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
+    VkPhysicalDeviceVulkan11Features f11{};
+    f11.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES;
+    f12.pNext = &f11;
+    VkPhysicalDeviceFeatures2 f2{};
+    f2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+    f2.pNext = &f12;
+    vkGetPhysicalDeviceFeatures2(physical_, &f2);
+    float16_ = f12.shaderFloat16 && f11.storageBuffer16BitAccess;
+
+    VkPhysicalDeviceVulkan12Features want12{};
+
+    want12.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES;
+    VkPhysicalDeviceVulkan11Features want11{};
+    want11.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES;
+    want12.shaderFloat16 = float16_;
+    want11.storageBuffer16BitAccess = float16_;
+    want12.pNext = &want11;
+    const float priority = 1.0f;
+    VkDeviceQueueCreateInfo qi{};
+    qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
+    qi.queueFamilyIndex = queue_family_;
+    qi.queueCount = 1;
+    qi.pQueuePriorities = &priority;
+    std::vector<const char*> ext = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    if (surface_) ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    VkDeviceCreateInfo di{};
+    di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
+    di.pNext = &want12;
+    di.queueCreateInfoCount = 1;
+    di.pQueueCreateInfos = &qi;
+    di.enabledExtensionCount = static_cast<uint32_t>(ext.size());
+    di.ppEnabledExtensionNames = ext.data();
+    vk_check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
+    vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+    push_descriptor_set_ =
+        reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
+
+    VkCommandPoolCreateInfo pi{};
+
+    pi.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
+    pi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT | VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+    pi.queueFamilyIndex = queue_family_;
+    vk_check(vkCreateCommandPool(device_, &pi, nullptr, &pool_), "vkCreateCommandPool");
+    VkFenceCreateInfo fi{};
+    fi.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
+    vk_check(vkCreateFence(device_, &fi, nullptr, &fence_), "vkCreateFence");
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+VulkanContext::~VulkanContext() { release(); }
+
+void VulkanContext::release() {
+  if (device_) {
+    vkDeviceWaitIdle(device_);
+    if (fence_) vkDestroyFence(device_, fence_, nullptr);
+    if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+  }
+  if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
+  surface_ = VK_NULL_HANDLE;
+  if (messenger_) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    if (destroy) destroy(instance_, messenger_, nullptr);
+  }
+  if (instance_) vkDestroyInstance(instance_, nullptr);
+  fence_ = VK_NULL_HANDLE, pool_ = VK_NULL_HANDLE, device_ = VK_NULL_HANDLE, messenger_ = VK_NULL_HANDLE,
+  instance_ = VK_NULL_HANDLE;
+}
+
+uint32_t VulkanContext::host_visible_memory_type(uint32_t allowed) const {
+  const VkMemoryPropertyFlags want = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  int best = -1;
+  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i) {
+    if (!(allowed & (1u << i))) continue;
+    const VkMemoryPropertyFlags f = memory_.memoryTypes[i].propertyFlags;
+    if ((f & want) != want) continue;
+    if (best < 0 || (f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)) {
+      best = static_cast<int>(i);
+      if (f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT) break;
+    }
+  }
+  if (best < 0) throw Error("the Vulkan device has no host-visible coherent memory");
+  return static_cast<uint32_t>(best);
+}
+
+void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) const {
+  VkCommandBufferAllocateInfo ai{};
+  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+  ai.commandPool = pool_;
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  VkCommandBuffer cmd = VK_NULL_HANDLE;
+  vk_check(vkAllocateCommandBuffers(device_, &ai, &cmd), "vkAllocateCommandBuffers");
+  struct Free {
+    VkDevice d;
+    VkCommandPool p;
+    VkCommandBuffer c;
+    ~Free() { vkFreeCommandBuffers(d, p, 1, &c); }
+  } free_on_exit{device_, pool_, cmd};
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+  record(cmd);
+  vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+  VkSubmitInfo si{};
+  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cmd;
+  std::lock_guard lock(queue_mutex_);
+  vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
+  vk_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
+  vk_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+}
+
+nlohmann::json VulkanContext::describe() const {
+  const uint32_t v = properties_.apiVersion;
+  return {{"name", properties_.deviceName},
+          {"type", type_name(properties_.deviceType)},
+          {"driver", std::string(driver_.driverName) + " " + driver_.driverInfo},
+          {"api_version", std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
+                              std::to_string(VK_API_VERSION_PATCH(v))},
+          {"validation", validation_},
+          {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)}};
+}
+
+std::vector<std::string> VulkanContext::list_devices() {
+  VkInstance instance = make_instance(false);
+  std::vector<std::string> out;
+  for (auto d : physical_devices(instance)) {
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(d, &p);
+    out.push_back(std::string(p.deviceName) + " (" + type_name(p.deviceType) + ")");
+  }
+  vkDestroyInstance(instance, nullptr);
+  return out;
+}
+
+}  // namespace strata
