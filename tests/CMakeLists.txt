@@ -30,6 +30,9 @@ target_compile_definitions(strata_tests PRIVATE
 add_dependencies(strata_tests strata)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
+# The dependency rules of DESIGN.md "Code layout": the checker on trees that break each rule, then on this one.
+add_test(NAME layout.rules COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layout_test.sh)
+
 # The command line itself: exit status and one-line errors.
 add_test(NAME cli.render_default COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml
          -o ${CMAKE_BINARY_DIR}/test-out/default --set image.width=64 --set image.height=64)

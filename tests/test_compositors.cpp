@@ -8,6 +8,7 @@
 
 #include "core/config.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "tests/registered.hpp"
 #include "tests/vulkan_fixture.hpp"
 
 namespace strata {
@@ -105,12 +106,6 @@ TEST_F(Compositors, CpuPathIsBitStableAcrossThreadsAndFusedMatchesUnfused) {
   }
 }
 
-std::vector<std::string> compositor_names() {
-  std::vector<std::string> names;
-  for (const auto* e : CompositorRegistry::instance().entries()) names.push_back(e->name);
-  return names;
-}
-
 class EveryCompositor : public testing_support::VulkanTest, public testing::WithParamInterface<std::string> {};
 
 TEST_P(EveryCompositor, CloseToTheTruthAndPremultiplied) {
@@ -124,7 +119,7 @@ TEST_P(EveryCompositor, CloseToTheTruthAndPremultiplied) {
   EXPECT_LE(compare_images(truth, img).max_abs, 4.0 / 255.0) << GetParam() << " with its defaults, on a smooth scene";
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, EveryCompositor, testing::ValuesIn(compositor_names()),
+INSTANTIATE_TEST_SUITE_P(Registry, EveryCompositor, testing::ValuesIn(registered_names<Compositor>()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

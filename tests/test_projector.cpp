@@ -11,6 +11,7 @@
 #include "core/projector.hpp"
 #include "tests/cpu_support.hpp"
 #include "tests/geometry_oracle.hpp"
+#include "tests/registered.hpp"
 
 namespace strata {
 namespace {
@@ -114,7 +115,7 @@ TEST_P(EveryProjector, SingleTetMatchesRayCastingInManyOrientations) {
   }
 }
 
-TEST(ScalarProjector, NegativeDepthIsRendered) {
+TEST_P(EveryProjector, NegativeDepthIsRendered) {
   Mesh m;
   m.positions = {{0, 0, -5}, {1, 0, -5}, {0, 1, -5}, {0, 0, -4}};
   m.scalars = {0, 1, 2, 3};
@@ -126,7 +127,7 @@ TEST(ScalarProjector, NegativeDepthIsRendered) {
   cfg.target = glm::dvec3(0.3, 0.3, 0.0);
   cfg.height = 1.5;
   const Camera cam = make_camera(cfg, 32, 32, compute_stats(m));
-  const SegmentLists lists = project("scalar", m, cam);
+  const SegmentLists lists = project(GetParam(), m, cam);
   ASSERT_GT(lists.segments.size(), 50u);
   for (const auto& s : lists.segments) EXPECT_LE(s.z_back, -4.0 + 1e-6);
 }
@@ -284,22 +285,17 @@ TEST_P(EveryProjector, CellsBeyondExactRangeAreRejectedOrReported) {
   }
 }
 
-std::vector<std::string> projector_names() {
-  std::vector<std::string> names;
-  for (const auto* e : ProjectorRegistry::instance().entries()) names.push_back(e->name);
-  return names;
-}
-INSTANTIATE_TEST_SUITE_P(Registry, EveryProjector, testing::ValuesIn(projector_names()),
+INSTANTIATE_TEST_SUITE_P(Registry, EveryProjector, testing::ValuesIn(registered_names<Projector>()),
                          [](const auto& info) { return info.param; });
 
-TEST(ScalarProjector, TileGroupingKeepsEverySegment) {
+TEST_P(EveryProjector, TileGroupingKeepsEverySegment) {
   LatticeOptions o;
   o.cells = {3, 3, 3};
   Mesh mesh = generate_lattice(o);
   validate_mesh(mesh, "lattice");
   const Camera cam = oblique_camera(o, 37);
-  const SegmentLists one = project("scalar", mesh, cam, 1);
-  const SegmentLists many = project("scalar", mesh, cam, 4);
+  const SegmentLists one = project(GetParam(), mesh, cam, 1);
+  const SegmentLists many = project(GetParam(), mesh, cam, 4);
   ASSERT_EQ(one.segments.size(), many.segments.size());
   for (int j = 0; j < cam.height; ++j)
     for (int i = 0; i < cam.width; ++i) {

@@ -1,6 +1,7 @@
-// The SIMD projectors against the scalar reference on every kind of test scene: the same segments at
-// every pixel, in the same order, each value within a few float ulps of the scene's scale; and the same
-// bits whatever the thread count.
+// Every projector but `scalar` against the `scalar` reference on every kind of test scene: the same
+// segments at every pixel, in the same order, each value within a few float ulps of the scene's scale.
+// And every projector, `scalar` too: the same bits whatever the thread count, and centroid order the same
+// segments in another order.
 #include <gtest/gtest.h>
 
 #include <cfloat>
@@ -10,6 +11,7 @@
 #include "core/pipeline/pipeline.hpp"
 #include "core/projector.hpp"
 #include "tests/cpu_support.hpp"
+#include "tests/registered.hpp"
 
 namespace strata {
 namespace {
@@ -64,14 +66,16 @@ Projected project(const Case& c, const std::string& projector, const std::string
   return out;
 }
 
-class SimdProjector : public testing::TestWithParam<std::string> {
+class ProjectorTest : public testing::TestWithParam<std::string> {
  protected:
   void SetUp() override {
     if (!runs_on_this_cpu(GetParam())) GTEST_SKIP() << GetParam() << " needs an instruction set this CPU lacks";
   }
 };
 
-TEST_P(SimdProjector, SameSegmentsAsTheReferenceOnEveryScene) {
+class AgainstScalar : public ProjectorTest {};
+
+TEST_P(AgainstScalar, SameSegmentsAsTheReferenceOnEveryScene) {
   for (const Case& c : cases()) {
     SCOPED_TRACE(c.name);
     const Projected ref = project(c, "scalar"), got = project(c, GetParam());
@@ -89,7 +93,9 @@ TEST_P(SimdProjector, SameSegmentsAsTheReferenceOnEveryScene) {
   }
 }
 
-TEST_P(SimdProjector, ThreadCountDoesNotChangeABit) {
+class AnyProjector : public ProjectorTest {};
+
+TEST_P(AnyProjector, ThreadCountDoesNotChangeABit) {
   for (const Case& c : {cases()[1], cases()[8], cases()[9]}) {
     SCOPED_TRACE(c.name);
     const Projected one = project(c, GetParam(), "threads = 1");
@@ -102,7 +108,7 @@ TEST_P(SimdProjector, ThreadCountDoesNotChangeABit) {
   }
 }
 
-TEST_P(SimdProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
+TEST_P(AnyProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
   const Projected a = project(cases()[0], GetParam()), b = project(cases()[0], GetParam(), "order = \"centroid\"");
   ASSERT_EQ(a.lists.offsets, b.lists.offsets);
   SegmentLists x = a.lists, y = b.lists;
@@ -115,7 +121,9 @@ TEST_P(SimdProjector, CentroidOrderIsTheSameSegmentsInAnotherOrder) {
   EXPECT_LT(count_inversions(b.lists), count_inversions(a.lists)) << "back-to-front cell order leaves lists more nearly sorted";
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, SimdProjector, testing::Values("scalar", "sse", "avx2", "halfspace", "halfspace8"),
+INSTANTIATE_TEST_SUITE_P(Registry, AgainstScalar, testing::ValuesIn(registered_names<Projector>({"scalar"})),
+                         [](const auto& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Registry, AnyProjector, testing::ValuesIn(registered_names<Projector>()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

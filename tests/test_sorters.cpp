@@ -12,6 +12,7 @@
 #include "core/pipeline/pipeline.hpp"
 #include "core/sorter.hpp"
 #include "core/vulkan/device_lists.hpp"
+#include "tests/registered.hpp"
 #include "tests/vulkan_fixture.hpp"
 
 namespace strata {
@@ -22,8 +23,7 @@ using testing_support::vulkan;
 // Every registered sorter with its defaults, plus variants that reach paths the defaults leave out
 // (merging after short chunks, the device placement of bucketed). A variant is "name key=value ...".
 std::vector<std::string> sorter_names() {
-  std::vector<std::string> names;
-  for (const auto* e : SorterRegistry::instance().entries()) names.push_back(e->name);
+  std::vector<std::string> names = registered_names<Sorter>();
   for (const char* v : {"bucketed placement=\"device\"", "chunked_bitonic chunk=64", "radix chunk=32", "bucketed placement=\"device\" medium=64",
                         "kbuffer k=1"})
     names.push_back(v);
