@@ -1,4 +1,5 @@
-# The two commands of the README. Everything else is CMake.
+# The README's two commands (`make run`, `make test`), the report, the benchmarks, the fuzzers and the
+# sanitizer build; the build itself is CMake's.
 BUILD_DIR  ?= build
 BUILD_TYPE ?= Release
 JOBS       ?= $(shell nproc)

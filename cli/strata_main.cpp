@@ -50,7 +50,7 @@ int cmd_render(const std::string& scene_file, std::string prefix, std::vector<st
               pipeline.mesh_stats().points, scene.width, scene.height, scene.tiles_x, scene.tiles_y);
   FrameResult frame = pipeline.render();
   print_phases(frame);
-  write_run_outputs(prefix, pipeline, frame);
+  write_run_outputs(prefix, frame.image, scene.background, pipeline.run_record(frame));
   std::printf("wrote %s.exr, %s.png, %s.json\n", prefix.c_str(), prefix.c_str(), prefix.c_str());
   return 0;
 }

@@ -47,4 +47,18 @@ Camera make_camera(const CameraConfig& config, int width, int height, const Mesh
   return c;
 }
 
+glm::dvec3 rotate_about(const glm::dvec3& v, const glm::dvec3& axis, double radians) {
+  return v * std::cos(radians) + glm::cross(axis, v) * std::sin(radians) + axis * glm::dot(axis, v) * (1.0 - std::cos(radians));
+}
+
+Camera orbit(const Camera& camera, double degrees) {
+  if (degrees == 0.0) return camera;
+  const double a = degrees * 3.14159265358979323846 / 180.0;
+  Camera o = camera;
+  o.direction = glm::normalize(rotate_about(camera.direction, camera.up, a));
+  o.right = glm::normalize(glm::cross(o.direction, camera.up));
+  o.up = glm::cross(o.right, o.direction);
+  return o;
+}
+
 }  // namespace strata

@@ -38,6 +38,13 @@ struct Camera {
   double pixel_size() const { return world_height / height; }
 };
 
+// v turned by `radians` about the unit vector `axis` (Rodrigues' rotation).
+glm::dvec3 rotate_about(const glm::dvec3& v, const glm::dvec3& axis, double radians);
+
+// The camera turned about its up axis by `degrees` around its target: the orbit of `parallel.orbit` and
+// of the viewer's horizontal drag.
+Camera orbit(const Camera& camera, double degrees);
+
 // Builds the camera for a W×H image. Throws Error when direction and up are parallel or zero.
 Camera make_camera(const CameraConfig& config, int width, int height, const MeshStats& mesh_stats);
 

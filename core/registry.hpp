@@ -57,8 +57,6 @@ class Registry {
     return it->second;
   }
 
-  bool contains(const std::string& name) const { return entries_.count(name) != 0; }
-
   std::vector<const Entry*> entries() const {
     std::vector<const Entry*> out;
     for (const auto& [k, e] : entries_) out.push_back(&e);

@@ -50,8 +50,8 @@ struct Scene {
   ParallelConfig parallel;
 };
 
-// Defaults for a scene without [render]: the fastest exact projector and sorter available, and the
-// default compositor.
+// Modules for a scene that names none: the reference projector, the exact host sorter and the reference
+// compositor (exact and simple, not the fastest; `strata list` marks them).
 struct RenderDefaults {
   static constexpr const char* projector = "scalar";
   static constexpr const char* sorter = "cpu";

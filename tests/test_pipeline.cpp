@@ -33,7 +33,7 @@ TEST_F(VulkanPipeline, DefaultSceneRendersThroughVulkanAndWritesItsRunRecord) {
   EXPECT_GT(alpha_max, 0.5);
 
   const auto dir = std::filesystem::temp_directory_path() / "strata_pipeline_test";
-  write_run_outputs(dir / "frame", pipeline, f);
+  write_run_outputs(dir / "frame", f.image, pipeline.scene().background, pipeline.run_record(f));
   EXPECT_TRUE(std::filesystem::exists(dir / "frame.png"));
   const Image back = read_exr(dir / "frame.exr");
   ASSERT_EQ(back.pixels.size(), f.image.pixels.size());

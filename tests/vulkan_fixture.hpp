@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <string>
 
 #include "core/vulkan/vulkan_context.hpp"
 
@@ -20,7 +21,10 @@ class VulkanTest : public ::testing::Test {
   void SetUp() override { before_ = vulkan().validation_messages(); }
   void TearDown() override {
     const std::size_t after = vulkan().validation_messages();
-    EXPECT_EQ(after, before_) << "the Vulkan validation layer reported " << after - before_ << " message(s)";
+    if (after == before_) return;
+    std::string last;
+    for (const auto& m : vulkan().last_messages()) last += "\n  " + m;
+    ADD_FAILURE() << "the Vulkan validation layer reported " << after - before_ << " message(s); the last ones:" << last;
   }
 
  private:

@@ -43,11 +43,6 @@ std::vector<uint8_t> to_rgba8(const Image& image, const glm::dvec3& background) 
   return out;
 }
 
-glm::dvec3 rotate(const glm::dvec3& v, const glm::dvec3& axis, double angle) {
-  const glm::dvec3 k = glm::normalize(axis);
-  return v * std::cos(angle) + glm::cross(k, v) * std::sin(angle) + k * glm::dot(k, v) * (1.0 - std::cos(angle));
-}
-
 template <class Module>
 std::vector<std::string> names() {
   std::vector<std::string> out;
@@ -105,8 +100,8 @@ void ViewerApp::handle_input() {
     if (io.MouseDown[0] && (io.MouseDelta.x != 0 || io.MouseDelta.y != 0)) {
       // Orbit about the target: around the scene's up for horizontal motion, around the right axis for
       // vertical motion, never over the pole.
-      glm::dvec3 d = rotate(view_.direction, view_.up, -0.008 * io.MouseDelta.x);
-      const glm::dvec3 tilted = rotate(d, glm::cross(d, view_.up), -0.008 * io.MouseDelta.y);
+      glm::dvec3 d = rotate_about(view_.direction, glm::normalize(view_.up), -0.008 * io.MouseDelta.x);
+      const glm::dvec3 tilted = rotate_about(d, glm::normalize(glm::cross(d, view_.up)), -0.008 * io.MouseDelta.y);
       if (std::abs(glm::dot(glm::normalize(tilted), glm::normalize(view_.up))) < 0.995) d = tilted;
       view_.direction = glm::normalize(d);
       moved = true;

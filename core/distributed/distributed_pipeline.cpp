@@ -2,23 +2,22 @@
 
 #include <algorithm>
 #include <cfloat>
-#include <climits>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
+#include <optional>
 
-#include <glm/geometric.hpp>
 #include <mpi.h>
 #include <nlohmann/json.hpp>
 
-#include "core/config.hpp"
 #include "core/distributed/mesh_partition.hpp"
 #include "core/distributed/mpi_session.hpp"
+#include "core/distributed/tile_exchange.hpp"
 #include "core/error.hpp"
 #include "core/pipeline/image_stage.hpp"
 #include "core/pipeline/pipeline.hpp"
-#include "core/pipeline/provenance.hpp"
+#include "core/pipeline/run_record.hpp"
 #include "core/projector.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
@@ -36,20 +35,11 @@ struct FrameTimes {
 };
 constexpr int kTimeFields = sizeof(FrameTimes) / sizeof(double);
 
-// The camera of frame f: the configured one turned about its up axis by f·orbit degrees around its target.
-Camera orbit(const Camera& c, int frame, double degrees) {
-  if (degrees == 0.0 || frame == 0) return c;
-  const double a = degrees * frame * 3.14159265358979323846 / 180.0;
-  auto turn = [&](const glm::dvec3& v) {
-    const glm::dvec3 k = c.up;
-    return v * std::cos(a) + glm::cross(k, v) * std::sin(a) + k * glm::dot(k, v) * (1.0 - std::cos(a));
-  };
-  Camera o = c;
-  o.direction = glm::normalize(turn(c.direction));
-  o.right = glm::normalize(glm::cross(o.direction, c.up));
-  o.up = glm::cross(o.right, o.direction);
-  return o;
-}
+// Per frame, what compositor 0 sums (maximum for the longest list) over compositors for the run record.
+struct FrameCounts {
+  unsigned long long segments, covered_pixels, longest_list, inversions;
+};
+constexpr int kCountFields = sizeof(FrameCounts) / sizeof(unsigned long long);
 
 [[noreturn]] void abort_run(int rank, const char* role, const std::string& message) {
   std::fprintf(stderr, "strata: error: rank %d (%s): %s\n", rank, role, message.c_str());
@@ -58,11 +48,332 @@ Camera orbit(const Camera& c, int frame, double degrees) {
   std::abort();
 }
 
+// Which part this rank plays: ranks 0..N−1 project, N..N+P−1 composite; one process plays both.
 struct Roles {
   int n = 1, p = 1, world = 1, rank = 0;
   bool projector = false, compositor = false;
   int projector_index = -1, compositor_index = -1;
-  int compositor_rank(int c) const { return world == 1 ? 0 : n + c; }
+
+  bool alone() const { return world == 1; }
+  int compositor_rank(int c) const { return alone() ? 0 : n + c; }
+  const char* name() const { return projector && compositor ? "projector and compositor" : projector ? "projector" : "compositor"; }
+  static const char* name_of(int r, int n, int world) {
+    const bool proj = world == 1 || r < n, comp = world == 1 || r >= n;
+    return proj && comp ? "both" : proj ? "projector" : "compositor";
+  }
+};
+
+// A startup stage every rank reaches together: false (after the lowest failing rank has printed its
+// error, once) when any rank failed.
+bool all_succeeded(const Roles& roles, const std::string& error) {
+  int failing = 0;
+  const std::string first = first_error(!error.empty(), error, &failing);
+  if (first.empty()) return true;
+  if (roles.rank == failing) std::fprintf(stderr, "strata: error: rank %d (%s): %s\n", failing, roles.name(), first.c_str());
+  return false;
+}
+
+// Quantities over the whole mesh, never one part: bounds (the fitted camera), scalar range (the default
+// transfer function), the longest edge and the cell count.
+MeshStats global_stats(const Mesh& part, bool holds_part) {
+  const MeshStats local = compute_stats(part, false);
+  const bool has = holds_part && !part.tets.empty();
+  double lo[4] = {has ? local.bounds_min.x : DBL_MAX, has ? local.bounds_min.y : DBL_MAX, has ? local.bounds_min.z : DBL_MAX,
+                  has ? double(local.scalar_min) : DBL_MAX};
+  double hi[5] = {has ? local.bounds_max.x : -DBL_MAX, has ? local.bounds_max.y : -DBL_MAX, has ? local.bounds_max.z : -DBL_MAX,
+                  has ? double(local.scalar_max) : -DBL_MAX, local.max_edge};
+  double glo[4], ghi[5];
+  MPI_Allreduce(lo, glo, 4, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  MPI_Allreduce(hi, ghi, 5, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  unsigned long long cells = holds_part ? part.tets.size() : 0, total_cells = 0;
+  MPI_Allreduce(&cells, &total_cells, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  MeshStats global;
+  global.bounds_min = {glo[0], glo[1], glo[2]};
+  global.bounds_max = {ghi[0], ghi[1], ghi[2]};
+  global.scalar_min = static_cast<float>(glo[3]);
+  global.scalar_max = static_cast<float>(ghi[3]);
+  global.max_edge = ghi[4];
+  global.tetrahedra = total_cells;
+  return global;
+}
+
+// A JSON value from rank `from` to rank `to` (the projector's record and the mesh's description travel
+// from projection rank 0 to compositor 0 this way).
+json send_json(const json& value, int from, int to, int rank) {
+  if (from == to) return value;
+  if (rank == from) {
+    const std::string s = value.dump();
+    MPI_Send(s.data(), static_cast<int>(s.size()), MPI_CHAR, to, 0, MPI_COMM_WORLD);
+  } else if (rank == to) {
+    MPI_Status status;
+    MPI_Probe(from, 0, MPI_COMM_WORLD, &status);
+    int length = 0;
+    MPI_Get_count(&status, MPI_CHAR, &length);
+    std::string s(static_cast<std::size_t>(length), '\0');
+    MPI_Recv(s.data(), length, MPI_CHAR, from, 0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    return json::parse(s);
+  }
+  return nullptr;
+}
+
+// One run of the N + P pipeline on one rank, step by step.
+class DistributedRun {
+ public:
+  DistributedRun(const Scene& scene, const std::filesystem::path& prefix, const Roles& roles)
+      : scene_(scene), cfg_(scene.parallel), prefix_(prefix), roles_(roles) {}
+
+  int run() {
+    if (!load() || !set_up()) return 1;
+    MPI_Comm_split(MPI_COMM_WORLD, roles_.compositor ? 0 : MPI_UNDEFINED, roles_.rank, &comp_comm_);
+    if (!roles_.alone()) exchange_ = std::make_unique<TileExchange>(layout_, roles_.n, roles_.p);
+    const int frames = scene_.warmup + cfg_.frames;
+    times_.assign(static_cast<std::size_t>(frames), FrameTimes{});
+    counts_.assign(static_cast<std::size_t>(frames), FrameCounts{});
+    MPI_Barrier(MPI_COMM_WORLD);
+    t0_ = MPI_Wtime();
+    for (int f = 0; f < frames; ++f) frame(f);
+    write_record();
+    exchange_.reset();
+    if (comp_comm_ != MPI_COMM_NULL) MPI_Comm_free(&comp_comm_);
+    return 0;
+  }
+
+ private:
+  double now() const { return MPI_Wtime() - t0_; }
+  void injected(const char* stage) const {
+    if (cfg_.fail_rank == roles_.rank && cfg_.fail_stage == stage)
+      throw Error(std::string("injected failure at stage '") + stage + "' (parallel.fail_rank)");
+  }
+
+  // Each projection rank its part of the mesh.
+  bool load() {
+    std::string error;
+    try {
+      injected("load");
+      if (roles_.projector)
+        part_ = load_mesh_part(scene_.mesh, parse_partition(cfg_.partition), roles_.projector_index, roles_.n, scene_.seed,
+                               &mesh_info_);
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    return all_succeeded(roles_, error);
+  }
+
+  // The camera, transfer function and tiles from the whole mesh; the modules of each role.
+  bool set_up() {
+    global_ = global_stats(part_, roles_.projector);
+    std::string error;
+    try {
+      if (global_.tetrahedra == 0) throw Error("the mesh has no cells");
+      camera_ = make_camera(scene_.camera, scene_.width, scene_.height, global_);
+      tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, global_));
+      layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, roles_.p, scene_.seed);
+      if (roles_.projector)
+        projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, nullptr);
+      if (roles_.compositor) {
+        if (scene_needs_vulkan(scene_))
+          vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+        stage_ = std::make_unique<ImageStage>(scene_, vulkan_.get());
+      }
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    return all_succeeded(roles_, error);
+  }
+
+  // Frame f: project and pack, exchange (the one point where projection and compositing ranks meet, so
+  // projection ranks go on to frame f+1 while compositors work on f), rebuild, composite, assemble.
+  void frame(int f) {
+    FrameTimes& ft = times_[f];
+    const int view = std::max(0, f - scene_.warmup);
+    std::optional<SegmentLists> own;  // one process compositing its own lists: nothing to exchange
+    if (roles_.projector) {
+      try {
+        double s = now();
+        injected("project");
+        SegmentLists lists = projector_->project(part_, orbit(camera_, view * cfg_.orbit), layout_);
+        ft.project = now() - s;
+        ft.project_end = now();
+        s = now();
+        if (roles_.alone()) {
+          own = std::move(lists);
+        } else {
+          exchange_->pack(lists);
+          projector_->recycle(std::move(lists));
+        }
+        ft.pack = now() - s;
+      } catch (const std::exception& e) {
+        abort_run(roles_.rank, roles_.name(), e.what());
+      }
+    }
+    ft.exchange_start = now();
+    if (!roles_.alone()) {
+      try {
+        exchange_->exchange(roles_.compositor_index);
+      } catch (const std::exception& e) {
+        abort_run(roles_.rank, roles_.name(), e.what());
+      }
+    }
+    ft.exchange_end = now();
+    ft.exchange = ft.exchange_end - ft.exchange_start;
+    if (!roles_.compositor) return;
+
+    try {
+      injected("composite");
+      double s = now();
+      SegmentLists lists = own ? std::move(*own) : exchange_->build(roles_.compositor_index);
+      ft.build = now() - s;
+      PhaseTimes ph;
+      std::size_t batches = 0;
+      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches);
+      ft.upload = ph.upload, ft.sort = ph.sort, ft.composite = ph.composite;
+      ft.composite_end = now();
+      const ListStats ls = list_stats(lists);
+      counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, count_inversions(lists)};
+      batches_ = batches;
+      if (roles_.alone()) projector_->recycle(std::move(lists));
+      assemble(f, view, rgba);
+    } catch (const std::exception& e) {
+      abort_run(roles_.rank, roles_.name(), e.what());
+    }
+  }
+
+  // Every compositor's tiles to compositor 0, which writes the image of each timed frame.
+  void assemble(int f, int view, const std::vector<glm::vec4>& rgba) {
+    FrameTimes& ft = times_[f];
+    const double s = now();
+    const int c = roles_.compositor_index;
+    auto tiles_of = [&](int k) { return roles_.alone() ? layout_.tiles_of(0) : exchange_->tiles_of(k); };
+    auto pixels_of = [&](int k) { return roles_.alone() ? layout_.pixel_count() : exchange_->pixels_of(k); };
+    std::vector<glm::vec4> mine;
+    for (int t : tiles_of(c)) mine.insert(mine.end(), rgba.begin() + layout_.tile_begin(t), rgba.begin() + layout_.tile_end(t));
+    std::vector<int> sizes(roles_.p), displs(roles_.p, 0);
+    for (int k = 0; k < roles_.p; ++k) sizes[k] = static_cast<int>(pixels_of(k) * 4);
+    for (int k = 1; k < roles_.p; ++k) displs[k] = displs[k - 1] + sizes[k - 1];
+    std::vector<glm::vec4> all(c == 0 ? layout_.pixel_count() : 0);
+    MPI_Gatherv(mine.data(), static_cast<int>(mine.size() * 4), MPI_FLOAT, all.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
+                comp_comm_);
+    if (c != 0) {
+      ft.assemble = now() - s;
+      return;
+    }
+    std::vector<glm::vec4> ordered(layout_.pixel_count());
+    for (int k = 0; k < roles_.p; ++k) {
+      std::size_t at = displs[k] / 4;
+      for (int t : tiles_of(k))
+        for (std::size_t list = layout_.tile_begin(t); list < layout_.tile_end(t); ++list) ordered[list] = all[at++];
+    }
+    ft.assemble = now() - s;
+    if (f < scene_.warmup) return;
+    const double w = now();
+    const Image image = assemble_image(layout_, ordered);
+    const std::string name = cfg_.frames == 1 ? prefix_.string() : prefix_.string() + "_" + std::to_string(view);
+    if (prefix_.has_parent_path()) std::filesystem::create_directories(prefix_.parent_path());
+    write_exr(name + ".exr", image);
+    write_png(name + ".png", image, scene_.background);
+    ft.write = now() - w;
+  }
+
+  // Timings and counts of every rank, the projector's record and the mesh's description to compositor 0,
+  // which writes the run record.
+  void write_record() {
+    const int root = roles_.compositor_rank(0);
+    const std::size_t frames = times_.size();
+    std::vector<double> mine(frames * kTimeFields);
+    std::memcpy(mine.data(), times_.data(), mine.size() * sizeof(double));
+    std::vector<double> every(roles_.rank == root ? mine.size() * roles_.world : 0);
+    MPI_Gather(mine.data(), static_cast<int>(mine.size()), MPI_DOUBLE, every.data(), static_cast<int>(mine.size()), MPI_DOUBLE, root,
+               MPI_COMM_WORLD);
+    std::vector<FrameCounts> sum(frames), max(frames);
+    MPI_Reduce(counts_.data(), sum.data(), static_cast<int>(frames * kCountFields), MPI_UNSIGNED_LONG_LONG, MPI_SUM, root,
+               MPI_COMM_WORLD);
+    MPI_Reduce(counts_.data(), max.data(), static_cast<int>(frames * kCountFields), MPI_UNSIGNED_LONG_LONG, MPI_MAX, root,
+               MPI_COMM_WORLD);
+    json projector_side;
+    if (roles_.rank == 0)
+      projector_side = {{"params", projector_.params.to_json()}, {"report", projector_->report()},
+                        {"format", mesh_info_.format}, {"notes", mesh_info_.notes}, {"scalar", part_.scalar_name}};
+    projector_side = send_json(projector_side, 0, root, roles_.rank);
+    if (roles_.rank != root) return;
+
+    auto times_of = [&](int r, std::size_t f) {
+      FrameTimes t{};
+      std::memcpy(&t, every.data() + (static_cast<std::size_t>(r) * frames + f) * kTimeFields, sizeof t);
+      return t;
+    };
+    json ranks = json::array();
+    for (int r = 0; r < roles_.world; ++r) {
+      json fr = json::array();
+      for (std::size_t f = 0; f < frames; ++f) {
+        const FrameTimes t = times_of(r, f);
+        fr.push_back({{"frame", static_cast<int>(f) - scene_.warmup}, {"project", t.project}, {"pack", t.pack}, {"exchange", t.exchange},
+                      {"build", t.build}, {"upload", t.upload}, {"sort", t.sort}, {"composite", t.composite},
+                      {"assemble", t.assemble}, {"write", t.write}, {"project_end", t.project_end},
+                      {"exchange_start", t.exchange_start}, {"exchange_end", t.exchange_end}, {"composite_end", t.composite_end}});
+      }
+      ranks.push_back({{"rank", r}, {"role", Roles::name_of(r, roles_.n, roles_.world)}, {"frames", fr}});
+    }
+    // The DESIGN.md phases of the last frame: the slowest rank of each role.
+    const std::size_t last = frames - 1;
+    RunDescription run;
+    for (int r = 0; r < roles_.world; ++r) {
+      const FrameTimes t = times_of(r, last);
+      run.phases.project = std::max(run.phases.project, t.project);
+      run.phases.upload = std::max(run.phases.upload, t.upload);
+      run.phases.sort = std::max(run.phases.sort, t.sort);
+      run.phases.composite = std::max(run.phases.composite, t.composite);
+      if (r == root) run.phases.assemble = t.assemble + t.write;
+    }
+    run.scene = &scene_;
+    run.projector = {scene_.projector.name, projector_side["params"], projector_side["report"]};
+    run.sorter = module_record(stage_->sorter());
+    run.compositor = module_record(stage_->compositor());
+    run.sorter_bypassed = stage_->compositor()->sorts_lists();
+    run.sorter_exact = stage_->sorter()->exact();
+    run.stats = {global_.tetrahedra, sum[last].segments, sum[last].covered_pixels, max[last].longest_list, sum[last].inversions};
+    run.warmup_seconds = scene_.warmup > 0 ? times_[scene_.warmup - 1].composite_end : 0.0;
+    run.batches = batches_;
+    run.mesh_info.format = projector_side["format"].get<std::string>();
+    run.mesh_info.notes = projector_side["notes"].get<std::vector<std::string>>();
+    run.scalar_name = projector_side["scalar"].get<std::string>();
+    run.camera = camera_;
+    run.transfer_function = tf_.get();
+    run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
+    run.vulkan_device = vulkan_ ? vulkan_->describe() : json(nullptr);
+    json rec = run_record(run);
+    json per_frame = json::array();
+    for (std::size_t f = scene_.warmup; f < frames; ++f)
+      per_frame.push_back({{"frame", static_cast<int>(f) - scene_.warmup}, {"segments", sum[f].segments},
+                           {"longest_list", max[f].longest_list}});
+    rec["parallel"] = {{"projectors", roles_.n}, {"compositors", roles_.p}, {"world", roles_.world}, {"partition", cfg_.partition},
+                       {"frames", cfg_.frames}, {"orbit", cfg_.orbit}, {"ranks", ranks}, {"frame_stats", per_frame},
+                       {"tets_per_s", run.phases.project > 0 ? global_.tetrahedra / run.phases.project : 0.0}};
+    std::ofstream(prefix_.string() + ".json") << rec.dump(2) << "\n";
+    std::printf("%d projectors, %d compositors, %d frame(s): last frame project %.4f s, sort %.4f s, composite %.4f s, "
+                "assemble %.4f s; %llu segments\n",
+                roles_.n, roles_.p, cfg_.frames, run.phases.project, run.phases.sort, run.phases.composite, run.phases.assemble,
+                sum[last].segments);
+  }
+
+  const Scene& scene_;
+  const ParallelConfig& cfg_;
+  std::filesystem::path prefix_;
+  Roles roles_;
+  Mesh part_;
+  MeshFileInfo mesh_info_;
+  MeshStats global_;
+  Camera camera_;
+  std::unique_ptr<TransferFunction> tf_;
+  TileLayout layout_;
+  ModuleInstance<Projector> projector_;
+  std::unique_ptr<VulkanContext> vulkan_;
+  std::unique_ptr<ImageStage> stage_;
+  std::unique_ptr<TileExchange> exchange_;
+  MPI_Comm comp_comm_ = MPI_COMM_NULL;
+  std::vector<FrameTimes> times_;
+  std::vector<FrameCounts> counts_;
+  std::size_t batches_ = 0;
+  double t0_ = 0.0;
 };
 
 }  // namespace
@@ -79,326 +390,11 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
                    roles.n, roles.p, roles.n + roles.p, roles.world, roles.n + roles.p);
     return 1;
   }
-  roles.projector = roles.world == 1 || roles.rank < roles.n;
-  roles.compositor = roles.world == 1 || roles.rank >= roles.n;
-  roles.projector_index = roles.projector ? (roles.world == 1 ? 0 : roles.rank) : -1;
-  roles.compositor_index = roles.compositor ? (roles.world == 1 ? 0 : roles.rank - roles.n) : -1;
-  const char* role = roles.projector && roles.compositor ? "projector and compositor" : roles.projector ? "projector" : "compositor";
-  auto injected = [&](const char* stage) {
-    if (cfg.fail_rank == roles.rank && cfg.fail_stage == stage)
-      throw Error(std::string("injected failure at stage '") + stage + "' (parallel.fail_rank)");
-  };
-
-  // Startup: every rank reaches each check, so a failure is reported once and everyone exits cleanly.
-  Mesh part;
-  MeshFileInfo info;
-  std::string error;
-  try {
-    injected("load");
-    if (roles.projector)
-      part = load_mesh_part(scene.mesh, parse_partition(cfg.partition), roles.projector_index, roles.n, scene.seed, &info);
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
-  int failing = 0;
-  std::string first = first_error(!error.empty(), error, &failing);
-  if (!first.empty()) {
-    if (roles.rank == failing) std::fprintf(stderr, "strata: error: rank %d (%s): %s\n", failing, role, first.c_str());
-    return 1;
-  }
-
-  // Global quantities over the whole mesh, never one part: bounds (the fitted camera), scalar range (the
-  // default transfer function), cell count.
-  const MeshStats local = compute_stats(part, false);
-  const bool has = roles.projector && !part.tets.empty();
-  double lo[4] = {has ? local.bounds_min.x : DBL_MAX, has ? local.bounds_min.y : DBL_MAX, has ? local.bounds_min.z : DBL_MAX,
-                  has ? double(local.scalar_min) : DBL_MAX};
-  double hi[5] = {has ? local.bounds_max.x : -DBL_MAX, has ? local.bounds_max.y : -DBL_MAX, has ? local.bounds_max.z : -DBL_MAX,
-                  has ? double(local.scalar_max) : -DBL_MAX, local.max_edge};
-  double glo[4], ghi[5];
-  MPI_Allreduce(lo, glo, 4, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-  MPI_Allreduce(hi, ghi, 5, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  unsigned long long cells = roles.projector ? part.tets.size() : 0, total_cells = 0;
-  MPI_Allreduce(&cells, &total_cells, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
-  MeshStats global;
-  global.bounds_min = {glo[0], glo[1], glo[2]};
-  global.bounds_max = {ghi[0], ghi[1], ghi[2]};
-  global.scalar_min = static_cast<float>(glo[3]);
-  global.scalar_max = static_cast<float>(ghi[3]);
-  global.max_edge = ghi[4];
-  global.tetrahedra = total_cells;
-
-  Camera camera;
-  std::unique_ptr<TransferFunction> tf;
-  TileLayout layout;
-  ModuleInstance<Projector> projector;
-  std::unique_ptr<VulkanContext> vulkan;
-  std::unique_ptr<ImageStage> stage;
-  try {
-    if (total_cells == 0) throw Error("the mesh has no cells");
-    camera = make_camera(scene.camera, scene.width, scene.height, global);
-    tf = std::make_unique<TransferFunction>(scene_transfer_function(scene, global));
-    layout = TileLayout(scene.width, scene.height, scene.tiles_x, scene.tiles_y, roles.p, scene.seed);
-    if (roles.projector)
-      projector = create_module<Projector>(scene.projector.name, scene.projector.params, scene.projector.where, nullptr);
-    if (roles.compositor) {
-      if (scene_needs_vulkan(scene)) vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{scene.device, scene.validation, {}, {}});
-      stage = std::make_unique<ImageStage>(scene, vulkan.get());
-    }
-  } catch (const std::exception& e) {
-    error = e.what();
-  }
-  first = first_error(!error.empty(), error, &failing);
-  if (!first.empty()) {
-    if (roles.rank == failing) std::fprintf(stderr, "strata: error: rank %d (%s): %s\n", failing, role, first.c_str());
-    return 1;
-  }
-
-  // Compositors among themselves, for assembly on compositor 0.
-  MPI_Comm comp_comm;
-  MPI_Comm_split(MPI_COMM_WORLD, roles.compositor ? 0 : MPI_UNDEFINED, roles.rank, &comp_comm);
-  MPI_Datatype segment_type;
-  MPI_Type_contiguous(4, MPI_FLOAT, &segment_type);
-  MPI_Type_commit(&segment_type);
-
-  // Each compositor's tiles, and their pixels in list order.
-  std::vector<std::vector<int>> tiles_of(roles.p);
-  for (int c = 0; c < roles.p; ++c) tiles_of[c] = layout.tiles_of(c);
-  auto pixels_of = [&](int c) {
-    std::size_t n = 0;
-    for (int t : tiles_of[c]) n += layout.tile(t).pixels();
-    return n;
-  };
-
-  const int warmup = scene.warmup, frames = cfg.frames;
-  std::vector<FrameTimes> times(static_cast<std::size_t>(warmup + frames), FrameTimes{});
-  std::vector<json> frame_stats(times.size());
-  MPI_Barrier(MPI_COMM_WORLD);
-  const double t0 = MPI_Wtime();
-  const auto now = [&] { return MPI_Wtime() - t0; };
-  for (int f = 0; f < warmup + frames; ++f) {
-    FrameTimes& ft = times[f];
-    const int view = std::max(0, f - warmup);
-    const Camera cam = orbit(camera, view, cfg.orbit);
-    // Projection, then the lists of each compositor's tiles: counts per pixel and the segments.
-    std::vector<int> send_counts(roles.world, 0), send_segs(roles.world, 0), send_count_displ(roles.world, 0),
-        send_seg_displ(roles.world, 0);
-    std::vector<uint32_t> count_buf;
-    std::vector<Segment> seg_buf;
-    // One process playing both roles composites its own lists as they are: nothing to exchange.
-    const bool alone = roles.world == 1;
-    SegmentLists own;
-    if (roles.projector) {
-      try {
-        double s = now();
-        injected("project");
-        SegmentLists lists = projector->project(part, cam, layout);
-        ft.project = now() - s;
-        ft.project_end = now();
-        s = now();
-        for (int c = 0; c < roles.p && !alone; ++c) {
-          const int dest = roles.compositor_rank(c);
-          send_count_displ[dest] = static_cast<int>(count_buf.size());
-          send_seg_displ[dest] = static_cast<int>(seg_buf.size());
-          for (int t : tiles_of[c]) {
-            for (std::size_t k = layout.tile_begin(t); k < layout.tile_end(t); ++k) count_buf.push_back(static_cast<uint32_t>(lists.list_size(k)));
-            const uint64_t a = lists.offsets[layout.tile_begin(t)], b = lists.offsets[layout.tile_end(t)];
-            if (seg_buf.size() + (b - a) > static_cast<std::size_t>(INT_MAX))
-              throw Error("a compositor's share of one projection rank exceeds 2^31 segments; use more compositors or ranks");
-            seg_buf.insert(seg_buf.end(), lists.segments.begin() + a, lists.segments.begin() + b);
-          }
-          send_counts[dest] = static_cast<int>(count_buf.size()) - send_count_displ[dest];
-          send_segs[dest] = static_cast<int>(seg_buf.size()) - send_seg_displ[dest];
-        }
-        ft.pack = now() - s;
-        if (alone) own = std::move(lists);
-        else projector->recycle(std::move(lists));
-      } catch (const std::exception& e) {
-        abort_run(roles.rank, role, e.what());
-      }
-    }
-    // The exchange: the only point where projection and compositing ranks meet.
-    ft.exchange_start = now();
-    std::vector<int> recv_counts(roles.world, 0), recv_count_displ(roles.world, 0), recv_segs(roles.world, 0),
-        recv_seg_displ(roles.world, 0);
-    if (roles.compositor && !alone)
-      for (int p = 0; p < roles.n; ++p) recv_counts[p] = static_cast<int>(pixels_of(roles.compositor_index));
-    for (int r = 1; r < roles.world; ++r) recv_count_displ[r] = recv_count_displ[r - 1] + recv_counts[r - 1];
-    std::vector<uint32_t> counts_in(static_cast<std::size_t>(recv_count_displ.back() + recv_counts.back()));
-    MPI_Alltoallv(count_buf.data(), send_counts.data(), send_count_displ.data(), MPI_UINT32_T, counts_in.data(), recv_counts.data(),
-                  recv_count_displ.data(), MPI_UINT32_T, MPI_COMM_WORLD);
-    for (int r = 0; r < roles.world; ++r) {
-      uint64_t n = 0;
-      for (int k = 0; k < recv_counts[r]; ++k) n += counts_in[recv_count_displ[r] + k];
-      if (n > static_cast<uint64_t>(INT_MAX)) abort_run(roles.rank, role, "a projection rank's share exceeds 2^31 segments");
-      recv_segs[r] = static_cast<int>(n);
-      if (r > 0) recv_seg_displ[r] = recv_seg_displ[r - 1] + recv_segs[r - 1];
-    }
-    std::vector<Segment> segs_in(static_cast<std::size_t>(recv_seg_displ.back()) + recv_segs.back());
-    MPI_Alltoallv(seg_buf.data(), send_segs.data(), send_seg_displ.data(), segment_type, segs_in.data(), recv_segs.data(),
-                  recv_seg_displ.data(), segment_type, MPI_COMM_WORLD);
-    ft.exchange_end = now();
-    ft.exchange = ft.exchange_end - ft.exchange_start;
-    count_buf = {};
-    seg_buf = {};
-    if (!roles.compositor) continue;
-
-    try {
-      injected("composite");
-      // Each pixel's list: the N projection ranks' lists, in rank order.
-      double s = now();
-      std::vector<uint32_t> totals(alone ? 0 : layout.pixel_count(), 0);
-      const int c = roles.compositor_index;
-      for (int p = 0; p < roles.n && !alone; ++p) {
-        const int src = roles.world == 1 ? 0 : p;
-        std::size_t k = recv_count_displ[src];
-        for (int t : tiles_of[c])
-          for (std::size_t list = layout.tile_begin(t); list < layout.tile_end(t); ++list) totals[list] += counts_in[k++];
-      }
-      SegmentLists lists;
-      if (alone) lists = std::move(own);
-      else lists.allocate(layout, totals);
-      std::vector<uint64_t> cursor;
-      if (!alone) cursor.assign(lists.offsets.begin(), lists.offsets.end() - 1);
-      for (int p = 0; p < roles.n && !alone; ++p) {
-        const int src = roles.world == 1 ? 0 : p;
-        std::size_t k = recv_count_displ[src];
-        const Segment* in = segs_in.data() + recv_seg_displ[src];
-        for (int t : tiles_of[c])
-          for (std::size_t list = layout.tile_begin(t); list < layout.tile_end(t); ++list) {
-            const uint32_t n = counts_in[k++];
-            std::copy(in, in + n, lists.segments.begin() + cursor[list]);
-            cursor[list] += n;
-            in += n;
-          }
-      }
-      segs_in = {};
-      ft.build = now() - s;
-      PhaseTimes ph;
-      std::size_t batches = 0;
-      const std::vector<glm::vec4> rgba = stage->run(lists, *tf, ph, batches);
-      ft.upload = ph.upload, ft.sort = ph.sort, ft.composite = ph.composite;
-      ft.composite_end = now();
-      const ListStats ls = list_stats(lists);
-      frame_stats[f] = {{"segments", ls.segments}, {"covered_pixels", ls.covered_pixels}, {"longest_list", ls.longest_list},
-                        {"inversions", count_inversions(lists)}, {"batches", batches}};
-      if (alone) projector->recycle(std::move(lists));
-
-      // Assembly: every compositor's tiles to compositor 0.
-      s = now();
-      std::vector<glm::vec4> mine;
-      for (int t : tiles_of[c]) mine.insert(mine.end(), rgba.begin() + layout.tile_begin(t), rgba.begin() + layout.tile_end(t));
-      std::vector<int> sizes(roles.p), displs(roles.p, 0);
-      for (int k = 0; k < roles.p; ++k) sizes[k] = static_cast<int>(pixels_of(k) * 4);
-      for (int k = 1; k < roles.p; ++k) displs[k] = displs[k - 1] + sizes[k - 1];
-      std::vector<glm::vec4> all(c == 0 ? layout.pixel_count() : 0);
-      MPI_Gatherv(mine.data(), static_cast<int>(mine.size() * 4), MPI_FLOAT, all.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
-                  comp_comm);
-      if (c == 0) {
-        std::vector<glm::vec4> ordered(layout.pixel_count());
-        for (int k = 0; k < roles.p; ++k) {
-          std::size_t at = displs[k] / 4;
-          for (int t : tiles_of[k])
-            for (std::size_t list = layout.tile_begin(t); list < layout.tile_end(t); ++list) ordered[list] = all[at++];
-        }
-        ft.assemble = now() - s;
-        if (f >= warmup) {
-          s = now();
-          const Image image = assemble_image(layout, ordered);
-          const std::string name = frames == 1 ? prefix.string() : prefix.string() + "_" + std::to_string(view);
-          if (prefix.has_parent_path()) std::filesystem::create_directories(prefix.parent_path());
-          write_exr(name + ".exr", image);
-          write_png(name + ".png", image, scene.background);
-          ft.write = now() - s;
-        }
-      } else {
-        ft.assemble = now() - s;
-      }
-    } catch (const std::exception& e) {
-      abort_run(roles.rank, role, e.what());
-    }
-  }
-
-  // Timings and statistics of every rank to compositor 0, which writes the run record.
-  const int root = roles.compositor_rank(0);
-  std::vector<double> mine(times.size() * kTimeFields);
-  std::memcpy(mine.data(), times.data(), mine.size() * sizeof(double));
-  std::vector<double> every(roles.rank == root ? mine.size() * roles.world : 0);
-  MPI_Gather(mine.data(), static_cast<int>(mine.size()), MPI_DOUBLE, every.data(), static_cast<int>(mine.size()), MPI_DOUBLE, root,
-             MPI_COMM_WORLD);
-  // Frame statistics summed (maximum for the longest list) over compositors.
-  std::vector<unsigned long long> st(times.size() * 4, 0), st_sum(st.size(), 0), st_max(st.size(), 0);
-  for (std::size_t f = 0; f < times.size(); ++f)
-    if (!frame_stats[f].is_null()) {
-      st[f * 4 + 0] = frame_stats[f]["segments"];
-      st[f * 4 + 1] = frame_stats[f]["covered_pixels"];
-      st[f * 4 + 2] = frame_stats[f]["longest_list"];
-      st[f * 4 + 3] = frame_stats[f]["inversions"];
-    }
-  MPI_Reduce(st.data(), st_sum.data(), static_cast<int>(st.size()), MPI_UNSIGNED_LONG_LONG, MPI_SUM, root, MPI_COMM_WORLD);
-  MPI_Reduce(st.data(), st_max.data(), static_cast<int>(st.size()), MPI_UNSIGNED_LONG_LONG, MPI_MAX, root, MPI_COMM_WORLD);
-  if (roles.rank == root) {
-    json ranks = json::array();
-    for (int r = 0; r < roles.world; ++r) {
-      json fr = json::array();
-      for (std::size_t f = 0; f < times.size(); ++f) {
-        FrameTimes t{};
-        std::memcpy(&t, every.data() + (static_cast<std::size_t>(r) * times.size() + f) * kTimeFields, sizeof t);
-        fr.push_back({{"frame", static_cast<int>(f) - warmup}, {"project", t.project}, {"pack", t.pack}, {"exchange", t.exchange},
-                      {"build", t.build}, {"upload", t.upload}, {"sort", t.sort}, {"composite", t.composite},
-                      {"assemble", t.assemble}, {"write", t.write}, {"project_end", t.project_end},
-                      {"exchange_start", t.exchange_start}, {"exchange_end", t.exchange_end}, {"composite_end", t.composite_end}});
-      }
-      const bool is_proj = roles.world == 1 || r < roles.n;
-      const bool is_comp = roles.world == 1 || r >= roles.n;
-      ranks.push_back({{"rank", r}, {"role", is_proj && is_comp ? "both" : is_proj ? "projector" : "compositor"}, {"frames", fr}});
-    }
-    // The DESIGN.md phases of the last frame: the slowest rank of each role.
-    const std::size_t last = times.size() - 1;
-    PhaseTimes ph;
-    for (int r = 0; r < roles.world; ++r) {
-      FrameTimes t{};
-      std::memcpy(&t, every.data() + (static_cast<std::size_t>(r) * times.size() + last) * kTimeFields, sizeof t);
-      ph.project = std::max(ph.project, t.project);
-      ph.upload = std::max(ph.upload, t.upload);
-      ph.sort = std::max(ph.sort, t.sort);
-      ph.composite = std::max(ph.composite, t.composite);
-      if (r == root) ph.assemble = t.assemble + t.write;
-    }
-    double warm = 0.0;
-    if (warmup > 0) warm = times[warmup - 1].composite_end;
-    json rec;
-    rec["scene"] = toml_to_json(scene.table);
-    auto module = [](const std::string& name, const toml::table& params) { return json{{"name", name}, {"params", toml_to_json(params)}}; };
-    rec["modules"] = {{"projector", module(scene.projector.name, scene.projector.params)},
-                      {"sorter", {{"name", stage->sorter().name}, {"params", stage->sorter().params.to_json()}}},
-                      {"compositor", {{"name", stage->compositor().name}, {"params", stage->compositor().params.to_json()}}}};
-    rec["stats"] = {{"tets", total_cells}, {"segments", st_sum[last * 4]}, {"covered_pixels", st_sum[last * 4 + 1]},
-                    {"longest_list", st_max[last * 4 + 2]}, {"inversions", st_sum[last * 4 + 3]}};
-    rec["phases"] = {{"project", ph.project}, {"upload", ph.upload}, {"sort", ph.sort}, {"composite", ph.composite},
-                     {"assemble", ph.assemble}};
-    rec["warmup"] = warmup;
-    rec["warmup_s"] = warm;
-    rec[stage->sorter().name] = stage->sorter()->report();
-    rec[stage->compositor().name] = stage->compositor()->report();
-    json per_frame = json::array();
-    for (int f = warmup; f < warmup + frames; ++f)
-      per_frame.push_back({{"frame", f - warmup}, {"segments", st_sum[f * 4]}, {"longest_list", st_max[f * 4 + 2]}});
-    rec["parallel"] = {{"projectors", roles.n}, {"compositors", roles.p}, {"world", roles.world}, {"partition", cfg.partition},
-                       {"frames", frames}, {"orbit", cfg.orbit}, {"ranks", ranks}, {"frame_stats", per_frame},
-                       {"tets_per_s", ph.project > 0 ? total_cells / ph.project : 0.0}};
-    json prov = provenance();
-    prov["vulkan_device"] = vulkan ? vulkan->describe() : json(nullptr);
-    prov["seeds"] = {{"render", scene.seed}, {"mesh", scene.mesh.generate.empty() ? 0 : scene.mesh.lattice.seed}};
-    rec["provenance"] = prov;
-    std::ofstream(prefix.string() + ".json") << rec.dump(2) << "\n";
-    std::printf("%d projectors, %d compositors, %d frame(s): last frame project %.4f s, sort %.4f s, composite %.4f s, "
-                "assemble %.4f s; %llu segments\n",
-                roles.n, roles.p, frames, ph.project, ph.sort, ph.composite, ph.assemble, st_sum[last * 4]);
-  }
-  MPI_Type_free(&segment_type);
-  if (comp_comm != MPI_COMM_NULL) MPI_Comm_free(&comp_comm);
-  return 0;
+  roles.projector = roles.alone() || roles.rank < roles.n;
+  roles.compositor = roles.alone() || roles.rank >= roles.n;
+  roles.projector_index = roles.projector ? (roles.alone() ? 0 : roles.rank) : -1;
+  roles.compositor_index = roles.compositor ? (roles.alone() ? 0 : roles.rank - roles.n) : -1;
+  return DistributedRun(scene, prefix, roles).run();
 }
 
 }  // namespace strata

@@ -6,10 +6,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "core/config.hpp"
 #include "core/error.hpp"
 #include "core/mesh/mesh_source.hpp"
-#include "core/pipeline/provenance.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
@@ -106,55 +104,25 @@ FrameResult Pipeline::render_frame() {
 }
 
 nlohmann::json Pipeline::run_record(const FrameResult& f) const {
-  auto module = [](const auto& m) {
-    nlohmann::json j = m.params.to_json();
-    return nlohmann::json{{"name", m.name}, {"params", j}};
-  };
-  nlohmann::json rec;
-  rec["scene"] = toml_to_json(scene_.table);
-  rec["modules"] = {{"projector", module(projector_)}, {"sorter", module(stage_->sorter())}, {"compositor", module(stage_->compositor())}};
-  // A fused compositor sorted the lists itself; the configured sorter did not run.
-  rec["modules"]["sorter"]["bypassed"] = stage_->compositor()->sorts_lists();
-  rec["stats"] = {{"tets", f.stats.tets},
-                  {"segments", f.stats.segments},
-                  {"covered_pixels", f.stats.covered_pixels},
-                  {"longest_list", f.stats.longest_list},
-                  {"inversions", f.stats.inversions}};
-  rec["phases"] = {{"project", f.phases.project},
-                   {"upload", f.phases.upload},
-                   {"sort", f.phases.sort},
-                   {"composite", f.phases.composite},
-                   {"assemble", f.phases.assemble}};
-  rec["warmup"] = scene_.warmup;
-  rec["warmup_s"] = f.warmup_seconds;
-  rec[projector_.name] = projector_->report();
-  const auto& sorter = stage_->sorter();
-  const auto& compositor = stage_->compositor();
-  rec[sorter.name] = sorter->report();
-  rec[sorter.name]["inversions"] = f.stats.inversions;
-  rec[sorter.name]["exact"] = sorter->exact();
-  rec[compositor.name] = compositor->report();
-  rec["image"] = {{"width", scene_.width}, {"height", scene_.height},
-                  {"background", {scene_.background.x, scene_.background.y, scene_.background.z}}};
-  rec["mesh"] = {{"source", scene_.mesh.generate.empty() ? scene_.mesh.path.string() : scene_.mesh.generate},
-                 {"format", mesh_info_.format},
-                 {"scalar", mesh_->scalar_name},
-                 {"points", mesh_stats_.points},
-                 {"notes", mesh_info_.notes}};
-  rec["camera"] = {{"target", {camera_.target.x, camera_.target.y, camera_.target.z}},
-                   {"direction", {camera_.direction.x, camera_.direction.y, camera_.direction.z}},
-                   {"up", {camera_.up.x, camera_.up.y, camera_.up.z}},
-                   {"height", camera_.world_height},
-                   {"width", camera_.world_width}};
-  nlohmann::json points = nlohmann::json::array();
-  for (const auto& p : tf_->points()) points.push_back({p.s, p.r, p.g, p.b, p.tau});
-  rec["transfer_function"] = {{"range", {tf_->range_min(), tf_->range_max()}}, {"points", points}};
-  rec["tiles"] = {{"layout", {layout_.tiles_x(), layout_.tiles_y()}}, {"batches", f.batches}};
-  nlohmann::json prov = provenance();
-  prov["vulkan_device"] = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
-  prov["seeds"] = {{"render", scene_.seed}, {"mesh", scene_.mesh.generate.empty() ? 0 : scene_.mesh.lattice.seed}};
-  rec["provenance"] = prov;
-  return rec;
+  RunDescription run;
+  run.scene = &scene_;
+  run.projector = module_record(projector_);
+  run.sorter = module_record(stage_->sorter());
+  run.compositor = module_record(stage_->compositor());
+  run.sorter_bypassed = stage_->compositor()->sorts_lists();
+  run.sorter_exact = stage_->sorter()->exact();
+  run.stats = f.stats;
+  run.phases = f.phases;
+  run.warmup_seconds = f.warmup_seconds;
+  run.batches = f.batches;
+  run.mesh_info = mesh_info_;
+  run.scalar_name = mesh_->scalar_name;
+  run.points = mesh_stats_.points;
+  run.camera = camera_;
+  run.transfer_function = tf_.get();
+  run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
+  run.vulkan_device = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
+  return strata::run_record(run);
 }
 
 }  // namespace strata

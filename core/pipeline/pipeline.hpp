@@ -9,16 +9,13 @@
 #include "core/mesh/mesh.hpp"
 #include "core/mesh/mesh_reader.hpp"
 #include "core/pipeline/image_stage.hpp"
+#include "core/pipeline/run_record.hpp"
 #include "core/projector.hpp"
 #include "core/scene.hpp"
 #include "core/sorter.hpp"
 #include "core/transfer_function.hpp"
 
 namespace strata {
-
-struct FrameStats {
-  std::size_t tets = 0, segments = 0, covered_pixels = 0, longest_list = 0, inversions = 0;
-};
 
 struct FrameResult {
   Image image;
@@ -50,8 +47,6 @@ class Pipeline {
 
   const Scene& scene() const { return scene_; }
   const Mesh& mesh() const { return *mesh_; }
-  std::shared_ptr<const Mesh> shared_mesh() const { return mesh_; }
-  const MeshFileInfo& mesh_info() const { return mesh_info_; }
   const MeshStats& mesh_stats() const { return mesh_stats_; }
   const Camera& camera() const { return camera_; }
   const TransferFunction& transfer_function() const { return *tf_; }

@@ -2,17 +2,69 @@
 
 #include <fstream>
 
+#include "core/config.hpp"
 #include "core/error.hpp"
+#include "core/pipeline/provenance.hpp"
 
 namespace strata {
 
-void write_run_outputs(const std::filesystem::path& prefix, const Pipeline& pipeline, const FrameResult& frame) {
+nlohmann::json run_record(const RunDescription& run) {
+  using json = nlohmann::json;
+  const Scene& scene = *run.scene;
+  auto module = [](const ModuleRecord& m) { return json{{"name", m.name}, {"params", m.params}}; };
+  json rec;
+  rec["scene"] = toml_to_json(scene.table);
+  rec["modules"] = {{"projector", module(run.projector)}, {"sorter", module(run.sorter)}, {"compositor", module(run.compositor)}};
+  rec["modules"]["sorter"]["bypassed"] = run.sorter_bypassed;
+  rec["stats"] = {{"tets", run.stats.tets},
+                  {"segments", run.stats.segments},
+                  {"covered_pixels", run.stats.covered_pixels},
+                  {"longest_list", run.stats.longest_list},
+                  {"inversions", run.stats.inversions}};
+  rec["phases"] = {{"project", run.phases.project},
+                   {"upload", run.phases.upload},
+                   {"sort", run.phases.sort},
+                   {"composite", run.phases.composite},
+                   {"assemble", run.phases.assemble}};
+  rec["warmup"] = scene.warmup;
+  rec["warmup_s"] = run.warmup_seconds;
+  rec[run.projector.name] = run.projector.report;
+  rec[run.sorter.name] = run.sorter.report;
+  rec[run.sorter.name]["inversions"] = run.stats.inversions;
+  rec[run.sorter.name]["exact"] = run.sorter_exact;
+  rec[run.compositor.name] = run.compositor.report;
+  rec["image"] = {{"width", scene.width}, {"height", scene.height},
+                  {"background", {scene.background.x, scene.background.y, scene.background.z}}};
+  rec["mesh"] = {{"source", scene.mesh.generate.empty() ? scene.mesh.path.string() : scene.mesh.generate},
+                 {"format", run.mesh_info.format},
+                 {"scalar", run.scalar_name},
+                 {"points", run.points ? json(*run.points) : json(nullptr)},
+                 {"notes", run.mesh_info.notes}};
+  const Camera& c = run.camera;
+  rec["camera"] = {{"target", {c.target.x, c.target.y, c.target.z}},
+                   {"direction", {c.direction.x, c.direction.y, c.direction.z}},
+                   {"up", {c.up.x, c.up.y, c.up.z}},
+                   {"height", c.world_height},
+                   {"width", c.world_width}};
+  json points = json::array();
+  for (const auto& p : run.transfer_function->points()) points.push_back({p.s, p.r, p.g, p.b, p.tau});
+  rec["transfer_function"] = {{"range", {run.transfer_function->range_min(), run.transfer_function->range_max()}}, {"points", points}};
+  rec["tiles"] = {{"layout", {run.tiles_x, run.tiles_y}}, {"batches", run.batches}};
+  json prov = provenance();
+  prov["vulkan_device"] = run.vulkan_device;
+  prov["seeds"] = {{"render", scene.seed}, {"mesh", scene.mesh.generate.empty() ? 0 : scene.mesh.lattice.seed}};
+  rec["provenance"] = prov;
+  return rec;
+}
+
+void write_run_outputs(const std::filesystem::path& prefix, const Image& image, const glm::dvec3& background,
+                       const nlohmann::json& record) {
   if (prefix.has_parent_path()) std::filesystem::create_directories(prefix.parent_path());
   const std::string p = prefix.string();
-  write_exr(p + ".exr", frame.image);
-  write_png(p + ".png", frame.image, pipeline.scene().background);
+  write_exr(p + ".exr", image);
+  write_png(p + ".png", image, background);
   std::ofstream out(p + ".json");
-  out << pipeline.run_record(frame).dump(2) << "\n";
+  out << record.dump(2) << "\n";
   if (!out) throw Error(p + ".json: cannot write");
 }
 

@@ -51,12 +51,11 @@ class VulkanContext {
   bool validation() const { return validation_; }
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set() const { return push_descriptor_set_; }
 
-  // Loop iterations one shader invocation may run, all its loops together. llvmpipe (lavapipe) cuts
-  // loops off silently past 65535 (Mesa's LP_MAX_TGSI_LOOP_ITERATIONS), so shaders that loop over a list
-  // must split long ones; elsewhere there is no such limit.
-  uint64_t max_loop_iterations() const { return loop_limit_; }
-  // What a shader may plan to spend of it: half, since llvmpipe also counts each loop's exit test and
-  // its SIMD lanes advance together, so a plan's count is not its exact cost.
+  // Loop iterations one shader invocation may plan to run, all its loops together. llvmpipe (lavapipe)
+  // cuts loops off silently past 65535 (Mesa's LP_MAX_TGSI_LOOP_ITERATIONS), so shaders that loop over a
+  // list must split long ones; elsewhere there is no such limit. A plan gets half of that limit, since
+  // llvmpipe also counts each loop's exit test and its SIMD lanes advance together, so a plan's count is
+  // not its exact cost.
   uint64_t loop_budget() const { return loop_limit_ == UINT64_MAX ? UINT64_MAX : loop_limit_ / 2; }
 
   // Memory type for buffers the host writes and reads directly; device-local where the device has it.
@@ -65,13 +64,14 @@ class VulkanContext {
   // Records commands into a fresh command buffer, submits it and waits for it to finish.
   void run(const std::function<void(VkCommandBuffer)>& record) const;
 
-  // Validation messages seen by this context (tests require zero) and the last few of them.
+  // Validation messages seen by this context (tests require zero) and the last few of them (for the
+  // failure a test reports).
   std::size_t validation_messages() const { return messages_.load(); }
   std::vector<std::string> last_messages() const;
 
   // Device name, type, driver and API version for run records.
   nlohmann::json describe() const;
-  // Every Vulkan device the loader sees, for `strata info --devices` and error messages.
+  // Every Vulkan device the loader sees, for `strata devices` and error messages.
   static std::vector<std::string> list_devices();
 
  private:
