@@ -218,9 +218,6 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       entry["segments_per_s"] = total > 0 ? double(last.stats.segments) / total : 0.0;
       entry["peak_rss_mb"] = peak_rss_mb();
       entry["modules"] = rec["modules"];
-      entry["reports"] = {{"projector", rec[rec["modules"]["projector"]["name"].get<std::string>()]},
-                          {"sorter", rec[rec["modules"]["sorter"]["name"].get<std::string>()]},
-                          {"compositor", rec[rec["modules"]["compositor"]["name"].get<std::string>()]}};
       entry["error_map"] = map;
       entry["image_size"] = {t.width, t.height};
       json prov = rec["provenance"];

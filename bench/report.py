@@ -245,9 +245,9 @@ def failure_charts(rep, runs):
     rs = sweep(runs, "bitonic D")
     if rs:
         ds = [float(r["value"]) for r in rs]
-        dropped = [r["reports"]["sorter"].get("dropped_segments", 0) for r in rs]
+        dropped = [r["modules"]["sorter"].get("report", {}).get("dropped_segments", 0) for r in rs]
         ax.plot(ds, [max(d, 0.5) for d in dropped], "o-", label="segments dropped")
-        ax.plot(ds, [max(r["reports"]["sorter"].get("overflow_lists", 0), 0.5) for r in rs], "s--", label="lists over D")
+        ax.plot(ds, [max(r["modules"]["sorter"].get("report", {}).get("overflow_lists", 0), 0.5) for r in rs], "s--", label="lists over D")
         ok_d = [r for r, d in zip(rs, dropped) if d == 0]
         text.append("bitonic: lists longer than D are the method's failure; " +
                     (f"nothing dropped from D = {ok_d[0]['value']} (longest list {ok_d[0]['stats']['longest_list']})" if ok_d

@@ -47,13 +47,43 @@ TEST_F(VulkanPipeline, DefaultSceneRendersThroughVulkanAndWritesItsRunRecord) {
   EXPECT_EQ(rec["modules"]["sorter"]["name"], "bitonic");
   EXPECT_EQ(rec["modules"]["sorter"]["params"]["on_overflow"], "error");  // defaults are written too
   EXPECT_EQ(rec["modules"]["compositor"]["name"], "sampled");
-  EXPECT_GT(rec["bitonic"]["passes"].get<int>(), 0);
-  EXPECT_GT(rec["bitonic"]["device_seconds"].get<double>(), 0.0);
-  EXPECT_GT(rec["sampled"]["device_seconds"].get<double>(), 0.0);
+  EXPECT_GT(rec["modules"]["sorter"]["report"]["passes"].get<int>(), 0);
+  EXPECT_GT(rec["modules"]["sorter"]["report"]["device_seconds"].get<double>(), 0.0);
+  EXPECT_GT(rec["modules"]["compositor"]["report"]["device_seconds"].get<double>(), 0.0);
+  EXPECT_FALSE(rec["modules"]["sorter"]["bypassed"].get<bool>());
   EXPECT_GT(rec["phases"]["sort"].get<double>(), 0.0);
   EXPECT_FALSE(rec["provenance"]["vulkan_device"].is_null());
   EXPECT_EQ(rec["scene"]["image"]["width"], 96);
   std::filesystem::remove_all(dir);
+}
+
+// Two modules of one name each keep their parameters and report; a bypassed sorter says so, reports nothing.
+TEST(Pipeline, RunRecordKeepsEachModulesReportUnderItsRole) {
+  const std::vector<std::string> sets = {"image.width=40", "image.height=32", "render.projector=scalar", "render.sorter.name=cpu",
+                                         "render.sorter.threads=1", "render.compositor.name=cpu", "render.compositor.threads=2"};
+  Pipeline pipeline(load_scene(kSource / "configs/default.toml", sets));
+  const FrameResult f = pipeline.render(0);
+  const nlohmann::json rec = pipeline.run_record(f);
+  const auto& m = rec["modules"];
+  EXPECT_EQ(m["sorter"]["name"], "cpu");
+  EXPECT_EQ(m["compositor"]["name"], "cpu");
+  EXPECT_EQ(m["sorter"]["params"]["threads"], 1);
+  EXPECT_EQ(m["compositor"]["params"]["threads"], 2);
+  EXPECT_TRUE(m["sorter"]["params"].contains("shift_budget")) << "the sorter's own parameters, defaults included";
+  EXPECT_TRUE(m["compositor"]["params"].contains("method")) << "the compositor's own parameters, defaults included";
+  EXPECT_EQ(m["sorter"]["report"]["inversions"].get<std::size_t>(), f.stats.inversions);
+  EXPECT_TRUE(m["sorter"]["report"]["exact"].get<bool>());
+  EXPECT_FALSE(m["compositor"]["report"].contains("inversions")) << "the compositor's report is its own";
+  EXPECT_TRUE(m["projector"]["report"].contains("segments"));
+  EXPECT_EQ(m["projector"]["report"]["segments"].get<std::size_t>(), f.stats.segments);
+  for (const char* k : {"cpu", "scalar"}) EXPECT_FALSE(rec.contains(k)) << "reports live in their module's entry";
+
+  Pipeline fused(load_scene(kSource / "configs/default.toml", {"image.width=40", "image.height=32", "render.compositor.name=cpu",
+                                                                  "render.compositor.fused=true", "render.sorter=cpu"}));
+  const nlohmann::json frec = fused.run_record(fused.render(0));
+  EXPECT_TRUE(frec["modules"]["sorter"]["bypassed"].get<bool>());
+  EXPECT_FALSE(frec["modules"]["sorter"].contains("report")) << "a sorter that did not run reports nothing";
+  EXPECT_TRUE(frec["modules"]["compositor"].contains("report"));
 }
 
 TEST(Pipeline, PngIsTheImageOverTheBackground) {

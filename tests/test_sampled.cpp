@@ -126,7 +126,7 @@ TEST_F(Sampled, TruncatedListsGiveAnImageAndTheDroppedCounts) {
   const Image img =
       render(kDeepScene, {"render.sorter.name=bitonic", "render.sorter.max_list=32", "render.sorter.on_overflow=truncate"}, &f, &rec);
   ASSERT_GT(f.stats.longest_list, 32u);
-  const auto& r = rec["bitonic"];
+  const auto& r = rec["modules"]["sorter"]["report"];
   EXPECT_GT(r["overflow_lists"].get<int>(), 0);
   EXPECT_GT(r["dropped_segments"].get<int>(), 0);
   EXPECT_EQ(f.stats.inversions, 0u);

@@ -140,7 +140,7 @@ TEST_F(SorterLimits, RadixWithFewKeyBitsIsExactAboveItsQuantumAndReportsInversio
     apply_override(t, "render.sorter.key_bits=" + std::to_string(bits));
     Pipeline p(parse_scene(std::move(t), "."), &vulkan());
     const FrameResult f = p.render(0);
-    EXPECT_EQ(p.run_record(f)["radix"]["inversions"].get<std::size_t>(), f.stats.inversions);
+    EXPECT_EQ(p.run_record(f)["modules"]["sorter"]["report"]["inversions"].get<std::size_t>(), f.stats.inversions);
   }
 }
 

@@ -164,7 +164,7 @@ tiles = [2, 2]
   Pipeline p(parse_scene(std::move(t), "."), &vulkan());
   const FrameResult f = p.render(0);
   const nlohmann::json rec = p.run_record(f);
-  const auto& r = rec[name];
+  const auto& r = rec["modules"]["sorter"]["report"];
   for (const char* k : {"inversions", "device_seconds", "passes", "dispatches", "exact"}) EXPECT_TRUE(r.contains(k)) << k;
   if (r["exact"].get<bool>()) {
     EXPECT_EQ(r["inversions"].get<std::size_t>(), 0u);

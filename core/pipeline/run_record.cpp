@@ -11,11 +11,20 @@ namespace strata {
 nlohmann::json run_record(const RunDescription& run) {
   using json = nlohmann::json;
   const Scene& scene = *run.scene;
-  auto module = [](const ModuleRecord& m) { return json{{"name", m.name}, {"params", m.params}}; };
+  auto module = [](const ModuleRecord& m) { return json{{"name", m.name}, {"params", m.params}, {"report", m.report}}; };
   json rec;
   rec["scene"] = toml_to_json(scene.table);
   rec["modules"] = {{"projector", module(run.projector)}, {"sorter", module(run.sorter)}, {"compositor", module(run.compositor)}};
-  rec["modules"]["sorter"]["bypassed"] = run.sorter_bypassed;
+  // Each module's report in its own entry, so two modules of one name keep both. A sorter a fused
+  // compositor bypassed did not run: it says so and reports nothing.
+  json& sorter = rec["modules"]["sorter"];
+  sorter["bypassed"] = run.sorter_bypassed;
+  if (run.sorter_bypassed) {
+    sorter.erase("report");
+  } else {
+    sorter["report"]["inversions"] = run.stats.inversions;
+    sorter["report"]["exact"] = run.sorter_exact;
+  }
   rec["stats"] = {{"tets", run.stats.tets},
                   {"segments", run.stats.segments},
                   {"covered_pixels", run.stats.covered_pixels},
@@ -28,11 +37,6 @@ nlohmann::json run_record(const RunDescription& run) {
                    {"assemble", run.phases.assemble}};
   rec["warmup"] = scene.warmup;
   rec["warmup_s"] = run.warmup_seconds;
-  rec[run.projector.name] = run.projector.report;
-  rec[run.sorter.name] = run.sorter.report;
-  rec[run.sorter.name]["inversions"] = run.stats.inversions;
-  rec[run.sorter.name]["exact"] = run.sorter_exact;
-  rec[run.compositor.name] = run.compositor.report;
   rec["image"] = {{"width", scene.width}, {"height", scene.height},
                   {"background", {scene.background.x, scene.background.y, scene.background.z}}};
   rec["mesh"] = {{"source", scene.mesh.generate.empty() ? scene.mesh.path.string() : scene.mesh.generate},
