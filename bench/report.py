@@ -315,10 +315,9 @@ def maps(rep, results_dir, scene, runs):
 
 
 def frame_seconds(r):
-    """A run record's frame time: its phases, less the writing of the image files that its assemble
-    phase includes."""
-    write = max((fr.get("write", 0.0) for rk in r["parallel"]["ranks"] for fr in rk["frames"]), default=0.0)
-    return sum(r["phases"].values()) - write
+    """An MPI run record's frame time: its `period`, the median time between successive frames' images at
+    compositor 0 (DESIGN.md), which counts every step of the overlapped pipeline once."""
+    return r["period"]
 
 
 def scaling_chart(rep, scale_dir):
@@ -327,7 +326,7 @@ def scaling_chart(rep, scale_dir):
     records = []
     for f in sorted(glob.glob(os.path.join(scale_dir, "*.json"))):
         r = json.load(open(f))
-        if "parallel" in r and "phases" in r:
+        if "parallel" in r and "period" in r:
             records.append(r)
     if not records:
         return None, ""
@@ -372,10 +371,14 @@ def scaling_chart(rep, scale_dir):
         ax.set_xlabel("ranks: N projection + P compositing")
         ax.grid(True, alpha=0.3)
     fig.suptitle("MPI pipeline: throughput and efficiency against ranks (the paper's Table 1)")
-    text.append("Frame = project + sort + composite + assemble of the slowest ranks; the list exchange overlaps them. "
+    text.append("Frame = the run record's period: the median time between successive frames' images at compositor 0, "
+                "every step of the overlapped pipeline (projection, packing, exchange, rebuilding the lists, sorting, "
+                "compositing, assembly, writing) counted once. "
                 "Efficiency divides by processes, not cores: where processes outnumber cores they share them, and a "
                 "single process runs one thread per core, so efficiencies above 1/processes come from work that "
-                "shrinks when split (smaller lists per rank), not from more hardware.")
+                "shrinks when split (smaller lists per rank), not from more hardware."
+    text.append("Not like for like with the paper's Table 1 (2.53 M tets/s on 8 nodes): that is an 8-node cluster of "
+                "2007 GPUs on the paper's own data; these are CPU ranks sharing one machine's cores, on generated lattices.")
     return rep.save(fig, "mpi_scaling.png"), " ".join(text)
 
 

@@ -71,13 +71,25 @@ case $case in
     for f in 0 1 2 3; do [ -f "$work/frames_$f.exr" ] || { echo "frame $f missing"; exit 1; }; done
     /usr/bin/python3 - "$work/frames.json" <<'PY'
 import json, sys
-r = json.load(open(sys.argv[1]))["parallel"]["ranks"]
+r = json.load(open(sys.argv[1]))["ranks"]
 proj = [x for x in r if x["role"] == "projector"][0]["frames"]
 comp = [x for x in r if x["role"] == "compositor"][0]["frames"]
 starts = [f["project_end"] - f["project"] for f in proj]
 overlaps = [i for i in range(len(comp) - 1) if starts[i + 1] < comp[i]["composite_end"]]
 assert len(overlaps) == len(comp) - 1, f"projection waited for compositing: starts {starts}, composite ends {[f['composite_end'] for f in comp]}"
 print("ok: frames overlapping:", overlaps)
+# The period: the median gap between successive frames' images written at compositor 0 (DESIGN.md).
+rec = json.load(open(sys.argv[1]))
+root = [x for x in r if x["role"] == "compositor"][0]["frames"]
+done = [f["write_end"] for f in root if f["frame"] >= 0]
+gaps = sorted(b - a for a, b in zip(done, done[1:]))
+m = len(gaps) // 2
+median = gaps[m] if len(gaps) % 2 else (gaps[m - 1] + gaps[m]) / 2
+assert len(done) == 4 and abs(rec["period"] - median) < 1e-9, (rec.get("period"), median, done)
+assert set(rec["phases"]) == {"project", "upload", "sort", "composite", "assemble"}, rec["phases"]
+for k in ("project", "pack", "exchange", "build", "upload", "sort", "composite", "assemble", "write"):
+    assert all(k in f and k + "_end" in f for x in r for f in x["frames"]), k
+print("ok: period", rec["period"], "= the median gap between frames written")
 PY
     ;;
 esac

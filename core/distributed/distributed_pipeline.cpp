@@ -27,11 +27,16 @@ namespace {
 
 using json = nlohmann::json;
 
-// Per rank, per frame: wall seconds of each step and when it ended (seconds since the common start).
-// Plain doubles (value-initialised to zero), so that frames travel to compositor 0 as a double array.
+// The steps a rank spends on a frame (DESIGN.md "Run record", `ranks`).
+enum Step { Project, Pack, Exchange, Build, Upload, Sort, Composite, Assemble, Write, kSteps };
+constexpr const char* kStepNames[kSteps] = {"project", "pack", "exchange", "build", "upload", "sort", "composite", "assemble", "write"};
+
+// Per rank, per frame: wall seconds of each step and when it ended (seconds since the common start; upload,
+// sort and composite alternate batch by batch, so each ends when the image stage does). Plain doubles
+// (value-initialised to zero), so that frames travel to compositor 0 as a double array.
 struct FrameTimes {
-  double project, pack, exchange, build, upload, sort, composite, assemble, write;
-  double project_end, exchange_start, exchange_end, composite_end;
+  double seconds[kSteps], end[kSteps];
+  void set(Step s, double secs, double at) { seconds[s] = secs, end[s] = at; }
 };
 constexpr int kTimeFields = sizeof(FrameTimes) / sizeof(double);
 
@@ -192,8 +197,7 @@ class DistributedRun {
         double s = now();
         injected("project");
         SegmentLists lists = projector_->project(part_, orbit(camera_, view * cfg_.orbit), layout_);
-        ft.project = now() - s;
-        ft.project_end = now();
+        ft.set(Project, now() - s, now());
         s = now();
         if (roles_.alone()) {
           own = std::move(lists);
@@ -201,12 +205,12 @@ class DistributedRun {
           exchange_->pack(lists);
           projector_->recycle(std::move(lists));
         }
-        ft.pack = now() - s;
+        ft.set(Pack, now() - s, now());
       } catch (const std::exception& e) {
         abort_run(roles_.rank, roles_.name(), e.what());
       }
     }
-    ft.exchange_start = now();
+    const double exchange_start = now();
     if (!roles_.alone()) {
       try {
         exchange_->exchange(roles_.compositor_index);
@@ -214,20 +218,19 @@ class DistributedRun {
         abort_run(roles_.rank, roles_.name(), e.what());
       }
     }
-    ft.exchange_end = now();
-    ft.exchange = ft.exchange_end - ft.exchange_start;
+    ft.set(Exchange, now() - exchange_start, now());
     if (!roles_.compositor) return;
 
     try {
       injected("composite");
       double s = now();
       SegmentLists lists = own ? std::move(*own) : exchange_->build(roles_.compositor_index);
-      ft.build = now() - s;
+      ft.set(Build, now() - s, now());
       PhaseTimes ph;
       std::size_t batches = 0;
       const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches);
-      ft.upload = ph.upload, ft.sort = ph.sort, ft.composite = ph.composite;
-      ft.composite_end = now();
+      const double stage_end = now();
+      ft.set(Upload, ph.upload, stage_end), ft.set(Sort, ph.sort, stage_end), ft.set(Composite, ph.composite, stage_end);
       const ListStats ls = list_stats(lists);
       counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, count_inversions(lists)};
       batches_ = batches;
@@ -254,7 +257,7 @@ class DistributedRun {
     MPI_Gatherv(mine.data(), static_cast<int>(mine.size() * 4), MPI_FLOAT, all.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
                 comp_comm_);
     if (c != 0) {
-      ft.assemble = now() - s;
+      ft.set(Assemble, now() - s, now());
       return;
     }
     std::vector<glm::vec4> ordered(layout_.pixel_count());
@@ -263,7 +266,7 @@ class DistributedRun {
       for (int t : tiles_of(k))
         for (std::size_t list = layout_.tile_begin(t); list < layout_.tile_end(t); ++list) ordered[list] = all[at++];
     }
-    ft.assemble = now() - s;
+    ft.set(Assemble, now() - s, now());
     if (f < scene_.warmup) return;
     const double w = now();
     const Image image = assemble_image(layout_, ordered);
@@ -271,7 +274,7 @@ class DistributedRun {
     if (prefix_.has_parent_path()) std::filesystem::create_directories(prefix_.parent_path());
     write_exr(name + ".exr", image);
     write_png(name + ".png", image, scene_.background);
-    ft.write = now() - w;
+    ft.set(Write, now() - w, now());
   }
 
   // Timings and counts of every rank, the projector's record and the mesh's description to compositor 0,
@@ -301,15 +304,19 @@ class DistributedRun {
       std::memcpy(&t, every.data() + (static_cast<std::size_t>(r) * frames + f) * kTimeFields, sizeof t);
       return t;
     };
+    // Every step of every rank, each with the time it ended: a frame of an overlapped pipeline lasts from
+    // one completion to the next, which no sum of these says.
     json ranks = json::array();
     for (int r = 0; r < roles_.world; ++r) {
       json fr = json::array();
       for (std::size_t f = 0; f < frames; ++f) {
         const FrameTimes t = times_of(r, f);
-        fr.push_back({{"frame", static_cast<int>(f) - scene_.warmup}, {"project", t.project}, {"pack", t.pack}, {"exchange", t.exchange},
-                      {"build", t.build}, {"upload", t.upload}, {"sort", t.sort}, {"composite", t.composite},
-                      {"assemble", t.assemble}, {"write", t.write}, {"project_end", t.project_end},
-                      {"exchange_start", t.exchange_start}, {"exchange_end", t.exchange_end}, {"composite_end", t.composite_end}});
+        json steps = {{"frame", static_cast<int>(f) - scene_.warmup}};
+        for (int k = 0; k < kSteps; ++k) {
+          steps[kStepNames[k]] = t.seconds[k];
+          steps[std::string(kStepNames[k]) + "_end"] = t.end[k];
+        }
+        fr.push_back(steps);
       }
       ranks.push_back({{"rank", r}, {"role", Roles::name_of(r, roles_.n, roles_.world)}, {"frames", fr}});
     }
@@ -318,11 +325,11 @@ class DistributedRun {
     RunDescription run;
     for (int r = 0; r < roles_.world; ++r) {
       const FrameTimes t = times_of(r, last);
-      run.phases.project = std::max(run.phases.project, t.project);
-      run.phases.upload = std::max(run.phases.upload, t.upload);
-      run.phases.sort = std::max(run.phases.sort, t.sort);
-      run.phases.composite = std::max(run.phases.composite, t.composite);
-      if (r == root) run.phases.assemble = t.assemble + t.write;
+      run.phases.project = std::max(run.phases.project, t.seconds[Project]);
+      run.phases.upload = std::max(run.phases.upload, t.seconds[Upload]);
+      run.phases.sort = std::max(run.phases.sort, t.seconds[Sort]);
+      run.phases.composite = std::max(run.phases.composite, t.seconds[Composite]);
+      if (r == root) run.phases.assemble = t.seconds[Assemble] + t.seconds[Write];
     }
     run.scene = &scene_;
     run.projector = {scene_.projector.name, projector_side["params"], projector_side["report"]};
@@ -331,7 +338,7 @@ class DistributedRun {
     run.sorter_bypassed = stage_->compositor()->sorts_lists();
     run.sorter_exact = stage_->sorter()->exact();
     run.stats = {global_.tetrahedra, sum[last].segments, sum[last].covered_pixels, max[last].longest_list, sum[last].inversions};
-    run.warmup_seconds = scene_.warmup > 0 ? times_[scene_.warmup - 1].composite_end : 0.0;
+    run.warmup_seconds = scene_.warmup > 0 ? times_[scene_.warmup - 1].end[Assemble] : 0.0;
     run.batches = batches_;
     run.mesh_info.format = projector_side["format"].get<std::string>();
     run.mesh_info.notes = projector_side["notes"].get<std::vector<std::string>>();
@@ -341,18 +348,30 @@ class DistributedRun {
     run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
     run.vulkan_device = vulkan_ ? vulkan_->describe() : json(nullptr);
     json rec = run_record(run);
+    // The frame time of a sequence: the median wall time between successive timed frames' completion (their
+    // image written) at this rank.
+    if (cfg_.frames >= 2) {
+      std::vector<double> gaps;
+      for (std::size_t f = scene_.warmup + 1; f < frames; ++f) gaps.push_back(times_[f].end[Write] - times_[f - 1].end[Write]);
+      std::sort(gaps.begin(), gaps.end());
+      const std::size_t m = gaps.size() / 2;
+      rec["period"] = gaps.size() % 2 ? gaps[m] : 0.5 * (gaps[m - 1] + gaps[m]);
+    }
+    rec["ranks"] = ranks;
     json per_frame = json::array();
     for (std::size_t f = scene_.warmup; f < frames; ++f)
       per_frame.push_back({{"frame", static_cast<int>(f) - scene_.warmup}, {"segments", sum[f].segments},
                            {"longest_list", max[f].longest_list}});
     rec["parallel"] = {{"projectors", roles_.n}, {"compositors", roles_.p}, {"world", roles_.world}, {"partition", cfg_.partition},
-                       {"frames", cfg_.frames}, {"orbit", cfg_.orbit}, {"ranks", ranks}, {"frame_stats", per_frame},
-                       {"tets_per_s", run.phases.project > 0 ? global_.tetrahedra / run.phases.project : 0.0}};
+                       {"frames", cfg_.frames}, {"orbit", cfg_.orbit}, {"frame_stats", per_frame},
+                       {"tets_per_s", rec.contains("period") ? json(global_.tetrahedra / rec["period"].get<double>()) : json(nullptr)}};
     std::ofstream(prefix_.string() + ".json") << rec.dump(2) << "\n";
     std::printf("%d projectors, %d compositors, %d frame(s): last frame project %.4f s, sort %.4f s, composite %.4f s, "
-                "assemble %.4f s; %llu segments\n",
+                "assemble %.4f s; %llu segments",
                 roles_.n, roles_.p, cfg_.frames, run.phases.project, run.phases.sort, run.phases.composite, run.phases.assemble,
                 sum[last].segments);
+    if (rec.contains("period")) std::printf("; period %.4f s", rec["period"].get<double>());
+    std::printf("\n");
   }
 
   const Scene& scene_;
