@@ -10,6 +10,7 @@ add_library(strata_mesh STATIC
   mesh_reader.cpp
   mesh_source.cpp
   tetgen_reader.cpp
+  vtk_cell_types.cpp
   vtk_legacy_reader.cpp
   vtk_legacy_writer.cpp
   vtu_reader.cpp

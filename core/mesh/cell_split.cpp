@@ -117,4 +117,18 @@ int max_tetrahedra(CellShape shape) {
   return 12;
 }
 
+int corner_count(CellShape shape) {
+  switch (shape) {
+    case CellShape::tetrahedron:
+      return 4;
+    case CellShape::pyramid:
+      return 5;
+    case CellShape::wedge:
+      return 6;
+    case CellShape::hexahedron:
+      return 8;
+  }
+  return 0;
+}
+
 }  // namespace strata

@@ -25,4 +25,7 @@ void split_cell(CellShape shape, std::span<const uint32_t> v, std::vector<glm::u
 // How many tetrahedra a cell of this shape can become at most (for sizing before reading).
 int max_tetrahedra(CellShape shape);
 
+// How many vertices a cell of this shape has: 4, 5, 6 or 8.
+int corner_count(CellShape shape);
+
 }  // namespace strata

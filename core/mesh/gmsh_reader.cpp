@@ -19,6 +19,7 @@
 #include "core/mesh/mapped_file.hpp"
 #include "core/mesh/mesh_reader.hpp"
 #include "core/mesh/reader_text.hpp"
+#include "core/mesh/scalar_choice.hpp"
 
 namespace strata {
 
@@ -133,20 +134,6 @@ std::optional<CellShape> cell_shape(int id) {
   }
 }
 
-int corner_count(CellShape s) {
-  switch (s) {
-    case CellShape::tetrahedron:
-      return 4;
-    case CellShape::pyramid:
-      return 5;
-    case CellShape::wedge:
-      return 6;
-    case CellShape::hexahedron:
-      return 8;
-  }
-  return 0;
-}
-
 constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
 
 struct View {
@@ -164,10 +151,9 @@ struct DataHeader {
   std::size_t count_at = 0;
 };
 
-// The view being rendered: the first section of the best-ranked view, plus any later sections with the
-// same name and time step (Gmsh writes one per partition).
+// The view being rendered: the first section of the view chosen, plus any later sections with the same
+// name and time step (Gmsh writes one per partition).
 struct Chosen {
-  int rank = 0;
   std::string name;
   ScalarLocation location = ScalarLocation::point;
   std::uint64_t components = 0;
@@ -180,7 +166,7 @@ class Parser : Cursor {
  public:
   Parser(std::string path, std::string_view data, const MeshReadOptions& options)
       // Positions are line numbers until the header is read.
-      : Cursor(std::move(path), data, std::numeric_limits<std::size_t>::max()), options_(options) {}
+      : Cursor(std::move(path), data, std::numeric_limits<std::size_t>::max()), options_(options), choice_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
@@ -363,11 +349,6 @@ class Parser : Cursor {
     if (t.id == kQuadraticTetra) ++quadratic_;
   }
 
-  int rank(const std::string& name, ScalarLocation location) const {
-    if (!options_.scalar.empty() && name != options_.scalar) return 0;
-    return location == ScalarLocation::point ? 2 : 1;
-  }
-
   void parse_format();
   void parse_entities();
   void parse_nodes(std::size_t at);
@@ -400,6 +381,7 @@ class Parser : Cursor {
   std::uint64_t quadratic_ = 0;
 
   std::vector<View> views_;
+  ScalarChoice choice_;
   Chosen chosen_;
   bool other_steps_ = false;
   std::vector<std::string> notes_;
@@ -686,13 +668,11 @@ void Parser::parse_data(std::size_t at, ScalarLocation location) {
   if (view == views_.end()) view = views_.insert(views_.end(), View{h.name, location, h.components, {}});
   if (std::find(view->steps.begin(), view->steps.end(), h.step) == view->steps.end()) view->steps.push_back(h.step);
 
-  const int r = rank(h.name, location);
-  const bool same_view = r > 0 && r == chosen_.rank && h.name == chosen_.name && location == chosen_.location;
+  const bool same_view = choice_.made() && h.name == chosen_.name && location == chosen_.location;
   bool keep = false;
-  if (r > chosen_.rank) {
+  if (choice_.offer(h.name, location)) {
     const std::size_t size = point ? positions_.size() : elements_.size();
-    chosen_ =
-        Chosen{r, h.name, location, h.components, h.step, std::vector<float>(size), std::vector<std::uint8_t>(size)};
+    chosen_ = Chosen{h.name, location, h.components, h.step, std::vector<float>(size), std::vector<std::uint8_t>(size)};
     keep = true;
   } else if (same_view && h.step == chosen_.step) {
     if (h.components != chosen_.components)
@@ -768,7 +748,7 @@ Mesh Parser::finish(MeshFileInfo* info) {
     available.push_back(v.name + " (" + (v.location == ScalarLocation::point ? "point" : "cell") + ", " +
                         plural(v.components, "component") +
                         (v.steps.size() > 1 ? ", " + plural(v.steps.size(), "time step") : std::string()) + ")");
-  if (chosen_.rank == 0) {
+  if (!choice_.made()) {
     if (views_.empty())
       fail_file(
           "no $NodeData or $ElementData view to render (the file has none; strata needs a scalar per node or "

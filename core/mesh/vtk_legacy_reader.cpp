@@ -1,4 +1,3 @@
-#include <algorithm>
 #include <array>
 #include <bit>
 #include <cctype>
@@ -6,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <optional>
 #include <string>
@@ -20,6 +20,8 @@
 #include "core/mesh/mapped_file.hpp"
 #include "core/mesh/mesh_reader.hpp"
 #include "core/mesh/reader_text.hpp"
+#include "core/mesh/scalar_choice.hpp"
+#include "core/mesh/vtk_cell_types.hpp"
 
 namespace strata {
 
@@ -69,133 +71,6 @@ constexpr DataType kInt32{"int", Kind::signed_int, 4};
 constexpr DataType kUnsignedChar{"unsigned_char", Kind::unsigned_int, 1};
 constexpr DataType kFloat{"float", Kind::real, 4};
 
-constexpr int kTetra = 10;
-
-// The cell types drawn as tetrahedra: linear volume cells split, quadratic tetrahedra by their corners.
-struct VolumeCell {
-  int type;
-  std::uint64_t points;  // as stored
-  CellShape shape;
-  const char* name;
-  const char* plural_name;
-  std::array<int, 8> corners;  // stored position of each corner, in VTK's hexahedron/wedge/pyramid order
-};
-constexpr VolumeCell kVolumeCells[] = {
-    {10, 4, CellShape::tetrahedron, "tetrahedron", "tetrahedra", {0, 1, 2, 3}},
-    {11, 8, CellShape::hexahedron, "voxel", "voxels", {0, 1, 3, 2, 4, 5, 7, 6}},
-    {12, 8, CellShape::hexahedron, "hexahedron", "hexahedra", {0, 1, 2, 3, 4, 5, 6, 7}},
-    {13, 6, CellShape::wedge, "wedge", "wedges", {0, 1, 2, 3, 4, 5}},
-    {14, 5, CellShape::pyramid, "pyramid", "pyramids", {0, 1, 2, 3, 4}},
-    {24, 10, CellShape::tetrahedron, "quadratic tetrahedron", "quadratic tetrahedra", {0, 1, 2, 3}},
-};
-
-std::string_view cell_type_name(std::int64_t type) {
-  switch (type) {
-    case 0:
-      return "VTK_EMPTY_CELL";
-    case 1:
-      return "VTK_VERTEX";
-    case 2:
-      return "VTK_POLY_VERTEX";
-    case 3:
-      return "VTK_LINE";
-    case 4:
-      return "VTK_POLY_LINE";
-    case 5:
-      return "VTK_TRIANGLE";
-    case 6:
-      return "VTK_TRIANGLE_STRIP";
-    case 7:
-      return "VTK_POLYGON";
-    case 8:
-      return "VTK_PIXEL";
-    case 9:
-      return "VTK_QUAD";
-    case 10:
-      return "VTK_TETRA";
-    case 11:
-      return "VTK_VOXEL";
-    case 12:
-      return "VTK_HEXAHEDRON";
-    case 13:
-      return "VTK_WEDGE";
-    case 14:
-      return "VTK_PYRAMID";
-    case 15:
-      return "VTK_PENTAGONAL_PRISM";
-    case 16:
-      return "VTK_HEXAGONAL_PRISM";
-    case 21:
-      return "VTK_QUADRATIC_EDGE";
-    case 22:
-      return "VTK_QUADRATIC_TRIANGLE";
-    case 23:
-      return "VTK_QUADRATIC_QUAD";
-    case 24:
-      return "VTK_QUADRATIC_TETRA";
-    case 25:
-      return "VTK_QUADRATIC_HEXAHEDRON";
-    case 26:
-      return "VTK_QUADRATIC_WEDGE";
-    case 27:
-      return "VTK_QUADRATIC_PYRAMID";
-    case 28:
-      return "VTK_BIQUADRATIC_QUAD";
-    case 29:
-      return "VTK_TRIQUADRATIC_HEXAHEDRON";
-    case 30:
-      return "VTK_QUADRATIC_LINEAR_QUAD";
-    case 31:
-      return "VTK_QUADRATIC_LINEAR_WEDGE";
-    case 32:
-      return "VTK_BIQUADRATIC_QUADRATIC_WEDGE";
-    case 33:
-      return "VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON";
-    case 34:
-      return "VTK_BIQUADRATIC_TRIANGLE";
-    case 35:
-      return "VTK_CUBIC_LINE";
-    case 36:
-      return "VTK_QUADRATIC_POLYGON";
-    case 37:
-      return "VTK_TRIQUADRATIC_PYRAMID";
-    case 41:
-      return "VTK_CONVEX_POINT_SET";
-    case 42:
-      return "VTK_POLYHEDRON";
-    case 68:
-      return "VTK_LAGRANGE_CURVE";
-    case 69:
-      return "VTK_LAGRANGE_TRIANGLE";
-    case 70:
-      return "VTK_LAGRANGE_QUADRILATERAL";
-    case 71:
-      return "VTK_LAGRANGE_TETRAHEDRON";
-    case 72:
-      return "VTK_LAGRANGE_HEXAHEDRON";
-    case 73:
-      return "VTK_LAGRANGE_WEDGE";
-    case 74:
-      return "VTK_LAGRANGE_PYRAMID";
-    case 75:
-      return "VTK_BEZIER_CURVE";
-    case 76:
-      return "VTK_BEZIER_TRIANGLE";
-    case 77:
-      return "VTK_BEZIER_QUADRILATERAL";
-    case 78:
-      return "VTK_BEZIER_TETRAHEDRON";
-    case 79:
-      return "VTK_BEZIER_HEXAHEDRON";
-    case 80:
-      return "VTK_BEZIER_WEDGE";
-    case 81:
-      return "VTK_BEZIER_PYRAMID";
-    default:
-      return {};
-  }
-}
-
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -241,10 +116,8 @@ std::string describe(const ArrayDesc& a) {
          plural(a.components, "component") + ")";
 }
 
-// The array picked so far; a later one replaces it only when it ranks strictly higher, so at most one
-// array's values are ever decoded and kept.
+// The array picked so far, the only one whose values are decoded and kept.
 struct Chosen {
-  int rank = 0;
   ArrayDesc desc;
   std::vector<float> values;
 };
@@ -254,7 +127,7 @@ enum class Section { geometry, point, cell };
 class Parser : Cursor {
  public:
   Parser(std::string path, const MappedFile& file, const MeshReadOptions& options)
-      : Cursor(std::move(path), file.bytes(), 0), file_(file), options_(options) {}
+      : Cursor(std::move(path), file.bytes(), 0), file_(file), options_(options), choice_(options) {}
 
   Mesh parse(MeshFileInfo* info);
 
@@ -514,11 +387,6 @@ class Parser : Cursor {
     }
   }
 
-  int rank(const std::string& name, ScalarLocation location) const {
-    if (!options_.scalar.empty() && name != options_.scalar) return 0;
-    return location == ScalarLocation::point ? 2 : 1;
-  }
-
   std::uint64_t section_size() const { return section_ == Section::point ? point_count_ : cell_count_; }
   ScalarLocation section_location() const {
     return section_ == Section::point ? ScalarLocation::point : ScalarLocation::cell;
@@ -539,8 +407,7 @@ class Parser : Cursor {
     require_values(t, count, label, claim_pos);
     ArrayDesc desc{std::move(name), section_location(), components};
     arrays_.push_back(desc);
-    const int r = rank(desc.name, desc.location);
-    if (r <= chosen_.rank) {
+    if (!choice_.offer(desc.name, desc.location)) {
       skip_values(t, count, label);
       return;
     }
@@ -552,7 +419,7 @@ class Parser : Cursor {
       read_reals(t, count, label, [&](std::uint64_t i, double v) { sum[i / components] += v * v; });
       for (std::uint64_t i = 0; i < tuples; ++i) values[i] = to_float(std::sqrt(sum[i]));
     }
-    chosen_ = Chosen{r, std::move(desc), std::move(values)};
+    chosen_ = Chosen{std::move(desc), std::move(values)};
   }
 
   // An attribute the renderer never uses (normals, tensors, ids...), stepped over in either encoding.
@@ -591,10 +458,11 @@ class Parser : Cursor {
   bool any_split_ = false;
   std::vector<std::uint32_t> tet_cell_;  // the file's cell of each tetrahedron, once any cell was split
   std::vector<std::array<std::uint32_t, 8>> centre_corners_;  // the hexahedron of each added centre vertex
-  std::array<std::uint64_t, std::size(kVolumeCells)> cells_of_type_{};
+  std::array<std::uint64_t, std::size(vtk::kVolumeCells)> cells_of_type_{};
 
   std::vector<ArrayDesc> arrays_;
   std::vector<std::string> notes_;
+  ScalarChoice choice_;
   Chosen chosen_;
 };
 
@@ -737,41 +605,34 @@ void Parser::parse_cell_types(const Line& line) {
   require_values(kInt32, n, "CELL_TYPES", line.pos);
   // First every cell is checked where the file says what it is, so errors can name the line or byte;
   // then the tetrahedra are built (taken as they are when the file has nothing else, as most do).
-  const auto corner_count = [](const VolumeCell& c) {
-    return c.shape == CellShape::hexahedron ? 8 : c.shape == CellShape::wedge ? 6 : c.shape == CellShape::pyramid ? 5 : 4;
-  };
   const std::uint32_t* conn = cells_.connectivity();
   std::vector<std::uint8_t> kind(n);
   read_ints(kInt32, n, "CELL_TYPES", [&](std::uint64_t i, std::int64_t type, std::size_t at) {
-    const auto* cell = std::find_if(std::begin(kVolumeCells), std::end(kVolumeCells),
-                                    [&](const VolumeCell& c) { return c.type == type; });
-    if (cell == std::end(kVolumeCells)) {
-      const std::string_view name = cell_type_name(type);
-      fail(at, "cell " + std::to_string(i) + " has type " + std::to_string(type) +
-                   (name.empty() ? std::string() : " (" + std::string(name) + ")") +
-                   "; supported are tetrahedra (10, 24), voxels (11), hexahedra (12), wedges (13) and pyramids (14)");
-    }
+    const vtk::VolumeCell* cell = vtk::find_volume_cell(type);
+    if (!cell)
+      fail(at, "cell " + std::to_string(i) + " has " + vtk::cell_type_label(type) + "; supported are " +
+                   std::string(vtk::kVolumeCellList));
     const std::uint64_t begin = cells_.begin(i), points = cells_.points(i);
     if (points != cell->points)
-      fail(at, "cell " + std::to_string(i) + " is a " + cell->name + " (type " + std::to_string(type) + ") with " +
-                   plural(points, "point") + " instead of " + std::to_string(cell->points));
-    for (int k = 0; k < corner_count(*cell); ++k) {
+      fail(at, "cell " + std::to_string(i) + " is a " + std::string(cell->name) + " (type " + std::to_string(type) +
+                   ") with " + plural(points, "point") + " instead of " + std::to_string(cell->points));
+    for (int k = 0; k < corner_count(cell->shape); ++k) {
       const std::uint32_t v = conn[begin + cell->corners[k]];
       if (v >= point_count_)
         fail(at, "cell " + std::to_string(i) + " uses point " + std::to_string(v) + ", but POINTS has " +
                      plural(point_count_, "point"));
     }
-    kind[i] = static_cast<std::uint8_t>(cell - std::begin(kVolumeCells));
+    kind[i] = static_cast<std::uint8_t>(cell - std::begin(vtk::kVolumeCells));
     ++cells_of_type_[kind[i]];
   });
-  if (cells_of_type_[0] == n && cells_.uniform_points() == 4) {
+  if (cells_of_type_[vtk::kTetra] == n && cells_.uniform_points() == 4) {
     tets_ = cells_.take_as_tetrahedra();
   } else {
     tets_.reserve(n);
     for (std::uint64_t i = 0; i < n; ++i) {
-      const VolumeCell& cell = kVolumeCells[kind[i]];
+      const vtk::VolumeCell& cell = vtk::kVolumeCells[kind[i]];
       std::array<std::uint32_t, 8> corners{};
-      const int count = corner_count(cell);
+      const int count = corner_count(cell.shape);
       for (int k = 0; k < count; ++k) corners[k] = conn[cells_.begin(i) + cell.corners[k]];
       const std::size_t before = tets_.size(), points_before = positions_.size();
       split_cell(cell.shape, std::span(corners.data(), count), tets_, positions_, nullptr);
@@ -923,7 +784,7 @@ Mesh Parser::parse(MeshFileInfo* info) {
 
   std::vector<std::string> available;
   for (const ArrayDesc& a : arrays_) available.push_back(describe(a));
-  if (chosen_.rank == 0) {
+  if (!choice_.made()) {
     std::string list;
     for (const std::string& a : available) list += (list.empty() ? "" : ", ") + a;
     if (options_.scalar.empty()) fail_file("no point or cell data array to render (the file has none)");
@@ -934,14 +795,14 @@ Mesh Parser::parse(MeshFileInfo* info) {
     notes_.push_back("array '" + chosen_.desc.name + "' has " + std::to_string(chosen_.desc.components) +
                      " components; rendered as its magnitude");
 
-  for (std::size_t k = 0; k < std::size(kVolumeCells); ++k) {
-    const VolumeCell& cell = kVolumeCells[k];
-    if (cells_of_type_[k] == 0 || cell.type == kTetra) continue;
-    notes_.push_back(std::to_string(cells_of_type_[k]) + " " + (cells_of_type_[k] == 1 ? cell.name : cell.plural_name) +
-                     (cell.type != 24                ? " split into tetrahedra"
-                      : cells_of_type_[k] == 1 ? " drawn by its 4 corners"
-                                               : " drawn by their 4 corners"));
-  }
+  for (std::size_t k = vtk::kVoxel; k < std::size(vtk::kVolumeCells); ++k)
+    if (const std::uint64_t n = cells_of_type_[k])
+      notes_.push_back(plural(n, vtk::kVolumeCells[k].name, vtk::kVolumeCells[k].plural_name) +
+                       " split into tetrahedra");
+  if (const std::uint64_t n = cells_of_type_[vtk::kQuadraticTetra])
+    notes_.push_back(plural(n, vtk::kVolumeCells[vtk::kQuadraticTetra].name,
+                            vtk::kVolumeCells[vtk::kQuadraticTetra].plural_name) +
+                     (n == 1 ? " drawn by its 4 corners" : " drawn by their 4 corners"));
   if (!centre_corners_.empty())
     notes_.push_back(std::to_string(centre_corners_.size()) + (centre_corners_.size() == 1 ? " hexahedron" : " hexahedra") +
                      " needed a centre vertex to split conformingly");

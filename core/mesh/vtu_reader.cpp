@@ -26,6 +26,8 @@
 #include "core/mesh/mapped_file.hpp"
 #include "core/mesh/mesh_reader.hpp"
 #include "core/mesh/reader_text.hpp"
+#include "core/mesh/scalar_choice.hpp"
+#include "core/mesh/vtk_cell_types.hpp"
 
 namespace strata {
 
@@ -54,27 +56,6 @@ const ValueType* find_value_type(std::string_view name) {
   return nullptr;
 }
 
-struct VolumeCell {
-  int type;
-  std::size_t points;
-  CellShape shape;
-  std::string_view name, plural_name;
-};
-
-// Index 0 is the plain tetrahedron and 1 the quadratic one, kept by its corners; the rest are split.
-constexpr VolumeCell kVolumeCells[] = {
-    {10, 4, CellShape::tetrahedron, "tetrahedron", "tetrahedra"},
-    {24, 10, CellShape::tetrahedron, "quadratic tetrahedron", "quadratic tetrahedra"},
-    {11, 8, CellShape::hexahedron, "voxel", "voxels"},
-    {12, 8, CellShape::hexahedron, "hexahedron", "hexahedra"},
-    {13, 6, CellShape::wedge, "wedge", "wedges"},
-    {14, 5, CellShape::pyramid, "pyramid", "pyramids"},
-};
-constexpr std::size_t kTetraIndex = 0, kQuadraticIndex = 1, kVoxelIndex = 2;
-
-// A voxel's corners in hexahedron order: its faces are axis-aligned, its vertices numbered row by row.
-constexpr std::size_t kVoxelToHexahedron[8] = {0, 1, 3, 2, 4, 5, 7, 6};
-
 // Cells without volume, which a volume renderer has no use for; files mixing them in (boundary faces,
 // marker points) are common enough to skip them rather than refuse the file.
 struct SkippedCell {
@@ -83,66 +64,6 @@ struct SkippedCell {
 };
 constexpr SkippedCell kSkippedCells[] = {
     {1, "vertex", "vertices"}, {3, "line", "lines"}, {5, "triangle", "triangles"}, {9, "quad", "quads"}};
-
-constexpr std::pair<int, std::string_view> kCellTypeNames[] = {
-    {0, "VTK_EMPTY_CELL"},
-    {1, "VTK_VERTEX"},
-    {2, "VTK_POLY_VERTEX"},
-    {3, "VTK_LINE"},
-    {4, "VTK_POLY_LINE"},
-    {5, "VTK_TRIANGLE"},
-    {6, "VTK_TRIANGLE_STRIP"},
-    {7, "VTK_POLYGON"},
-    {8, "VTK_PIXEL"},
-    {9, "VTK_QUAD"},
-    {10, "VTK_TETRA"},
-    {11, "VTK_VOXEL"},
-    {12, "VTK_HEXAHEDRON"},
-    {13, "VTK_WEDGE"},
-    {14, "VTK_PYRAMID"},
-    {15, "VTK_PENTAGONAL_PRISM"},
-    {16, "VTK_HEXAGONAL_PRISM"},
-    {21, "VTK_QUADRATIC_EDGE"},
-    {22, "VTK_QUADRATIC_TRIANGLE"},
-    {23, "VTK_QUADRATIC_QUAD"},
-    {24, "VTK_QUADRATIC_TETRA"},
-    {25, "VTK_QUADRATIC_HEXAHEDRON"},
-    {26, "VTK_QUADRATIC_WEDGE"},
-    {27, "VTK_QUADRATIC_PYRAMID"},
-    {28, "VTK_BIQUADRATIC_QUAD"},
-    {29, "VTK_TRIQUADRATIC_HEXAHEDRON"},
-    {30, "VTK_QUADRATIC_LINEAR_QUAD"},
-    {31, "VTK_QUADRATIC_LINEAR_WEDGE"},
-    {32, "VTK_BIQUADRATIC_QUADRATIC_WEDGE"},
-    {33, "VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON"},
-    {34, "VTK_BIQUADRATIC_TRIANGLE"},
-    {35, "VTK_CUBIC_LINE"},
-    {36, "VTK_QUADRATIC_POLYGON"},
-    {37, "VTK_TRIQUADRATIC_PYRAMID"},
-    {41, "VTK_CONVEX_POINT_SET"},
-    {42, "VTK_POLYHEDRON"},
-    {68, "VTK_LAGRANGE_CURVE"},
-    {69, "VTK_LAGRANGE_TRIANGLE"},
-    {70, "VTK_LAGRANGE_QUADRILATERAL"},
-    {71, "VTK_LAGRANGE_TETRAHEDRON"},
-    {72, "VTK_LAGRANGE_HEXAHEDRON"},
-    {73, "VTK_LAGRANGE_WEDGE"},
-    {74, "VTK_LAGRANGE_PYRAMID"},
-    {75, "VTK_BEZIER_CURVE"},
-    {76, "VTK_BEZIER_TRIANGLE"},
-    {77, "VTK_BEZIER_QUADRILATERAL"},
-    {78, "VTK_BEZIER_TETRAHEDRON"},
-    {79, "VTK_BEZIER_HEXAHEDRON"},
-    {80, "VTK_BEZIER_WEDGE"},
-    {81, "VTK_BEZIER_PYRAMID"},
-};
-
-std::string cell_type_label(std::int64_t type) {
-  std::string label = "type " + std::to_string(type);
-  for (const auto& [id, name] : kCellTypeNames)
-    if (id == type) return label + " (" + std::string(name) + ")";
-  return label;
-}
 
 // The deflate format cannot expand data more than this (258-byte matches coded in 2 bits), so a block
 // header claiming more is refused before its output is allocated.
@@ -258,13 +179,13 @@ struct PieceElem {
   std::uint64_t points = 0, cells = 0;
   std::optional<ArrayElem> positions, connectivity, offsets, types;
   std::vector<ArrayElem> point_data, cell_data;
-  // The array to render: the first of the highest rank.
-  int best_rank = 0;
+  // Which array to render; none for a piece after a first that has none.
+  std::optional<ScalarChoice> choice;
   ScalarLocation chosen_location = ScalarLocation::point;
   std::size_t chosen_index = 0;
 
   const ArrayElem* chosen() const {
-    if (best_rank == 0) return nullptr;
+    if (!choice || !choice->made()) return nullptr;
     return &(chosen_location == ScalarLocation::point ? point_data : cell_data)[chosen_index];
   }
 };
@@ -285,7 +206,7 @@ struct Payload {
 };
 
 struct CellCounts {
-  std::uint64_t volume[std::size(kVolumeCells)] = {};
+  std::uint64_t volume[std::size(vtk::kVolumeCells)] = {};
   std::uint64_t skipped[std::size(kSkippedCells)] = {};
   std::uint64_t split_tets = 0;
 };
@@ -354,7 +275,6 @@ class Reader {
   void data_array(Elem parent, const XML_Char** atts);
   std::uint64_t count_attribute(const XML_Char** atts, std::string_view element, std::string_view name,
                                 std::optional<std::uint64_t> fallback) const;
-  int rank(const std::string& name, ScalarLocation location) const;
   void locate_appended();
 
   ByteStream stream(const ArrayElem& a) const;
@@ -539,14 +459,11 @@ void Reader::piece_attributes(const XML_Char** atts) {
   piece.line = XML_GetCurrentLineNumber(parser_);
   piece.points = count_attribute(atts, "Piece", "NumberOfPoints", std::nullopt);
   piece.cells = count_attribute(atts, "Piece", "NumberOfCells", std::nullopt);
+  if (pieces_.empty())
+    piece.choice.emplace(options_);
+  else if (target_)
+    piece.choice.emplace(target_->first, target_->second);
   pieces_.push_back(std::move(piece));
-}
-
-// Point data outrank cell data, the first array of a rank wins, and a name asked for rules out the rest.
-int Reader::rank(const std::string& name, ScalarLocation location) const {
-  if (pieces_.size() > 1) return target_ && target_->first == name && target_->second == location ? 1 : 0;
-  if (!options_.scalar.empty() && name != options_.scalar) return 0;
-  return location == ScalarLocation::point ? 2 : 1;
 }
 
 void Reader::data_array(Elem parent, const XML_Char** atts) {
@@ -592,15 +509,14 @@ void Reader::data_array(Elem parent, const XML_Char** atts) {
 
   const ScalarLocation location = parent == Elem::point_data ? ScalarLocation::point : ScalarLocation::cell;
   std::vector<ArrayElem>& list = location == ScalarLocation::point ? piece.point_data : piece.cell_data;
-  const int r = a.type ? rank(a.name, location) : 0;
-  const bool keep = r > piece.best_rank;
+  const bool had_choice = piece.chosen();
+  const bool keep = a.type && piece.choice && piece.choice->offer(a.name, location);
   if (keep) {
     // Only the array that will be rendered keeps its text.
-    if (piece.best_rank > 0)
+    if (had_choice)
       std::string().swap(
           (piece.chosen_location == ScalarLocation::point ? piece.point_data : piece.cell_data)[piece.chosen_index]
               .text);
-    piece.best_rank = r;
     piece.chosen_location = location;
     piece.chosen_index = list.size();
   }
@@ -863,23 +779,22 @@ void Reader::read_cells(std::size_t index, std::uint32_t base, const ArrayElem* 
       fail_line(piece.line, "Piece has " + plural(piece.cells, "cell") + " but no Cells DataArray '" + name + "'");
   const std::string cells_need = "NumberOfCells " + std::to_string(piece.cells);
 
-  // Each cell's kind: an index into kVolumeCells, or past them into kSkippedCells.
+  // Each cell's kind: an index into vtk::kVolumeCells, or past them into kSkippedCells.
   const Payload types_payload = open(*piece.types, piece.cells, cells_need);
   std::vector<std::uint8_t> kinds(static_cast<std::size_t>(piece.cells));
   ints(types_payload, [&](std::uint64_t i, std::int64_t t) {
-    for (std::size_t k = 0; k < std::size(kVolumeCells); ++k)
-      if (kVolumeCells[k].type == t) {
-        kinds[i] = static_cast<std::uint8_t>(k);
-        return;
-      }
+    if (const vtk::VolumeCell* cell = vtk::find_volume_cell(t)) {
+      kinds[i] = static_cast<std::uint8_t>(cell - std::begin(vtk::kVolumeCells));
+      return;
+    }
     for (std::size_t k = 0; k < std::size(kSkippedCells); ++k)
       if (kSkippedCells[k].type == t) {
-        kinds[i] = static_cast<std::uint8_t>(std::size(kVolumeCells) + k);
+        kinds[i] = static_cast<std::uint8_t>(std::size(vtk::kVolumeCells) + k);
         return;
       }
-    fail_array(*piece.types, "cell " + std::to_string(i) + piece_label(index) + " has " + cell_type_label(t) +
-                                 "; supported are tetrahedra (10, 24), voxels (11), hexahedra (12), wedges (13) and "
-                                 "pyramids (14), and vertices, lines, triangles and quads (1, 3, 5, 9) are skipped");
+    fail_array(*piece.types, "cell " + std::to_string(i) + piece_label(index) + " has " + vtk::cell_type_label(t) +
+                                 "; supported are " + std::string(vtk::kVolumeCellList) +
+                                 ", and vertices, lines, triangles and quads (1, 3, 5, 9) are skipped");
   });
   release(types_payload);
 
@@ -916,9 +831,9 @@ void Reader::read_cells(std::size_t index, std::uint32_t base, const ArrayElem* 
   // A first piece of plain tetrahedra only becomes the mesh's tetrahedra as it is.
   const bool tetrahedra_only =
       table.uniform_points() == 4 &&
-      std::all_of(kinds.begin(), kinds.end(), [](std::uint8_t k) { return k == kTetraIndex; });
+      std::all_of(kinds.begin(), kinds.end(), [](std::uint8_t k) { return k == vtk::kTetra; });
   if (tetrahedra_only && mesh.tets.empty()) {
-    counts.volume[kTetraIndex] += piece.cells;
+    counts.volume[vtk::kTetra] += piece.cells;
     mesh.tets = table.take_as_tetrahedra();
     if (cell_array) mesh.scalars = std::move(cell_values);
     return;
@@ -926,7 +841,8 @@ void Reader::read_cells(std::size_t index, std::uint32_t base, const ArrayElem* 
 
   std::uint64_t bound = 0;
   for (std::uint8_t k : kinds)
-    if (k < std::size(kVolumeCells)) bound += static_cast<std::uint64_t>(max_tetrahedra(kVolumeCells[k].shape));
+    if (k < std::size(vtk::kVolumeCells))
+      bound += static_cast<std::uint64_t>(max_tetrahedra(vtk::kVolumeCells[k].shape));
   mesh.tets.reserve(mesh.tets.size() + static_cast<std::size_t>(bound));
 
   const std::uint32_t* conn = table.connectivity();
@@ -935,21 +851,22 @@ void Reader::read_cells(std::size_t index, std::uint32_t base, const ArrayElem* 
     const std::uint64_t points = table.points(c);
     const std::uint32_t* v = conn + begin;
     const std::size_t k = kinds[c];
-    if (k >= std::size(kVolumeCells)) {
-      ++counts.skipped[k - std::size(kVolumeCells)];
+    if (k >= std::size(vtk::kVolumeCells)) {
+      ++counts.skipped[k - std::size(vtk::kVolumeCells)];
       continue;
     }
-    const VolumeCell& cell = kVolumeCells[k];
+    const vtk::VolumeCell& cell = vtk::kVolumeCells[k];
     if (points != cell.points)
-      fail_array(*piece.types, "cell " + std::to_string(c) + piece_label(index) + " has " + cell_type_label(cell.type) +
-                                   " with " + plural(points, "point") + " instead of " + std::to_string(cell.points));
+      fail_array(*piece.types, "cell " + std::to_string(c) + piece_label(index) + " has " +
+                                   vtk::cell_type_label(cell.type) + " with " + plural(points, "point") +
+                                   " instead of " + std::to_string(cell.points));
     ++counts.volume[k];
     const std::size_t before = mesh.tets.size();
     if (cell.shape == CellShape::tetrahedron) {
       mesh.tets.emplace_back(v[0], v[1], v[2], v[3]);
     } else {
       std::uint32_t corners[8];
-      for (std::size_t i = 0; i < cell.points; ++i) corners[i] = v[k == kVoxelIndex ? kVoxelToHexahedron[i] : i];
+      for (std::size_t i = 0; i < cell.points; ++i) corners[i] = v[cell.corners[i]];
       split_cell(cell.shape, std::span<const std::uint32_t>(corners, cell.points), mesh.tets, mesh.positions,
                  point_scalars);
       counts.split_tets += mesh.tets.size() - before;
@@ -1014,13 +931,14 @@ Mesh Reader::read(MeshFileInfo* info) {
   if (chosen->components > 1)
     notes_.push_back("array '" + chosen->name + "' has " + std::to_string(chosen->components) +
                      " components; rendered as its magnitude");
-  if (const std::uint64_t n = counts.volume[kQuadraticIndex])
-    notes_.push_back(plural(n, kVolumeCells[kQuadraticIndex].name, kVolumeCells[kQuadraticIndex].plural_name) +
+  if (const std::uint64_t n = counts.volume[vtk::kQuadraticTetra])
+    notes_.push_back(plural(n, vtk::kVolumeCells[vtk::kQuadraticTetra].name,
+                            vtk::kVolumeCells[vtk::kQuadraticTetra].plural_name) +
                      (n == 1 ? " drawn by its 4 corners" : " drawn by their 4 corners"));
   std::vector<std::string> split;
-  for (std::size_t k = kVoxelIndex; k < std::size(kVolumeCells); ++k)
+  for (std::size_t k = vtk::kVoxel; k < std::size(vtk::kVolumeCells); ++k)
     if (counts.volume[k])
-      split.push_back(plural(counts.volume[k], kVolumeCells[k].name, kVolumeCells[k].plural_name));
+      split.push_back(plural(counts.volume[k], vtk::kVolumeCells[k].name, vtk::kVolumeCells[k].plural_name));
   if (!split.empty()) {
     std::string list;
     for (std::size_t i = 0; i < split.size(); ++i)
