@@ -69,8 +69,13 @@ Matrix load_matrix(const std::filesystem::path& file) {
       const std::string w = "scenes[" + std::to_string(i) + "]";
       const toml::table* t = scenes->get(i)->as_table();
       if (!t) throw Error(w + " must be a table");
-      check_keys(*t, w, {"name", "file", "set"});
+      check_keys(*t, w, {"name", "file", "set", "repetitions"});
       SceneSpec s{text(*t, "name", w), file.parent_path() / text(*t, "file", w), strings(t->get("set"), w + ".set")};
+      if (const toml::node* n = t->get("repetitions")) {
+        auto v = n->value_exact<int64_t>();
+        if (!v || *v < 1 || *v > 100) throw Error(w + ".repetitions must be an integer in 1..100");
+        s.repetitions = static_cast<int>(*v);
+      }
       for (const auto& other : m.scenes)
         if (other.name == s.name) throw Error(w + ": scene name '" + s.name + "' is used twice");
       m.scenes.push_back(std::move(s));
@@ -92,6 +97,7 @@ Matrix load_matrix(const std::filesystem::path& file) {
         r.scene = s.name, r.method = method, r.group = group, r.key = key, r.value = value;
         r.id = s.name + " | " + method + (key.empty() ? "" : " = " + value);
         r.sets = s.sets;
+        r.repetitions = s.repetitions ? s.repetitions : m.repetitions;
         r.sets.insert(r.sets.end(), sets.begin(), sets.end());
         if (!key.empty()) r.sets.push_back(key + "=" + value);
         m.runs.push_back(std::move(r));

@@ -4,7 +4,8 @@
 //   repetitions = 3            # timed runs per entry (median and spread reported)
 //   warmup = 1                 # untimed runs before them
 //   keep_images = false        # also write each entry's EXR under images/
-//   [[scenes]]                 name, file (relative to the matrix), set = ["key=value", ...]
+//   [[scenes]]                 name, file (relative to the matrix), set = ["key=value", ...],
+//                              repetitions (optional: this scene's, for scenes too slow for the matrix's)
 //   [[methods]]                name, set
 //   [[sweeps]]                 name, set, key, values = [...], scenes = [...] (optional subset)
 #include <filesystem>
@@ -17,6 +18,7 @@ struct SceneSpec {
   std::string name;
   std::filesystem::path file;
   std::vector<std::string> sets;
+  int repetitions = 0;  // 0: the matrix's
 };
 
 // One entry of the expanded matrix.
@@ -27,6 +29,7 @@ struct RunSpec {
   std::string group;   // "method" or the sweep's name, for charts
   std::string key, value;  // the swept key and its value (empty for plain methods)
   std::vector<std::string> sets;  // the scene's sets, then the method's
+  int repetitions = 3;
 };
 
 struct Matrix {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -84,6 +85,26 @@ void write_csv(const fs::path& path, const json& runs) {
   }
 }
 
+// Accuracy figures scored as VTK's images are (bench/vtk_peer.py): the 8-bit PNG, colour over the
+// background, against the truth's PNG, colour channels only, in [0, 1].
+json accuracy_8bit(const Image& truth, const Image& test, const glm::dvec3& background) {
+  const std::vector<uint8_t> a = to_rgb8(truth, background), b = to_rgb8(test, background);
+  double sum = 0.0, worst = 0.0;
+  std::size_t off = 0;
+  for (std::size_t p = 0; p < a.size(); p += 3) {
+    bool far = false;
+    for (int c = 0; c < 3; ++c) {
+      const double d = std::abs(double(a[p + c]) - double(b[p + c])) / 255.0;
+      sum += d * d, worst = std::max(worst, d);
+      far |= d > 1.5 / 255.0;
+    }
+    off += far;
+  }
+  const double rmse = a.empty() ? 0.0 : std::sqrt(sum / double(a.size()));
+  return {{"rmse", rmse}, {"max_abs", worst}, {"psnr", rmse == 0.0 ? json(nullptr) : json(-20.0 * std::log10(rmse))},
+          {"share_off_8bit", a.empty() ? 0.0 : double(off) / double(a.size() / 3)}};
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
@@ -132,7 +153,9 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
         (o.force || !done.count(r.id) || (o.retry_failed && results["runs"][done[r.id]]["status"] != "ok")))
       todo.push_back(&r);
 
-  // The truth of every scene an entry needs: the reference compositor on the scene's own lists.
+  // The truth of every scene an entry needs: the reference compositor on the scene's own lists (written
+  // beside the scene for the report and VTK's scoring). An entry whose projector differs from its scene's
+  // is measured against the truth of its own lists (truth_of, below).
   std::map<std::string, Image> truth;
   for (const auto& s : m.scenes) {
     bool needed = false;
@@ -160,6 +183,21 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
     write_vtk_legacy(dir / "mesh.vtk", p.mesh(), VtkEncoding::binary);
     truth[s.name] = f.image;
   }
+  std::map<std::string, Image> own_truth;
+  auto truth_of = [&](const SceneSpec& s, const RunSpec& r, const Scene& scene) -> const Image& {
+    const Scene base = load_scene(s.file, s.sets);
+    const std::string key = s.name + "\n" + scene.projector.name + "\n" + toml_to_json(scene.projector.params).dump();
+    if (scene.projector.name == base.projector.name && toml_to_json(scene.projector.params) == toml_to_json(base.projector.params))
+      return truth.at(s.name);
+    if (!own_truth.count(key)) {
+      std::vector<std::string> sets = r.sets;
+      sets.push_back("render.compositor=reference");
+      sets.push_back("render.sorter=cpu");
+      Pipeline p(load_scene(s.file, sets), vulkan.get());
+      own_truth[key] = p.render(0).image;
+    }
+    return own_truth.at(key);
+  };
 
   const auto start = Clock::now();
   for (std::size_t n = 0; n < todo.size(); ++n) {
@@ -173,7 +211,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       const Scene scene = load_scene(s.file, r.sets);
       Pipeline p(scene, vulkan.get());
       std::vector<FrameResult> frames;
-      for (int rep = 0; rep < m.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+      for (int rep = 0; rep < r.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
       const FrameResult& last = frames.back();
       json phases, spread;
       double total = 0.0;
@@ -190,7 +228,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       std::vector<double> totals;
       for (const auto& f : frames) totals.push_back(f.phases.total());
       total = median(totals);
-      const Image& t = truth.at(r.scene);
+      const Image& t = truth_of(s, r, scene);
       const Accuracy acc = compare_images(t, last.image);
       std::vector<float> err(t.pixels.size());
       for (std::size_t i = 0; i < err.size(); ++i) {
@@ -211,9 +249,10 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       entry["phases_spread"] = spread;
       entry["total_s"] = total;
       entry["total_spread"] = {*std::min_element(totals.begin(), totals.end()), *std::max_element(totals.begin(), totals.end())};
-      entry["repetitions"] = m.repetitions;
+      entry["repetitions"] = r.repetitions;
       entry["stats"] = rec["stats"];
       entry["accuracy"] = to_json(acc);
+      entry["accuracy_8bit"] = accuracy_8bit(t, last.image, scene.background);
       entry["tets_per_s"] = phases["project"].get<double>() > 0 ? double(last.stats.tets) / phases["project"].get<double>() : 0.0;
       entry["segments_per_s"] = total > 0 ? double(last.stats.segments) / total : 0.0;
       entry["peak_rss_mb"] = peak_rss_mb();

@@ -41,10 +41,26 @@ def by_scene(runs):
     return out
 
 
-def err(r, key="rmse"):
-    # An exact match has zero error; place it at the chart's floor rather than off the log axis.
-    v = r["accuracy"][key]
+def err(r, key="rmse", scores="accuracy"):
+    """An accuracy figure of a run: `accuracy` (float RGBA against the truth) or `accuracy_8bit` (the
+    8-bit PNG over the background against the truth's, as VTK's images are scored). An exact match has
+    zero error; it is placed at the chart's floor rather than off the log axis."""
+    v = r.get(scores, r["accuracy"])[key]
     return max(v if v is not None else 0.0, 1e-9)
+
+
+def runs_on(r, role):
+    """Where a run's sorter or compositor ran ("host" or "device"), from its run record."""
+    m = r["modules"][role]
+    if "runs_on" in m:
+        return m["runs_on"]
+    placement = m.get("report", {}).get("placement")
+    return placement or ("host" if m["name"] in ("cpu", "reference") else "device")
+
+
+def numbered(runs):
+    """The scene's runs in table order (fastest first), each with the number its chart point carries."""
+    return list(enumerate(sorted(runs, key=lambda r: r["total_s"]), 1))
 
 
 def label(r):
@@ -111,7 +127,11 @@ def markdown_to_html(text):
             bullets.clear()
 
     for line in text.split("\n"):
-        if line.startswith("|"):
+        if line.startswith("#"):
+            flush()
+            level = len(line) - len(line.lstrip("#"))
+            out.append(f"<h{level}>{line[level:].strip()}</h{level}>")
+        elif line.startswith("|"):
             table.append(line)
         elif line.startswith("- "):
             bullets.append(line[2:])
@@ -124,32 +144,38 @@ def markdown_to_html(text):
 
 
 def pareto_chart(rep, scene, runs, vtk_runs):
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    """Frame time against error, every run numbered as in the scene's table, VTK's mappers beside them.
+    Every point is scored the way VTK's can be: its 8-bit PNG over the background against the truth's.
+    Returns the chart and, per axis, the numbers of the runs on the Pareto front."""
+    fig, axes = plt.subplots(1, 2, figsize=(14, 6))
+    fronts = {}
+    runs_n = numbered(runs)
     for ax, key in zip(axes, ["rmse", "max_abs"]):
-        pts = [(r["total_s"], err(r, key)) for r in runs]
-        labels = [label(r) for r in runs]
-        for r, (x, y) in zip(runs, pts):
+        pts = [(r["total_s"], err(r, key, "accuracy_8bit")) for _, r in runs_n]
+        names = [str(n) for n, _ in runs_n]
+        for (n, r), (x, y) in zip(runs_n, pts):
             ax.scatter(x, y, s=18, color="tab:blue" if r["group"] == "method" else "tab:gray", zorder=3)
+            ax.annotate(str(n), (x, y), fontsize=6, xytext=(2, 2), textcoords="offset points", color="0.25")
         for v in vtk_runs:
-            ax.scatter(v["seconds"], max(v["accuracy"][key], 1e-9), marker="s", color="tab:red", zorder=4)
-            ax.annotate("VTK " + v["mapper"], (v["seconds"], max(v["accuracy"][key], 1e-9)), fontsize=7, color="tab:red")
-            pts.append((v["seconds"], max(v["accuracy"][key], 1e-9)))
-            labels.append("VTK " + v["mapper"])
+            y = max(v["accuracy"][key], 1e-9)
+            ax.scatter(v["seconds"], y, marker="s", color="tab:red", zorder=4)
+            ax.annotate("VTK " + v["mapper"], (v["seconds"], y), fontsize=7, color="tab:red", xytext=(3, -9), textcoords="offset points")
+            pts.append((v["seconds"], y))
+            names.append("VTK " + v["mapper"])
         front = pareto(pts)
-        fx = [pts[i][0] for i in front]
-        fy = [pts[i][1] for i in front]
-        ax.step(fx, fy, where="post", color="tab:orange", lw=1.5, label="Pareto front", zorder=2)
-        for i in front:
-            ax.annotate(labels[i], pts[i], fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.step([pts[i][0] for i in front], [pts[i][1] for i in front], where="post", color="tab:orange", lw=1.5,
+                label="Pareto front", zorder=2)
+        ax.scatter([pts[i][0] for i in front], [pts[i][1] for i in front], s=60, facecolors="none", edgecolors="tab:orange", zorder=5)
+        fronts[key] = [names[i] for i in front]
         ax.axhline(1 / 255, color="k", ls=":", lw=0.8, label="1/255")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("frame time (s)")
-        ax.set_ylabel(key + " against the truth")
-        ax.set_title(f"{scene}: time vs {key}")
+        ax.set_ylabel(key + " against the truth (8-bit PNG over the background)")
+        ax.set_title(f"{scene}: time vs {key}; numbers key the table")
         ax.legend(fontsize=8)
         ax.grid(True, which="both", alpha=0.3)
-    return rep.save(fig, f"pareto_{scene}.png"), front
+    return rep.save(fig, f"pareto_{scene}.png"), fronts
 
 
 def phases_chart(rep, scene, runs):
@@ -169,7 +195,8 @@ def phases_chart(rep, scene, runs):
 
 
 def sorter_chart(rep, runs):
-    series = [r for r in runs if r["scene"].startswith("lattice") and r["group"] == "method" and r["phases"]["sort"] > 0]
+    series = [r for r in runs if (r["scene"].startswith("lattice") or r["scene"].startswith("deep")) and r["group"] == "method"
+              and r["phases"]["sort"] > 0]
     if not series:
         return None, ""
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
@@ -180,9 +207,11 @@ def sorter_chart(rep, runs):
     for m, rs in sorted(by_method.items()):
         rs.sort(key=lambda r: r["stats"]["longest_list"])
         speed = [r["stats"]["segments"] / r["phases"]["sort"] / 1e6 for r in rs]
-        axes[0].plot([r["stats"]["longest_list"] for r in rs], speed, "o-", label=m)
-        axes[1].plot([r["stats"]["segments"] / max(r["stats"]["covered_pixels"], 1) for r in rs], speed, "o-", label=m)
-        lines.append((m, speed[-1]))
+        where = runs_on(rs[-1], "sorter")
+        style = "o-" if where == "device" else "s--"
+        axes[0].plot([r["stats"]["longest_list"] for r in rs], speed, style, label=f"{m} ({where})")
+        axes[1].plot([r["stats"]["segments"] / max(r["stats"]["covered_pixels"], 1) for r in rs], speed, style, label=f"{m} ({where})")
+        lines.append((f"{m} ({where}, longest list {rs[-1]['stats']['longest_list']:,})", speed[-1]))
     for ax, xl in zip(axes, ["longest list", "mean depth complexity (segments per covered pixel)"]):
         ax.set_yscale("log")
         ax.set_xlabel(xl)
@@ -190,9 +219,11 @@ def sorter_chart(rep, runs):
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
-    fig.suptitle("sorter throughput against list length and depth complexity (lattice series)")
+    fig.suptitle("sorter throughput against list length and depth complexity (lattices and the deep scenes); "
+                 "solid: on the device, dashed: on the host")
     lines.sort(key=lambda x: -x[1])
-    text = "At the deepest lattice, " + ", ".join(f"{m} {s:.1f}" for m, s in lines) + " M segments/s."
+    text = ("On each sorter's longest lists: " + ", ".join(f"{m} {s:.1f}" for m, s in lines) + " M segments/s. Device and host "
+            "sorters are not like for like: on lavapipe the device is a CPU emulation of a GPU on the same cores.")
     return rep.save(fig, "sorter_throughput.png"), text
 
 
@@ -259,20 +290,50 @@ def failure_charts(rep, runs):
     ax.set_title("bitonic overflow against D")
     ax.legend(fontsize=7)
     ax.grid(True, alpha=0.3)
-    # Ns convergence with the fitted slope, one line per scene.
+    # Ns convergence, the slope fitted over the range where the error falls, one line per scene and precision.
     ax = axes[1][1]
-    for group in ["sampled Ns", "cpu sampled Ns"]:
+    minima = {}
+    for group, style in [("sampled Ns", "o-"), ("cpu sampled Ns, fp64", "s--")]:
         for scene in sorted({r["scene"] for r in runs if r["group"] == group}):
             rs = [r for r in sweep(runs, group) if r["scene"] == scene]
             if len(rs) < 2:
                 continue
             ns = np.array([float(r["value"]) for r in rs])
             e = np.array([err(r) for r in rs])
-            slope = np.polyfit(np.log(ns), np.log(e), 1)[0]
-            ax.loglog(ns, e, "o-", label=f"{group}, {scene}: slope {slope:.2f}")
+            # The falling range: from the first Ns to the one of least error (past it the error holds or rises).
+            lo = int(np.argmin(e))
+            minima[(group, scene)] = rs[lo]
+            if lo >= 1:
+                slope = np.polyfit(np.log(ns[:lo + 1]), np.log(e[:lo + 1]), 1)[0]
+                fit = f"RMSE falls as Ns^{slope:.2f} (least squares over Ns = {rs[0]['value']}..{rs[lo]['value']}, where it falls)"
+                ax.loglog(ns, e, style, label=f"{group}, {scene}: slope {slope:.2f} over Ns ≤ {rs[lo]['value']}")
+            else:
+                fit = "RMSE does not fall with Ns"
+                ax.loglog(ns, e, style, label=f"{group}, {scene}")
+            after = (f"; from Ns = {rs[lo]['value']} to {rs[-1]['value']} it goes from {e[lo]:.3g} to {e[-1]:.3g}"
+                     if lo < len(rs) - 1 else "")
             good = [r for r in rs if err(r, "max_abs") <= 1 / 255]
-            text.append(f"{group} on {scene}: RMSE falls as Ns^{slope:.2f} (least squares over Ns = {rs[0]['value']}..{rs[-1]['value']}); " +
-                        (f"max error under 1/255 from Ns = {good[0]['value']}" if good else "max error above 1/255 at every Ns tried") + ".")
+            text.append(f"{group} on {scene}: {fit}{after}; " +
+                        (f"max error under 1/255 from Ns = {good[0]['value']}" if good else
+                         f"max error above 1/255 at every Ns tried ({err(rs[-1], 'max_abs'):.3g} at Ns = {rs[-1]['value']})") + ".")
+    # Why the float midpoint rule stops improving, from the runs that tell the causes apart.
+    for scene in sorted({s for (g, s) in minima}):
+        f32, f64 = minima.get(("sampled Ns", scene)), minima.get(("cpu sampled Ns, fp64", scene))
+        if not (f32 and f64):
+            continue
+        top32 = [r for r in sweep(runs, "sampled Ns") if r["scene"] == scene][-1]
+        top64 = [r for r in sweep(runs, "cpu sampled Ns, fp64") if r["scene"] == scene][-1]
+        text.append(f"Measured on {scene}: at Ns = {top32['value']} the float (GPU) midpoint rule has RMSE {err(top32):.3g} and the "
+                    f"same rule in double precision on the host {err(top64):.3g} (its least {err(f64):.3g} at Ns = {f64['value']}, "
+                    f"the float one's {err(f32):.3g} at Ns = {f32['value']}): "
+                    + ("the gap is float accumulation over many thin samples, not sampling."
+                       if err(top64) < 0.5 * err(top32) else "double precision does no better, so float accumulation is not the cause."))
+    tab = sweep(runs, "sampled table, Ns = 64")
+    if tab:
+        text.append("sampled on " + tab[0]["scene"] + " at Ns = 64 against its transfer-function table (entries over [0, 1]): "
+                    + ", ".join(f"{r['value']} → max error {err(r, 'max_abs'):.3g}" for r in tab)
+                    + ". A band narrower than a table step is smeared by the table's interpolation whatever Ns is; "
+                    "a finer table is what brings the error down.")
     ax.set_xlabel("Ns (samples per segment)")
     ax.set_ylabel("RMSE")
     ax.set_title("Ns convergence")
@@ -376,21 +437,29 @@ def scaling_chart(rep, scale_dir):
                 "compositing, assembly, writing) counted once. "
                 "Efficiency divides by processes, not cores: where processes outnumber cores they share them, and a "
                 "single process runs one thread per core, so efficiencies above 1/processes come from work that "
-                "shrinks when split (smaller lists per rank), not from more hardware."
+                "shrinks when split (smaller lists per rank), not from more hardware.")
     text.append("Not like for like with the paper's Table 1 (2.53 M tets/s on 8 nodes): that is an 8-node cluster of "
                 "2007 GPUs on the paper's own data; these are CPU ranks sharing one machine's cores, on generated lattices.")
     return rep.save(fig, "mpi_scaling.png"), " ".join(text)
 
 
-def table(runs):
-    lines = ["| method | frame ms | project | sort | composite | M seg/s | RMSE | max error | PSNR | inversions |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for r in sorted(runs, key=lambda r: r["total_s"]):
+def table(runs, fronts):
+    """The scene's runs, numbered as their chart points; ◆ marks a run on the Pareto front of RMSE, ◇ of max
+    error (both 8-bit). Float figures (RGBA against the truth) beside the 8-bit ones."""
+    on = {k: set(v) for k, v in fronts.items()}
+    lines = ["| # | method | sort on | frame ms | project | sort | composite | M seg/s | RMSE | max error | PSNR | "
+             "8-bit RMSE | 8-bit max | inversions |",
+             "| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for n, r in numbered(runs):
         a = r["accuracy"]
+        a8 = r.get("accuracy_8bit", {})
         psnr = "∞" if a["psnr"] is None else f"{a['psnr']:.1f}"
-        lines.append(f"| {label(r)} | {r['total_s'] * 1e3:.1f} | {r['phases']['project'] * 1e3:.1f} | {r['phases']['sort'] * 1e3:.1f} | "
-                     f"{r['phases']['composite'] * 1e3:.1f} | {r['segments_per_s'] / 1e6:.1f} | {a['rmse']:.2e} | {a['max_abs']:.2e} | "
-                     f"{psnr} | {r['stats']['inversions']} |")
+        mark = ("◆" if str(n) in on.get("rmse", ()) else "") + ("◇" if str(n) in on.get("max_abs", ()) else "")
+        where = "–" if r["phases"]["sort"] == 0 else runs_on(r, "sorter")
+        lines.append(f"| {n}{mark} | {label(r)} | {where} | {r['total_s'] * 1e3:.1f} | {r['phases']['project'] * 1e3:.1f} | "
+                     f"{r['phases']['sort'] * 1e3:.1f} | {r['phases']['composite'] * 1e3:.1f} | {r['segments_per_s'] / 1e6:.1f} | "
+                     f"{a['rmse']:.2e} | {a['max_abs']:.2e} | {psnr} | "
+                     + (f"{a8['rmse']:.2e} | {a8['max_abs']:.2e}" if a8 else "– | –") + f" | {r['stats']['inversions']} |")
     return "\n".join(lines)
 
 
@@ -410,7 +479,7 @@ def main(results_dir, report_dir, scale_dir=None):
     scenes = by_scene(runs)
     vtk_by_scene = by_scene(vtk["runs"]) if vtk["runs"] else {}
     for scene, rs in scenes.items():
-        pareto_png, front = pareto_chart(rep, scene, rs, vtk_by_scene.get(scene, []))
+        pareto_png, fronts = pareto_chart(rep, scene, rs, vtk_by_scene.get(scene, []))
         phases_png = phases_chart(rep, scene, rs)
         truth_png, depth_png, errors_png = maps(rep, results_dir, scene, rs)
         fastest = min(rs, key=lambda r: r["total_s"])
@@ -419,23 +488,44 @@ def main(results_dir, report_dir, scale_dir=None):
         exact = [r for r in rs if r["accuracy"]["max_abs"] <= 1e-4]
         best_exact = min(exact, key=lambda r: r["total_s"]) if exact else None
         bitonic = [r for r in rs if r["method"].startswith("bitonic") and r["group"] == "method"]
-        sorters = [r for r in rs if r["group"] == "method" and r["phases"]["sort"] > 0 and r["stats"]["inversions"] == 0]
+        # Exact by construction (the sorter's own `exact`), not by luck on this scene.
+        sorters = [r for r in rs if r["group"] == "method" and r["phases"]["sort"] > 0 and r["stats"]["inversions"] == 0
+                   and r["modules"]["sorter"].get("report", {}).get("exact", True)]
+        device_sorters = [r for r in sorters if runs_on(r, "sorter") == "device"]
+        host_sorters = [r for r in sorters if runs_on(r, "sorter") == "host"]
         text = [f"{rs[0]['stats']['tets']:,} cells, {rs[0]['stats']['segments']:,} segments, longest list {rs[0]['stats']['longest_list']}. "
                 f"Fastest frame: {label(fastest)}, {fastest['total_s'] * 1e3:.1f} ms (max error {fastest['accuracy']['max_abs']:.2g})."]
         if best:
             text.append(f"Best method within 1/255 of the truth: {label(best)}, {best['total_s'] * 1e3:.1f} ms.")
         if best_exact:
             text.append(f"Fastest within 1e-4: {label(best_exact)}, {best_exact['total_s'] * 1e3:.1f} ms.")
-        if bitonic and sorters:
+        device_name = (m.get("vulkan_device") or {}).get("name", "the Vulkan device")
+        if bitonic and device_sorters:
             b = bitonic[0]["phases"]["sort"]
-            top = min(sorters, key=lambda r: r["phases"]["sort"])
-            text.append(f"Best exact sorter: {label(top)}, sort phase {top['phases']['sort'] * 1e3:.1f} ms: "
-                        f"{b / top['phases']['sort']:.0f}× the paper's bitonic ({b * 1e3:.0f} ms).")
+            top = min(device_sorters, key=lambda r: r["phases"]["sort"])
+            text.append(f"Best exact device sorter: {label(top)}, sort phase {top['phases']['sort'] * 1e3:.1f} ms: "
+                        f"{b / top['phases']['sort']:.1f}× the paper's bitonic ({b * 1e3:.0f} ms), both on {device_name}.")
+        elif device_sorters and not bitonic:
+            top = min(device_sorters, key=lambda r: r["phases"]["sort"])
+            text.append(f"Best exact device sorter: {label(top)}, sort phase {top['phases']['sort'] * 1e3:.1f} ms on {device_name} "
+                        "(bitonic refused these lists: longer than its D).")
+        if host_sorters and device_sorters:
+            h = min(host_sorters, key=lambda r: r["phases"]["sort"])
+            d = min(device_sorters, key=lambda r: r["phases"]["sort"])
+            text.append(f"Best exact host sorter: {label(h)}, {h['phases']['sort'] * 1e3:.1f} ms on the CPU ({m['cpu']}), "
+                        f"{d['phases']['sort'] / h['phases']['sort']:.1f}× the best device sorter ({label(d)} on {device_name}); "
+                        "on lavapipe the device is a CPU emulation of a GPU on the same cores, so this says nothing of a GPU.")
         for v in vtk_by_scene.get(scene, []):
             text.append(f"VTK {v['mapper']}: {v['seconds'] * 1e3:.0f} ms per re-render, max error {v['accuracy']['max_abs']:.3g}, "
                         f"RMSE {v['accuracy']['rmse']:.3g} (colour over the background, 8-bit).")
-        rep.add(f"Scene {scene}", " ".join(text) + "\n\nThe Pareto chart plots every run's frame time against its error; the "
-                "orange steps join the runs no other run beats in both. Blue: methods; grey: parameter sweeps; red: VTK.\n\n" + table(rs),
+        failed_here = [r for r in failed if r["scene"] == scene]
+        if failed_here:
+            text.append("Refused or failed here: " + "; ".join(f"{r['method']} ({r.get('error', '')})" for r in failed_here) + ".")
+        rep.add(f"Scene {scene}", " ".join(text) + "\n\nThe Pareto chart plots every run's frame time against its error, each run "
+                "scored as VTK's images are (its 8-bit PNG over the background against the truth's); the numbers are the "
+                "table's, the orange steps and rings the runs no other run beats in both (◆ in the table: front of RMSE, ◇: of max "
+                "error). Blue: methods; grey: parameter sweeps; red: VTK. The table keeps the float figures (RGBA against the "
+                "truth) beside the 8-bit ones.\n\n" + table(rs, fronts),
                 [p for p in [pareto_png, phases_png, truth_png, depth_png, errors_png] if p])
     sorter_png, sorter_text = sorter_chart(rep, runs)
     if sorter_png:

@@ -1,5 +1,7 @@
 // The native CPU path: lists composited on the host, threaded, `method = "sampled"` (Ns midpoint samples
-// from a 1-D table, as the Vulkan `sampled`) or `"exact"` (exact_list.hpp, in double precision). With
+// from a 1-D table, as the Vulkan `sampled`, in float or, with `precision = "fp64"`, in double: which
+// tells a sampling error from a float accumulation error) or `"exact"` (exact_list.hpp, in double
+// precision). With
 // `fused = true` each list is put in visibility order right here, while it is in cache, whatever sorter
 // is configured: the pipeline then skips the sorter, and the sort's time is part of `composite`.
 #include <chrono>
@@ -20,7 +22,8 @@ class CpuCompositor final : public Compositor {
         fused_(p.flag("fused")),
         samples_(static_cast<int>(p.integer("samples"))),
         table_size_(static_cast<int>(p.integer("table_size"))),
-        threads_(static_cast<int>(p.integer("threads"))) {}
+        threads_(static_cast<int>(p.integer("threads"))),
+        fp64_(p.text("precision") == "fp64") {}
 
   Residence residence() const override { return Residence::host; }
   bool sorts_lists() const override { return fused_; }
@@ -31,9 +34,11 @@ class CpuCompositor final : public Compositor {
     range_scale_ = span == 0.0 ? 0.0 : 1.0 / span;
     exact_table_ = std::make_unique<ExactTable>(tf, range_min_, range_scale_);
     table_.resize(table_size_);
+    table64_.resize(table_size_);
     for (int i = 0; i < table_size_; ++i) {
       const TransferSample x = tf.at(double(i) / (table_size_ - 1));
       table_[i] = {float(x.r), float(x.g), float(x.b), float(x.tau)};
+      table64_[i] = {x.r, x.g, x.b, x.tau};
     }
     seconds_ = 0.0;
   }
@@ -45,29 +50,32 @@ class CpuCompositor final : public Compositor {
       for (std::size_t k = b; k < e; ++k) {
         auto l = lists.list(batch.list_begin + k);
         if (fused_) sort_list_cpu(l);
-        rgba[k] = exact_ ? composite_exact(*exact_table_, l) : sampled_list(l);
+        rgba[k] = exact_ ? composite_exact(*exact_table_, l) : fp64_ ? glm::vec4(sampled_list(l, table64_)) : sampled_list(l, table_);
       }
     });
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
   nlohmann::json report() const override {
-    return {{"method", exact_ ? "exact" : "sampled"}, {"fused", fused_}, {"seconds", seconds_}, {"threads", threads_}};
+    return {{"method", exact_ ? "exact" : "sampled"}, {"fused", fused_}, {"seconds", seconds_}, {"threads", threads_},
+            {"precision", fp64_ ? "fp64" : "fp32"}};
   }
 
  private:
-  glm::vec4 sampled_list(std::span<const Segment> l) const {
-    glm::vec4 acc(0.0f);
-    const float n1 = float(table_size_ - 1), rmin = float(range_min_), rs = float(range_scale_);
+  template <class V>
+  V sampled_list(std::span<const Segment> l, const std::vector<V>& table) const {
+    using T = typename V::value_type;
+    V acc(T(0));
+    const T n1 = T(table_size_ - 1), rmin = T(range_min_), rs = T(range_scale_);
     for (const Segment& s : l) {
-      const float step = s.length / float(samples_);
+      const T step = T(s.length) / T(samples_);
       for (int j = samples_ - 1; j >= 0; --j) {
-        const float f = (float(j) + 0.5f) / float(samples_);
-        const float x = std::clamp((s.s_front + (s.s_back - s.s_front) * f - rmin) * rs, 0.0f, 1.0f) * n1;
+        const T f = (T(j) + T(0.5)) / T(samples_);
+        const T x = std::clamp((T(s.s_front) + (T(s.s_back) - T(s.s_front)) * f - rmin) * rs, T(0), T(1)) * n1;
         const int i = std::min(int(x), table_size_ - 2);
-        const glm::vec4 ct = table_[i] + (table_[i + 1] - table_[i]) * (x - float(i));
-        const float alpha = opacity_of(ct.w * step);
-        acc += alpha * (glm::vec4(ct.r, ct.g, ct.b, 1.0f) - acc);
+        const V ct = table[i] + (table[i + 1] - table[i]) * (x - T(i));
+        const T alpha = opacity_of(ct.w * step);
+        acc += alpha * (V(ct.r, ct.g, ct.b, T(1)) - acc);
       }
     }
     return acc;
@@ -75,8 +83,10 @@ class CpuCompositor final : public Compositor {
 
   bool exact_, fused_;
   int samples_, table_size_, threads_;
+  bool fp64_;
   std::unique_ptr<ExactTable> exact_table_;
   std::vector<glm::vec4> table_;
+  std::vector<glm::dvec4> table64_;
   double range_min_ = 0.0, range_scale_ = 0.0, seconds_ = 0.0;
 };
 
@@ -87,7 +97,9 @@ class CpuCompositor final : public Compositor {
       {"fused", false, "sort each list in visibility order here, in cache, and skip the configured sorter", {}},
       {"samples", int64_t{8}, "Ns for method = sampled", {}, 1.0, 4096.0},
       {"table_size", int64_t{1024}, "transfer-function table entries for method = sampled", {}, 2.0, double(1 << 20)},
-      {"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0}},
+      {"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0},
+      {"precision", std::string("fp32"), "arithmetic of method = sampled (fp64 separates sampling error from float error)",
+       {"fp32", "fp64"}}},
      [](const ModuleEnv& env) { return std::make_unique<CpuCompositor>(env.params); }});
 
 }  // namespace

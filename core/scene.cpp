@@ -85,7 +85,12 @@ void parse_mesh(const toml::table& t, const std::filesystem::path& base, MeshSou
   if (const toml::node* c = t.get("cells")) {
     if (c->is_array()) {
       auto v = numbers(*c, "mesh.cells", 3);
-      for (int a = 0; a < 3; ++a) o.cells[a] = static_cast<int>(integer(*c->as_array()->get(a), "mesh.cells[" + std::to_string(a) + "]"));
+      for (int a = 0; a < 3; ++a) {
+        const std::string what = "mesh.cells[" + std::to_string(a) + "]";
+        const int64_t n = integer(*c->as_array()->get(a), what);
+        if (n < 1 || n > (int64_t{1} << 30)) throw Error(what + " must lie in 1..2^30, got " + std::to_string(n));
+        o.cells[a] = static_cast<int>(n);
+      }
     } else {
       const int64_t n = integer(*c, "mesh.cells");
       if (n < 1 || n > 2048) throw Error("mesh.cells must lie in 1..2048, got " + std::to_string(n));

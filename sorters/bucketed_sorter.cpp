@@ -1,9 +1,10 @@
-// Lists binned by length class, each class sorted by the method that suits it (after CUB's
-// DeviceSegmentedSort and bb_segsort): per-list insertion sort for short lists, a bitonic network per
-// list up to `medium`, bitonic chunks plus merge passes beyond. Where the classes run — host or device
-// — is measured when the sorter is made, on synthetic lists, and the faster placement kept (on lavapipe,
-// the same CPU plus overhead, the host wins). On the host, the insertion-sort threshold is measured on
-// the first batch's real lists. Exact either way.
+// On the device, lists binned by length class, each class sorted by the method that suits it (after
+// CUB's DeviceSegmentedSort and bb_segsort): per-list insertion sort for short lists, a bitonic network
+// per list up to `medium`, bitonic chunks plus merge passes beyond. Whether the device or the host sorts
+// is measured when the sorter is made, on synthetic lists, and the faster placement kept (on lavapipe,
+// the same CPU plus overhead, the host wins). On the host there are no classes: it is the `cpu` sorter's
+// list sort (which already picks insertion or radix per list by its length and order) with its
+// thresholds measured on the first batch's real lists. Exact either way.
 #include <algorithm>
 #include <bit>
 #include <chrono>
@@ -69,12 +70,14 @@ class BucketedSorter final : public Sorter {
   }
 
   nlohmann::json report() const override {
-    nlohmann::json j = {{"seconds", seconds_},
-                        {"placement", placement_},
-                        {"placement_measured_s", measured_},
-                        {"insertion_limit", how_ ? int64_t(how_->insertion_limit) : -1},
-                        {"shift_budget", how_ ? int64_t(how_->shift_budget) : -1},
-                        {"lists_per_class", {{"small", classes_[0]}, {"medium", classes_[1]}, {"large", classes_[2]}}}};
+    nlohmann::json j = {{"seconds", seconds_}, {"placement", placement_}, {"placement_measured_s", measured_}};
+    if (placement_ == "device") {
+      j["lists_per_class"] = {{"small", classes_[0]}, {"medium", classes_[1]}, {"large", classes_[2]}};
+    } else {
+      j["host_method"] = "the cpu sorter's list sort, thresholds measured";
+      j["insertion_limit"] = how_ ? int64_t(how_->insertion_limit) : -1;
+      j["shift_budget"] = how_ ? int64_t(how_->shift_budget) : -1;
+    }
     gpu_.add_to(j);
     return j;
   }
@@ -83,7 +86,6 @@ class BucketedSorter final : public Sorter {
   void sort_on_host(Batch& batch) {
     SegmentLists& lists = *batch.lists;
     if (!how_) how_ = measure_list_sort(batch);
-    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) ++classes_[class_of(lists.list_size(i))];
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), *how_);
     });
@@ -217,8 +219,9 @@ class BucketedSorter final : public Sorter {
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(
     {"bucketed",
-     "lists binned by length, each class sorted its own way (insertion / bitonic / chunks + merge); host or "
-     "device placement measured at start (exact)",
+     "on the device, lists binned by length, each class sorted its own way (insertion / bitonic / chunks + "
+     "merge); on the host, the cpu sorter's list sort with its thresholds measured on the first batch; which "
+     "of the two is measured at start (exact)",
      {{"placement", std::string("auto"), "where the classes run: measured, or forced", {"auto", "host", "device"}},
       {"small", int64_t{16}, "on the device: lists up to this length are insertion-sorted one per invocation", {}, 1.0,
        256.0},

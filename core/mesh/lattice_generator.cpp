@@ -54,9 +54,14 @@ double lattice_field(const LatticeOptions& o, const glm::dvec3& p) {
 namespace {
 
 void check_options(const LatticeOptions& o) {
+  // Vertex ids are 32-bit: the lattice may be long on one axis (a deep scene seen end-on) as long as its
+  // vertices fit.
   for (int a = 0; a < 3; ++a)
-    if (o.cells[a] < 1 || o.cells[a] > 1600)
-      throw Error("mesh.cells must lie in 1..1600 per axis, got " + std::to_string(o.cells[a]));
+    if (o.cells[a] < 1) throw Error("mesh.cells must be at least 1 per axis, got " + std::to_string(o.cells[a]));
+  const uint64_t vertices = uint64_t(o.cells[0] + 1) * uint64_t(o.cells[1] + 1) * uint64_t(o.cells[2] + 1);
+  if (vertices > UINT32_MAX)
+    throw Error("mesh.cells = [" + std::to_string(o.cells[0]) + ", " + std::to_string(o.cells[1]) + ", " + std::to_string(o.cells[2]) +
+                "] needs " + std::to_string(vertices) + " vertices, more than 32-bit vertex ids hold (4294967295)");
   for (int a = 0; a < 3; ++a)
     if (!(o.box_max[a] > o.box_min[a])) throw Error("mesh.box: the maximum corner must exceed the minimum on every axis");
   if (!(o.jitter >= 0.0 && o.jitter < 0.25)) throw Error("mesh.jitter must lie in [0, 0.25) (fraction of a cell)");

@@ -11,7 +11,9 @@ namespace strata {
 nlohmann::json run_record(const RunDescription& run) {
   using json = nlohmann::json;
   const Scene& scene = *run.scene;
-  auto module = [](const ModuleRecord& m) { return json{{"name", m.name}, {"params", m.params}, {"report", m.report}}; };
+  auto module = [](const ModuleRecord& m) {
+    return json{{"name", m.name}, {"params", m.params}, {"report", m.report}, {"runs_on", m.runs_on}};
+  };
   json rec;
   rec["scene"] = toml_to_json(scene.table);
   rec["modules"] = {{"projector", module(run.projector)}, {"sorter", module(run.sorter)}, {"compositor", module(run.compositor)}};

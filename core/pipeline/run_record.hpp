@@ -19,15 +19,20 @@ struct FrameStats {
   std::size_t tets = 0, segments = 0, covered_pixels = 0, longest_list = 0, inversions = 0;
 };
 
-// One module as a run record names it: every parameter's value (defaults included) and its report.
+// One module as a run record names it: every parameter's value (defaults included), where it ran
+// ("host" or "device"; a like-for-like comparison compares modules that ran in the same place) and its
+// report.
 struct ModuleRecord {
   std::string name;
   nlohmann::json params;
   nlohmann::json report;
+  std::string runs_on = "host";
 };
 template <class Module>
 ModuleRecord module_record(const ModuleInstance<Module>& m) {
-  return {m.name, m.params.to_json(), m->report()};
+  ModuleRecord r{m.name, m.params.to_json(), m->report()};
+  if constexpr (requires { m->residence(); }) r.runs_on = m->residence() == Residence::device ? "device" : "host";
+  return r;
 }
 
 // What a run record describes (DESIGN.md "Run record"), gathered by the single-process pipeline or by
