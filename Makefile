@@ -49,8 +49,9 @@ fuzz: build
 	@./deps/install.sh deps/debian-packages-fuzz.txt
 	./tests/fuzz/run.sh
 
-# The test suite built with ASan + UBSan (GCC): every test but the viewer (a window under Xvfb) and MPI
-# (mpirun's own processes); leaks are checked in strata's code, not in the Vulkan driver's.
+# The test suite built with ASan + UBSan (GCC): every test but the viewer (a window under Xvfb), MPI
+# (mpirun's own processes) and memory (an address-space limit, which ASan's shadow memory cannot live
+# under); leaks are checked in strata's code, not in the Vulkan driver's.
 ASAN_DIR ?= build-asan
 test-asan: setup
 	@cmake -S . -B $(ASAN_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -58,7 +59,7 @@ test-asan: setup
 	@cmake --build $(ASAN_DIR) -j $(JOBS)
 	@mkdir -p $(ASAN_DIR)/xdg-runtime && chmod 700 $(ASAN_DIR)/xdg-runtime
 	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
-	  UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -E '^(viewer|mpi)\.'
+	  UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -E '^(viewer|mpi|memory)\.'
 
 # Benchmarks (not part of the tests): Google Benchmark JSON under bench/results/, summarised in Markdown.
 BENCH_TAG ?= $(shell XDG_RUNTIME_DIR=$(XDG_RUNTIME_DIR) ./$(BUILD_DIR)/strata devices 2>/dev/null | head -1 | sed -E 's/^0: ([A-Za-z0-9]+).*/\1/' | tr A-Z a-z)

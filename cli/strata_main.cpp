@@ -13,6 +13,7 @@
 #include "core/distributed/mpi_session.hpp"
 #include "core/error.hpp"
 #include "core/image.hpp"
+#include "core/memory.hpp"
 #include "core/mesh/mesh_reader.hpp"
 #include "core/mesh/mesh_source.hpp"
 #include "core/pipeline/pipeline.hpp"
@@ -212,6 +213,10 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < all.size(); ++i) std::printf("%zu: %s\n", i, all[i].c_str());
       return 0;
     }
+  } catch (const std::bad_alloc&) {
+    // The big buffers say which they are (core/memory.hpp); any other allocation that fails ends here.
+    std::fprintf(stderr, "strata: error: %s\n", out_of_memory_message().c_str());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "strata: error: %s\n", e.what());
     return 1;

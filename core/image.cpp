@@ -11,8 +11,14 @@
 #include <stb_image_write.h>
 
 #include "core/error.hpp"
+#include "core/memory.hpp"
 
 namespace strata {
+
+Image::Image(int w, int h) : width(w), height(h) {
+  size_buffer(pixels, static_cast<std::size_t>(w) * h,
+              "the pixels of a " + std::to_string(w) + "x" + std::to_string(h) + " image", glm::vec4(0.0f));
+}
 
 void write_exr(const std::filesystem::path& path, const Image& image) {
   try {
@@ -53,7 +59,9 @@ Image read_exr(const std::filesystem::path& path) {
 }
 
 std::vector<uint8_t> to_rgb8(const Image& image, const glm::dvec3& background) {
-  std::vector<uint8_t> rgb(static_cast<std::size_t>(image.width) * image.height * 3);
+  std::vector<uint8_t> rgb;
+  size_buffer(rgb, static_cast<std::size_t>(image.width) * image.height * 3,
+              "the 8-bit RGB of a " + std::to_string(image.width) + "x" + std::to_string(image.height) + " image");
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
     const glm::vec4& p = image.pixels[i];
     for (int c = 0; c < 3; ++c) {

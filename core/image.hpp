@@ -14,7 +14,8 @@ struct Image {
   std::vector<glm::vec4> pixels;
 
   Image() = default;
-  Image(int w, int h) : width(w), height(h), pixels(static_cast<std::size_t>(w) * h, glm::vec4(0.0f)) {}
+  // Throws Error, naming the image and its size, where its pixels do not fit memory.
+  Image(int w, int h);
   glm::vec4& at(int x, int y) { return pixels[static_cast<std::size_t>(y) * width + x]; }
   const glm::vec4& at(int x, int y) const { return pixels[static_cast<std::size_t>(y) * width + x]; }
 };

@@ -4,17 +4,28 @@
 #include <numeric>
 
 #include "core/error.hpp"
+#include "core/memory.hpp"
 #include "core/parallel_for.hpp"
 
 namespace strata {
 
+namespace {
+// The segment array to offsets.back() entries; an Error naming the frame and the size where it cannot be had.
+void size_segments(SegmentLists& lists) {
+  const uint64_t n = lists.offsets.back();
+  size_buffer(lists.segments, n,
+              "the segment lists of " + frame_name(lists.layout.width(), lists.layout.height()) + " (" + std::to_string(n) +
+                  " segments of " + std::to_string(sizeof(Segment)) + " bytes)");
+}
+}  // namespace
+
 void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& counts) {
   if (counts.size() != l.pixel_count()) throw Error("internal: list counts do not match the image size");
   layout = l;
-  offsets.resize(counts.size() + 1);
+  size_buffer(offsets, counts.size() + 1, "the per-pixel list offsets of " + frame_name(l.width(), l.height()));
   offsets[0] = 0;
   for (std::size_t i = 0; i < counts.size(); ++i) offsets[i + 1] = offsets[i] + counts[i];
-  segments.resize(offsets.back());
+  size_segments(*this);
 }
 
 void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> counts, SegmentLists&& spare, int threads) {
@@ -22,7 +33,7 @@ void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> count
   layout = l;
   offsets = std::move(spare.offsets);
   segments = std::move(spare.segments);
-  offsets.resize(counts.size() + 1);
+  size_buffer(offsets, counts.size() + 1, "the per-pixel list offsets of " + frame_name(l.width(), l.height()));
   // Each chunk's total, then each chunk's offsets from the sum of the totals before it. On one thread
   // parallel_for passes the whole range at once: its total lands in chunk 0's slot and the rest stay 0.
   constexpr std::size_t kGrain = std::size_t{1} << 16;
@@ -39,7 +50,7 @@ void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> count
     for (std::size_t i = b; i < e; ++i) offsets[i] = sum, sum += counts[i];
   });
   offsets.back() = base.back();
-  segments.resize(offsets.back());
+  size_segments(*this);
 }
 
 ListStats list_stats(const SegmentLists& lists) {

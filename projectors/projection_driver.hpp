@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/camera.hpp"
+#include "core/memory.hpp"
 #include "core/mesh/mesh.hpp"
 #include "core/module_params.hpp"
 #include "core/parallel_for.hpp"
@@ -186,6 +187,12 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   const int bx = (camera.width + bin - 1) / bin, by = (camera.height + bin - 1) / bin;
   const std::size_t bins = static_cast<std::size_t>(bx) * by;
   auto cell_at = [&](std::size_t n) { return order.empty() ? n : order[n]; };
+  // The buffers of one entry a pixel first, before any work, so that a frame too large for memory fails
+  // at once, naming what it could not have (the segments, sized by the count pass, come later).
+  const std::string frame = frame_name(camera.width, camera.height);
+  size_buffer(kept.counts, pixels, "the per-pixel list counts of " + frame);
+  size_buffer(kept.cursor, pixels, "the per-pixel fill cursors of " + frame);
+  size_buffer(spare.offsets, pixels + 1, "the per-pixel list offsets of " + frame);
 
   // Binning, count then fill: thread t counts its run of cells per bin; each bin then lists thread 0's
   // cells, then thread 1's, ..., which is the visiting order.
@@ -197,7 +204,7 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   // Each cell's bin rectangle, found once for both binning passes (bin columns and rows fit 16 bits: an
   // image side is at most 32768 pixels); a cell that misses the image gets an empty one.
   std::vector<uint64_t, BufferAllocator<uint64_t>>& rect = kept.rect;
-  rect.resize(cells);
+  size_buffer(rect, cells, "the bin rectangles of " + std::to_string(cells) + " cells");
   auto for_bins = [&](std::size_t c, auto&& f) {
     const uint64_t r = rect[c];
     const int i0 = static_cast<int>(r & 0xffff), i1 = static_cast<int>(r >> 16 & 0xffff);
@@ -241,7 +248,8 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
     bin_begin[bins] = sum;
   }
   std::vector<uint32_t, BufferAllocator<uint32_t>>& bin_cells = kept.bin_cells;
-  bin_cells.resize(bin_begin[bins]);
+  size_buffer(bin_cells, bin_begin[bins],
+              "the screen bins' cell lists of " + frame + " (" + std::to_string(bin_begin[bins]) + " entries)");
   parallel_for(runs, t_count, 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t r = b; r < e; ++r) {
       auto [c0, c1] = run_of(r);
@@ -289,7 +297,6 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   };
   const auto t_binned = Clock::now();
   std::vector<uint32_t, BufferAllocator<uint32_t>>& counts = kept.counts;
-  counts.resize(pixels);
   parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
     std::fill(counts.begin() + static_cast<std::ptrdiff_t>(b), counts.begin() + static_cast<std::ptrdiff_t>(e), 0u);
   });
@@ -298,7 +305,6 @@ SegmentLists project_cells(const Mesh& mesh, const ScreenVertices& screen, const
   SegmentLists lists;
   lists.allocate(layout, counts, std::move(spare), t_count);
   std::vector<Segment*, BufferAllocator<Segment*>>& cursor = kept.cursor;
-  cursor.resize(pixels);
   parallel_for(pixels, t_count, kPixelGrain, [&](std::size_t b, std::size_t e) {
     for (std::size_t p = b; p < e; ++p) cursor[p] = lists.segments.data() + lists.offsets[p];
   });

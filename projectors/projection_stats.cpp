@@ -18,8 +18,9 @@ nlohmann::json ProjectionStats::to_json() const {
 namespace strata {
 
 void screen_positions(const Mesh& mesh, const Camera& camera, int threads, ScreenVertices& out) {
-  out.position.resize(mesh.positions.size());
-  out.snapped.resize(mesh.positions.size());
+  const std::string what = " of " + std::to_string(mesh.positions.size()) + " vertices";
+  size_buffer(out.position, mesh.positions.size(), "the screen positions" + what);
+  size_buffer(out.snapped, mesh.positions.size(), "the snapped screen positions" + what);
   parallel_for(out.position.size(), threads, 4096, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const glm::dvec3 p = camera.to_screen(glm::dvec3(mesh.positions[i]));

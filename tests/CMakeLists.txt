@@ -12,6 +12,7 @@ add_executable(strata_tests
   test_exact_list.cpp
   test_gmsh_tetgen.cpp
   test_lattice.cpp
+  test_memory.cpp
   test_mesh_tables.cpp
   test_optical_model.cpp
   test_pipeline.cpp
@@ -34,18 +35,20 @@ gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "X
 # The dependency rules of DESIGN.md "Code layout": the checker on trees that break each rule, then on this one.
 add_test(NAME layout.rules COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_layout_test.sh)
 
-# The command line itself: exit status and one-line errors.
+# The command line itself: exit status and one-line errors. A test of a command's output checks its exit
+# status too (expect_output.sh STATUS PATTERN... -- COMMAND): PASS_REGULAR_EXPRESSION alone ignores it.
+set(expect ${CMAKE_CURRENT_SOURCE_DIR}/expect_output.sh)
 add_test(NAME cli.render_default COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml
          -o ${CMAKE_BINARY_DIR}/test-out/default --set image.width=64 --set image.height=64)
-add_test(NAME cli.info_elbow COMMAND strata info ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk)
-set_tests_properties(cli.info_elbow PROPERTIES PASS_REGULAR_EXPRESSION "tetrahedra: 8161\n")
-add_test(NAME cli.list COMMAND strata list)
-set_tests_properties(cli.list PROPERTIES PASS_REGULAR_EXPRESSION "sorters.*cpu \\(default\\).*threads")
+add_test(NAME cli.info_elbow COMMAND ${expect} 0 "^tetrahedra: 8161$" -- $<TARGET_FILE:strata> info ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk)
+add_test(NAME cli.list COMMAND ${expect} 0 "^sorters \\(render\\.sorter\\):$" "^  cpu \\(default\\) " "^ +threads +integer "
+         -- $<TARGET_FILE:strata> list)
 add_test(NAME cli.bad_key COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3)
 set_tests_properties(cli.bad_key PROPERTIES WILL_FAIL TRUE)
-add_test(NAME cli.bad_key_message COMMAND sh -c "$<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3 2>&1 | grep -q \"^strata: error: unknown key 'widht' in \\[image\\]\"")
-add_test(NAME cli.missing_mesh COMMAND sh -c "$<TARGET_FILE:strata> info /nonexistent.vtk 2>&1; test $? -ne 0")
-set_tests_properties(cli.missing_mesh PROPERTIES PASS_REGULAR_EXPRESSION "nonexistent.vtk: no such mesh file")
+add_test(NAME cli.bad_key_message COMMAND ${expect} 1 "^strata: error: unknown key 'widht' in \\[image\\]"
+         -- $<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3)
+add_test(NAME cli.missing_mesh COMMAND ${expect} 1 "^strata: error: /nonexistent\\.vtk: no such mesh file$"
+         -- $<TARGET_FILE:strata> info /nonexistent.vtk)
 # Conversion: Gmsh to VTU and on to legacy VTK, then what `info` reads back must be the same mesh.
 add_test(NAME cli.convert_chain COMMAND sh -c "set -e; d=${CMAKE_BINARY_DIR}/test-out/convert; mkdir -p $d; \
   $<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/pulley.msh $d/pulley.vtu; \
@@ -53,10 +56,30 @@ add_test(NAME cli.convert_chain COMMAND sh -c "set -e; d=${CMAKE_BINARY_DIR}/tes
   $<TARGET_FILE:strata> info ${CMAKE_CURRENT_SOURCE_DIR}/data/pulley.vtk | grep -v -E '^(file|format):' > $d/a.txt; \
   $<TARGET_FILE:strata> info $d/pulley.vtk | grep -v -E '^(file|format):' > $d/b.txt; \
   cmp $d/a.txt $d/b.txt && grep -q 'tetrahedra: 63767' $d/b.txt")
-add_test(NAME cli.convert_bad_extension COMMAND sh -c "$<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk /tmp/x.stl 2>&1; test $? -ne 0")
-set_tests_properties(cli.convert_bad_extension PROPERTIES PASS_REGULAR_EXPRESSION "unknown output format '.stl'")
+add_test(NAME cli.convert_bad_extension COMMAND ${expect} 1 "^strata: error: .*/x\\.stl: unknown output format '\\.stl'"
+         -- $<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk ${CMAKE_BINARY_DIR}/test-out/x.stl)
 set_tests_properties(cli.render_default cli.info_elbow cli.list cli.bad_key cli.bad_key_message cli.missing_mesh
                      cli.convert_chain cli.convert_bad_extension PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
+
+# A frame too large for memory, under an address-space limit of 5.7 GiB (ulimit -v): an error naming the
+# buffer, its size and the machine's memory, not std::bad_alloc; the per-pixel buffers are sized before any
+# work, so it fails within a second. CPU modules only (a GPU driver may reserve address space of its own).
+# The sanitizer build cannot run it (ASan's shadow needs the address space): `make test-asan` leaves out
+# every 'memory.' test.
+add_test(NAME memory.frame_too_large COMMAND ${expect} 1
+         "^strata: error: cannot allocate the [a-z -]+ of a 32768x32768 frame: [0-9.]+ GiB asked \\([0-9]+ bytes\\); the machine has [0-9.]+ [KMGT]iB of memory, [0-9.]+ [KMGT]iB available \\(MemTotal, MemAvailable in /proc/meminfo\\), and this process may use 5\\.7 GiB of address space in all \\(RLIMIT_AS, ulimit -v\\)$"
+         "!bad_alloc"
+         -- sh -c "ulimit -v 6000000 && exec \"$0\" \"$@\"" $<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml
+         --set image.width=32768 --set image.height=32768 --set render.sorter=cpu --set render.compositor=cpu
+         -o ${CMAKE_BINARY_DIR}/test-out/memory/frame)
+# Any other allocation that fails (here the lattice generator's, under 293 MiB) still says it ran out of
+# memory and how much the machine has (the CLI's last resort), or names its buffer.
+add_test(NAME memory.mesh_too_large COMMAND ${expect} 1
+         "^strata: error: (out of memory \\(std::bad_alloc\\)|cannot allocate .*); the machine has [0-9.]+ [KMGT]iB of memory, .*and this process may use 293\\.0 MiB of address space in all \\(RLIMIT_AS, ulimit -v\\)$"
+         -- sh -c "ulimit -v 300000 && exec \"$0\" \"$@\"" $<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml
+         --set mesh.cells=400 --set render.sorter=cpu --set render.compositor=cpu -o ${CMAKE_BINARY_DIR}/test-out/memory/mesh)
+set_tests_properties(memory.frame_too_large memory.mesh_too_large PROPERTIES TIMEOUT 60
+                     ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
 # The MPI pipeline under mpirun --oversubscribe (as root: --allow-run-as-root).
 foreach(case equivalence fault pipelining)

@@ -10,16 +10,17 @@
 #include "bench/bench_runner.hpp"
 #include "core/error.hpp"
 #include "core/image.hpp"
+#include "tests/scratch_dir.hpp"
 
 namespace strata {
 namespace {
 
 namespace fs = std::filesystem;
+using testing_support::ScratchDir;
 const fs::path kSource = STRATA_SOURCE_DIR;
 
-fs::path write_matrix(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / "strata_bench_test";
-  fs::create_directories(dir);
+// Each test writes into its own folder: ctest runs them at once, in separate processes.
+fs::path write_matrix(const ScratchDir& dir, const std::string& name, const std::string& text) {
   std::ofstream(dir / "scene.toml") << "[mesh]\ngenerate = \"lattice\"\ncells = 3\n[image]\nwidth = 20\nheight = 16\n";
   std::ofstream(dir / name) << text;
   return dir / name;
@@ -51,7 +52,8 @@ scenes = ["b"]
 )";
 
 TEST(BenchMatrix, ExpandsScenesTimesMethodsAndSweeps) {
-  const bench::Matrix m = bench::load_matrix(write_matrix("m.toml", kMatrix));
+  const ScratchDir dir;
+  const bench::Matrix m = bench::load_matrix(write_matrix(dir, "m.toml", kMatrix));
   EXPECT_EQ(m.repetitions, 2);
   ASSERT_EQ(m.runs.size(), 2u * 2 + 3);
   EXPECT_EQ(m.runs[0].id, "a | cpu sampled");
@@ -64,9 +66,10 @@ TEST(BenchMatrix, ExpandsScenesTimesMethodsAndSweeps) {
 }
 
 TEST(BenchMatrix, BadMatricesAreClearErrors) {
-  auto error_of = [](const std::string& text) {
+  const ScratchDir dir;
+  auto error_of = [&](const std::string& text) {
     try {
-      bench::load_matrix(write_matrix("bad.toml", text));
+      bench::load_matrix(write_matrix(dir, "bad.toml", text));
     } catch (const Error& e) {
       return std::string(e.what());
     }
@@ -85,9 +88,9 @@ TEST(BenchMatrix, BadMatricesAreClearErrors) {
 }
 
 TEST(BenchRunner, AccuracyMatchesCompareAndAResumedRunSkipsWhatIsDone) {
-  const bench::Matrix m = bench::load_matrix(write_matrix("m.toml", kMatrix));
-  const fs::path out = fs::temp_directory_path() / "strata_bench_test" / "out";
-  fs::remove_all(out);
+  const ScratchDir dir;
+  const bench::Matrix m = bench::load_matrix(write_matrix(dir, "m.toml", kMatrix));
+  const fs::path out = dir / "out";
   bench::BenchOptions o;
   o.out = out;
   o.progress = false;
@@ -123,7 +126,8 @@ TEST(BenchRunner, AccuracyMatchesCompareAndAResumedRunSkipsWhatIsDone) {
 }
 
 TEST(BenchRunner, AFailingMethodIsRecordedNotFatal) {
-  const bench::Matrix m = bench::load_matrix(write_matrix("fail.toml", R"(
+  const ScratchDir dir;
+  const bench::Matrix m = bench::load_matrix(write_matrix(dir, "fail.toml", R"(
 repetitions = 1
 warmup = 0
 [[scenes]]
@@ -133,8 +137,7 @@ file = "scene.toml"
 name = "bitonic D=2"
 set = ["render.sorter.name=bitonic", "render.sorter.max_list=2", "render.compositor=sampled"]
 )"));
-  const fs::path out = fs::temp_directory_path() / "strata_bench_test" / "out_fail";
-  fs::remove_all(out);
+  const fs::path out = dir / "out_fail";
   bench::BenchOptions o;
   o.out = out;
   o.progress = false;

@@ -1,13 +1,16 @@
 // The compositors against the truth (reference) on the same lists: exact within 1e-4 everywhere, even
 // on a narrow opaque band where Ns = 8 samples visibly fail; the pre-integration table converging with
-// its size; the CPU path bit-stable across threads; every registered compositor sane.
+// its size; the CPU path bit-stable across threads; every registered compositor sane, the reference itself
+// against a brute-force integration rather than against itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "core/config.hpp"
 #include "core/pipeline/pipeline.hpp"
+#include "core/projector.hpp"
 #include "tests/registered.hpp"
 #include "tests/vulkan_fixture.hpp"
 
@@ -106,17 +109,65 @@ TEST_F(Compositors, CpuPathIsBitStableAcrossThreadsAndFusedMatchesUnfused) {
   }
 }
 
+// DESIGN.md's integral along one ray by brute force, sharing no code with the reference compositor (its
+// order, closed forms and quadrature in optical_model.cpp): the list put front to back here by z_back alone
+// (cells do not overlap, so only segments of zero length, which add nothing, can tie), then `steps` pieces
+// a segment, each of the colour and extinction at its midpoint, integrated exactly as a constant medium.
+glm::dvec4 brute_force(const TransferFunction& tf, std::vector<Segment> list, int steps) {
+  std::sort(list.begin(), list.end(), [](const Segment& a, const Segment& b) { return a.z_back < b.z_back; });
+  glm::dvec3 colour(0.0);
+  double depth = 0.0;  // optical depth from the eye to the current piece
+  for (const Segment& s : list) {
+    const double dt = double(s.length) / steps;
+    for (int k = 0; k < steps; ++k) {
+      const double f = (k + 0.5) / steps;
+      const TransferSample x = tf.at(tf.normalise(s.s_front + (double(s.s_back) - s.s_front) * f));
+      colour += glm::dvec3(x.r, x.g, x.b) * std::exp(-depth) * -std::expm1(-x.tau * dt);
+      depth += x.tau * dt;
+    }
+  }
+  return {colour, -std::expm1(-depth)};
+}
+
+// The scene's truth, brute force on the lists its own projector makes.
+Image brute_force_image(const std::string& text, int steps) {
+  Pipeline p(parse_scene(toml::parse(text), "."), &vulkan());
+  const ModuleChoice& choice = p.scene().projector;
+  auto projector = create_module<Projector>(choice.name, choice.params, choice.where, &vulkan());
+  const SegmentLists lists = projector->project(p.mesh(), p.camera(), p.layout());
+  Image image(p.layout().width(), p.layout().height());
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const auto l = lists.list(p.layout().list_index(x, y));
+      image.at(x, y) = glm::vec4(brute_force(p.transfer_function(), {l.begin(), l.end()}, steps));
+    }
+  return image;
+}
+
 class EveryCompositor : public testing_support::VulkanTest, public testing::WithParamInterface<std::string> {};
 
 TEST_P(EveryCompositor, CloseToTheTruthAndPremultiplied) {
   const std::string scene = scenes()[3];
-  const Image truth = render(scene, {"render.compositor=reference"});
   const Image img = render(scene, {"render.compositor=" + GetParam()});
   for (const auto& p : img.pixels) {
     for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(p[c]) && p[c] >= -1e-6f && p[c] <= 1.0f + 1e-6f);
     for (int c = 0; c < 3; ++c) ASSERT_LE(p[c], p.a + 1e-5f);
   }
-  EXPECT_LE(compare_images(truth, img).max_abs, 4.0 / 255.0) << GetParam() << " with its defaults, on a smooth scene";
+  if (GetParam() == "reference") {
+    // The truth is not measured against itself but against the brute-force sum, at two step counts whose
+    // difference shows the sum's own error (second order in the step) to be well below the bound.
+    const Image fine = brute_force_image(scene, 400), coarse = brute_force_image(scene, 200);
+    const double sum_error = compare_images(fine, coarse).max_abs / 3.0;  // fine's error, from fine − coarse ≈ 3 × it
+    const double off = compare_images(fine, img).max_abs;
+    RecordProperty("brute_force_error", testing::PrintToString(sum_error));
+    RecordProperty("reference_max_abs", testing::PrintToString(off));
+    EXPECT_LE(sum_error, 1e-7);
+    // DESIGN.md: the reference is within 1e-6 a channel of the truth; besides, the sum's error and float32.
+    EXPECT_LE(off, 1.2e-6) << "the reference against a brute-force integration";
+  } else {
+    const Image truth = render(scene, {"render.compositor=reference"});
+    EXPECT_LE(compare_images(truth, img).max_abs, 4.0 / 255.0) << GetParam() << " with its defaults, on a smooth scene";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Registry, EveryCompositor, testing::ValuesIn(registered_names<Compositor>()),

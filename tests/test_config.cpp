@@ -8,6 +8,7 @@
 #include "core/error.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/scene.hpp"
+#include "tests/scratch_dir.hpp"
 
 namespace strata {
 namespace {
@@ -90,8 +91,7 @@ TEST(Scene, SetOverridesAndAddsKeys) {
 }
 
 TEST(Scene, MeshPathsAreRelativeToTheSceneFileOrTheShell) {
-  const auto dir = std::filesystem::temp_directory_path() / "strata_scene_test";
-  std::filesystem::create_directories(dir);
+  const testing_support::ScratchDir dir;
   {
     std::ofstream f(dir / "s.toml");
     f << "[mesh]\npath = \"meshes/a.vtk\"\n";
@@ -105,18 +105,17 @@ TEST(Scene, MeshPathsAreRelativeToTheSceneFileOrTheShell) {
     f << "[mesh]\ngenerate = \"lattice\"\ncells = 3\n";
   }
   EXPECT_EQ(load_scene(dir / "g.toml", {"mesh.path=c.vtk"}).mesh.path, std::filesystem::current_path() / "c.vtk");
-  std::filesystem::remove_all(dir);
 }
 
 TEST(Scene, SyntaxErrorNamesFileAndLine) {
-  const auto file = std::filesystem::temp_directory_path() / "strata_bad_scene.toml";
+  const testing_support::ScratchDir dir;
+  const auto file = dir / "strata_bad_scene.toml";
   {
     std::ofstream f(file);
     f << "[mesh]\ngenerate = \"lattice\"\n[image\nwidth = 3\n";
   }
   const std::string e = error_of([&] { load_scene(file); });
   EXPECT_THAT(e, HasSubstr("strata_bad_scene.toml:3"));
-  std::filesystem::remove(file);
 }
 
 TEST(Scene, BadValuesAreRefused) {

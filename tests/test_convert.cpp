@@ -2,7 +2,6 @@
 // the mesh strata read from the original, bit for bit (points, tetrahedra, scalars), and the Gmsh copies
 // of two of them read directly must be the same meshes too.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <bit>
 #include <cstdlib>
@@ -12,6 +11,7 @@
 
 #include "core/mesh/mesh.hpp"
 #include "core/mesh/mesh_reader.hpp"
+#include "tests/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -38,9 +38,9 @@ class ConvertSharedMesh : public testing::TestWithParam<std::string> {};
 TEST_P(ConvertSharedMesh, EveryOutputFormatReadsBackIdentical) {
   const fs::path in = kData / GetParam();
   const strata::Mesh original = strata::read_mesh(in, {});
-  // ctest runs each case in its own process, possibly at once: the folder is the case's own.
-  const fs::path dir = fs::temp_directory_path() / ("strata_convert_" + std::to_string(getpid()) + "_" + in.filename().string());
-  fs::create_directories(dir);
+  // ctest runs each case in its own process, possibly at once: the folder is the case's own, removed
+  // even when an assertion fails.
+  const strata::testing_support::ScratchDir dir;
   struct Output {
     std::string name, flags;
   };
@@ -52,7 +52,6 @@ TEST_P(ConvertSharedMesh, EveryOutputFormatReadsBackIdentical) {
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     expect_same(original, strata::read_mesh(out, {}));
   }
-  fs::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, ConvertSharedMesh,

@@ -1,8 +1,10 @@
 // The CPU compositor's exact list kernel (a vector of segments a step, reference integration for the rest)
 // against closed forms for one segment of constant colour and extinction, and against the truth
-// (optical_model.cpp, which shares no code with it) on random lists that mix every path of the kernel.
+// (optical_model.cpp, which shares no code with it) on random lists that mix every path of the kernel; the
+// AVX2 and AVX-512 lanes against the portable ones, skipped (with the reason) on a CPU without them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -35,11 +37,11 @@ TEST(ExactList, ConstantMediumMatchesTheClosedForm) {
     }
 }
 
-// Random lists against the truth: segments inside one linear piece (the vector path), crossing control
-// points, thick and graded (quadrature), of zero scalar change, with scalars beyond the range (the
-// constant ends), on transfer functions with a jump and with a narrow opaque band; and the same bits
-// from every instruction set.
-TEST(ExactList, RandomListsMatchTheTruth) {
+// Random lists: segments inside one linear piece (the vector path), crossing control points, thick and
+// graded (quadrature), of zero scalar change, with scalars beyond the range (the constant ends), on transfer
+// functions with a jump and with a narrow opaque band. `check(tf, table, list, trial)` sees each, sorted.
+template <class Check>
+void for_random_lists(Check&& check) {
   const std::vector<TransferFunction> tfs = {
       TransferFunction(TransferFunction::default_points(), 0.0, 1.0),
       TransferFunction({{0.0, 0.1, 0.1, 0.6, 0.05}, {0.49, 0.1, 0.1, 0.6, 0.05}, {0.5, 1.0, 0.1, 0.0, 300.0},
@@ -62,18 +64,39 @@ TEST(ExactList, RandomListsMatchTheTruth) {
         s = {unit(rng), (kind == 3 ? 2.0f : 0.05f) * unit(rng), at, at + change};
       }
       std::sort(list.begin(), list.end(), visibility_before);
-      const glm::dvec4 truth = composite_list(tf, list);
-      const glm::vec4 got = composite_exact(table, list, LaneSet::portable);
-      for (int c = 0; c < 4; ++c) ASSERT_NEAR(got[c], truth[c], 1e-6) << "trial " << trial << " channel " << c;
-      // Every instruction set this CPU runs gives the portable lanes' bits.
-      if (__builtin_cpu_supports("avx2")) {
-        ASSERT_EQ(composite_exact(table, list, LaneSet::avx2), got) << trial;
-      }
-      if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
-        ASSERT_EQ(composite_exact(table, list, LaneSet::avx512), got) << trial;
-      }
+      check(tf, table, list, trial);
+      if (::testing::Test::HasFatalFailure()) return;
     }
   }
+}
+
+TEST(ExactList, RandomListsMatchTheTruth) {
+  for_random_lists([](const TransferFunction& tf, const ExactTable& table, const std::vector<Segment>& list, int trial) {
+    const glm::dvec4 truth = composite_list(tf, list);
+    const glm::vec4 got = composite_exact(table, list, LaneSet::portable);
+    for (int c = 0; c < 4; ++c) ASSERT_NEAR(got[c], truth[c], 1e-6) << "trial " << trial << " channel " << c;
+  });
+}
+
+// Every instruction set gives the portable lanes' bits, on the same lists; where this CPU lacks one, its
+// test says so as a skip rather than passing without having run.
+TEST(ExactList, Avx2LanesGiveThePortableBits) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: the avx2 lanes cannot run here";
+  for_random_lists([](const TransferFunction&, const ExactTable& table, const std::vector<Segment>& list, int trial) {
+    ASSERT_EQ(composite_exact(table, list, LaneSet::avx2), composite_exact(table, list, LaneSet::portable)) << "trial " << trial;
+  });
+}
+
+TEST(ExactList, Avx512LanesGiveThePortableBits) {
+  // __builtin_cpu_supports takes a string literal only.
+  const char* missing = !__builtin_cpu_supports("avx512f")    ? "AVX-512F"
+                        : !__builtin_cpu_supports("avx512dq") ? "AVX-512DQ"
+                        : !__builtin_cpu_supports("avx512vl") ? "AVX-512VL"
+                                                              : nullptr;
+  if (missing) GTEST_SKIP() << "this CPU has no " << missing << ": the avx512 lanes cannot run here";
+  for_random_lists([](const TransferFunction&, const ExactTable& table, const std::vector<Segment>& list, int trial) {
+    ASSERT_EQ(composite_exact(table, list, LaneSet::avx512), composite_exact(table, list, LaneSet::portable)) << "trial " << trial;
+  });
 }
 
 }  // namespace

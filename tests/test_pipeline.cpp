@@ -6,6 +6,7 @@
 #include "core/image.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/pipeline/run_record.hpp"
+#include "tests/scratch_dir.hpp"
 #include "tests/vulkan_fixture.hpp"
 
 namespace strata {
@@ -32,7 +33,7 @@ TEST_F(VulkanPipeline, DefaultSceneRendersThroughVulkanAndWritesItsRunRecord) {
   }
   EXPECT_GT(alpha_max, 0.5);
 
-  const auto dir = std::filesystem::temp_directory_path() / "strata_pipeline_test";
+  const testing_support::ScratchDir dir;
   write_run_outputs(dir / "frame", f.image, pipeline.scene().background, pipeline.run_record(f));
   EXPECT_TRUE(std::filesystem::exists(dir / "frame.png"));
   const Image back = read_exr(dir / "frame.exr");
@@ -54,7 +55,6 @@ TEST_F(VulkanPipeline, DefaultSceneRendersThroughVulkanAndWritesItsRunRecord) {
   EXPECT_GT(rec["phases"]["sort"].get<double>(), 0.0);
   EXPECT_FALSE(rec["provenance"]["vulkan_device"].is_null());
   EXPECT_EQ(rec["scene"]["image"]["width"], 96);
-  std::filesystem::remove_all(dir);
 }
 
 // Two modules of one name each keep their parameters and report; a bypassed sorter says so, reports nothing.

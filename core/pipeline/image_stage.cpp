@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/memory.hpp"
 #include "core/projector.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/vulkan_context.hpp"
@@ -34,7 +35,9 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
   std::vector<Batch> batches = plan_batches(lists, max_segments);
   batch_count = batches.size();
-  std::vector<glm::vec4> rgba(lists.list_count(), glm::vec4(0.0f));
+  std::vector<glm::vec4> rgba;
+  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
+              glm::vec4(0.0f));
   auto timed = [](double& phase, auto&& work) {
     const auto t0 = Clock::now();
     work();

@@ -7,6 +7,7 @@
 #include <glm/geometric.hpp>
 
 #include "core/error.hpp"
+#include "core/memory.hpp"
 #include "core/mesh/mesh_source.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
@@ -86,7 +87,7 @@ FrameResult Pipeline::render_frame() {
   r.stats.covered_pixels = ls.covered_pixels;
   r.stats.longest_list = ls.longest_list;
   if (record_lengths_) {
-    r.list_lengths.resize(layout_.pixel_count());
+    size_buffer(r.list_lengths, layout_.pixel_count(), "the list lengths of " + frame_name(layout_.width(), layout_.height()));
     for (int y = 0; y < layout_.height(); ++y)
       for (int x = 0; x < layout_.width(); ++x)
         r.list_lengths[static_cast<std::size_t>(y) * layout_.width() + x] =
