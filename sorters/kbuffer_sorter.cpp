@@ -1,6 +1,9 @@
-// The k-buffer of HAVS (Callahan et al. 2005): exact when no segment arrives more than k − 1 places out of
-// back-to-front order, approximate beyond; its natural partner is visibility-ordered emission from the
-// projector. The run reports the inversions it leaves.
+// The k-buffer of HAVS (Callahan et al. 2005), with HAVS's k: k segments held besides the incoming one;
+// each arrival, once k are held, is compared with them and the backmost of the k + 1 is emitted (so k = 1
+// already swaps adjacent pairs), the held ones flushed backmost first at the end of the list. Exact when
+// no segment arrives more than k places after its place in visibility order, approximate beyond; its
+// natural partner is visibility-ordered emission from the projector. The run reports the inversions it
+// leaves.
 #include <algorithm>
 #include <chrono>
 
@@ -21,10 +24,12 @@ struct Push {
   uint32_t count, k, window, mode, window_begin;
 };
 
-// The shader's State record: first, count, size, out_pos, then 64 entries.
+constexpr uint32_t kMaxK = 64;  // kbuffer_sort.comp's kMaxK
+
+// The shader's State record: first, count, size, out_pos, then the (at most k) held entries.
 struct State {
   uint32_t first, count, size, out_pos;
-  float buf[64][4];
+  float buf[kMaxK][4];
 };
 
 class KBufferSorter final : public Sorter {
@@ -32,10 +37,16 @@ class KBufferSorter final : public Sorter {
   KBufferSorter(const ModuleParams& p, VulkanContext& ctx)
       : ctx_(ctx), k_(static_cast<uint32_t>(p.integer("k"))), kernel_(ctx, kbuffer_sort_spv, 3, sizeof(Push), "kbuffer_sort"),
         timer_(ctx, 2) {
-    // One streamed segment costs up to k + 2 loop steps (insertion shifts and the loop's exit, the
-    // segment loop); the state copies and the final flush cost up to 3k more.
+    // One streamed segment costs up to k + 2 loop steps (k insertion shifts past the held entries, the
+    // insertion loop's exit, the segment loop's step); copying the state in and out and the final flush
+    // cost up to 3 (kMaxK + 1) more, with the loops' exits. Devices without a loop limit get a window
+    // longer than any list.
     const uint64_t budget = std::min<uint64_t>(ctx.loop_budget(), UINT32_MAX);
-    window_ = static_cast<uint32_t>((budget - 3 * 64) / (k_ + 2));
+    const uint64_t fixed = 3 * (kMaxK + 1) + 8;
+    if (budget <= fixed + (k_ + 2))
+      throw Error("render.sorter (kbuffer): this device's loop budget (" + std::to_string(budget) + ") is too small for k = " +
+                  std::to_string(k_));
+    window_ = static_cast<uint32_t>((budget - fixed) / (k_ + 2));
   }
 
   Residence residence() const override { return Residence::device; }
@@ -98,8 +109,12 @@ class KBufferSorter final : public Sorter {
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(
     {"kbuffer",
-     "HAVS k-buffer (GPU): streams each list through k entries, emitting the backmost; approximate",
-     {{"k", int64_t{8}, "entries in the buffer; exact when nothing arrives k or more places out of order", {}, 1.0, 64.0}},
+     "HAVS k-buffer (GPU): k segments held besides the incoming one, which is compared with them; the backmost of "
+     "the k + 1 is emitted (k = 1 already swaps adjacent pairs), the held ones flushed at the list's end; approximate",
+     {{"k", int64_t{8},
+       "entries held besides the incoming segment (HAVS's k; the backmost of k + 1 leaves); exact when no segment "
+       "arrives more than k places after its place in visibility order",
+       {}, 1.0, double(kMaxK)}},
      [](const ModuleEnv& env) { return std::make_unique<KBufferSorter>(env.params, *env.vulkan); },
      true});
 
