@@ -138,7 +138,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
 
   std::unique_ptr<VulkanContext> vulkan;
   try {
-    vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", false, {}, {}});
+    vulkan = std::make_unique<VulkanContext>(VulkanContext::Options{});
   } catch (const Error& e) {
     std::fprintf(stderr, "strata bench: no Vulkan device (%s); Vulkan methods will fail\n", e.what());
   }
@@ -146,6 +146,19 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
   machine["vulkan_device"] = vulkan ? vulkan->describe() : json(nullptr);
   results["machine"] = machine;
   results["matrix"] = {{"file", m.file.string()}, {"repetitions", m.repetitions}, {"warmup", m.warmup}};
+  // An entry that asks for a memory mode the shared context does not run gets a context of its own mode,
+  // kept for the entries after it.
+  std::map<std::string, std::unique_ptr<VulkanContext>> by_mode;
+  auto context_for = [&](const Scene& scene) -> VulkanContext* {
+    if (!vulkan || scene.memory == "auto" || scene.memory == to_string(vulkan->memory_mode())) return vulkan.get();
+    auto& c = by_mode[scene.memory];
+    if (!c) {
+      VulkanContext::Options opt;
+      opt.memory = scene.memory;
+      c = std::make_unique<VulkanContext>(opt);
+    }
+    return c.get();
+  };
 
   std::vector<const RunSpec*> todo;
   for (const auto& r : m.runs)
@@ -171,7 +184,8 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
     std::vector<std::string> sets = s.sets;
     sets.push_back("render.compositor=reference");
     sets.push_back("render.sorter=cpu");
-    Pipeline p(load_scene(s.file, sets), vulkan.get());
+    const Scene truth_scene = load_scene(s.file, sets);
+    Pipeline p(truth_scene, context_for(truth_scene));
     p.record_list_lengths(true);
     const FrameResult f = p.render(0);
     write_exr(dir / "truth.exr", f.image);
@@ -193,7 +207,8 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       std::vector<std::string> sets = r.sets;
       sets.push_back("render.compositor=reference");
       sets.push_back("render.sorter=cpu");
-      Pipeline p(load_scene(s.file, sets), vulkan.get());
+      const Scene own = load_scene(s.file, sets);
+      Pipeline p(own, context_for(own));
       own_truth[key] = p.render(0).image;
     }
     return own_truth.at(key);
@@ -209,7 +224,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
     try {
       reset_peak_rss();
       const Scene scene = load_scene(s.file, r.sets);
-      Pipeline p(scene, vulkan.get());
+      Pipeline p(scene, context_for(scene));
       std::vector<FrameResult> frames;
       for (int rep = 0; rep < r.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
       const FrameResult& last = frames.back();

@@ -139,6 +139,12 @@ int cmd_list() {
   list_registry<Sorter>("sorters (render.sorter)", RenderDefaults::sorter);
   list_registry<Compositor>("compositors (render.compositor)", RenderDefaults::compositor);
   std::printf(
+      "memory (render.memory) — how the Vulkan modules' buffers meet the host:\n"
+      "  auto (default) — mapped where the device-local heap is host-visible in full (lavapipe, integrated GPUs,\n"
+      "      resizable BAR), staged otherwise (a discrete GPU); the run record's work.memory_reason says which and why\n"
+      "  mapped — buffers in host-visible memory, written and read in place\n"
+      "  staged — buffers in device-local memory, never mapped; every copy through a staging buffer and a copy command\n");
+  std::printf(
       "\nchoose one in a scene as  [render] sorter = { name = \"cpu\", threads = 2 }\n"
       "or on the command line as  --set render.sorter.name=cpu --set render.sorter.threads=2\n");
   return 0;

@@ -8,6 +8,7 @@
 
 #include "core/batch.hpp"
 #include "core/segment_lists.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
 
 namespace strata {
@@ -26,9 +27,22 @@ inline LongLists upload_long_lists(const VulkanContext& ctx, Buffer& table, cons
       longs.index.push_back(static_cast<uint32_t>(i - batch.list_begin));
       longs.longest = std::max(longs.longest, lists.list_size(i));
     }
-  ensure_capacity(ctx, table, longs.index.size() * sizeof(uint32_t), "long-list table");
-  std::copy(longs.index.begin(), longs.index.end(), table.as<uint32_t>());
+  upload_array<uint32_t>(ctx, table, longs.index, "long-list table");
   return longs;
+}
+
+// What a compositor's dispatches read (work counters): the segments of the lists longer than `window`
+// (which the first dispatch leaves), or, given `from` (a window's start), those of the window
+// [from, from + window) of each such list.
+inline uint64_t windowed_segments(const Batch& batch, std::size_t window, std::size_t from = SIZE_MAX) {
+  uint64_t n = 0;
+  for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
+    const std::size_t len = batch.lists->list_size(i);
+    if (len <= window) continue;
+    if (from == SIZE_MAX) n += len;
+    else if (len > from) n += std::min(len - from, window);
+  }
+  return n;
 }
 
 }  // namespace strata

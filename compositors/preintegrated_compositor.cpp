@@ -4,6 +4,7 @@
 #include "compositors/piecewise_gpu.hpp"
 #include "compositors/piecewise_light.hpp"
 #include "core/error.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 #include "preintegrated_composite.spv.h"
@@ -18,7 +19,7 @@ class PreintegratedCompositor final : public PiecewiseGpuCompositor {
         size_(static_cast<uint32_t>(p.integer("table_size"))),
         table_(ctx, uint64_t{size_} * size_ * sizeof(float), "pre-integration table") {
     // Axes: depth d = g / (1 − g) for g = i / (n − 1); the last row and column are infinitely deep.
-    float* t = table_.as<float>();
+    std::vector<float> t(std::size_t{size_} * size_);
     auto depth = [&](uint32_t i) { return i + 1 == size_ ? INFINITY : double(i) / (size_ - 1 - i); };
     for (uint32_t j = 0; j < size_; ++j)
       for (uint32_t i = 0; i < size_; ++i) {
@@ -27,6 +28,7 @@ class PreintegratedCompositor final : public PiecewiseGpuCompositor {
         const double v = std::isinf(da) || std::isinf(db) ? 0.0 : psi_gl<double>(da, 0.5 * (db - da), 4096, 60.0);
         t[j * size_ + i] = static_cast<float>(v);
       }
+    upload(ctx, table_, 0, t.data(), t.size() * sizeof(float));
   }
 
  protected:

@@ -10,6 +10,7 @@
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
@@ -46,11 +47,12 @@ class SampledCompositor final : public Compositor {
   Residence residence() const override { return Residence::device; }
 
   void begin_frame(const TransferFunction& tf) override {
-    auto* t = table_.as<glm::vec4>();
+    std::vector<glm::vec4> t(table_size_);
     for (uint32_t i = 0; i < table_size_; ++i) {
       const TransferSample x = tf.at(static_cast<double>(i) / (table_size_ - 1));
       t[i] = glm::vec4(x.r, x.g, x.b, x.tau);
     }
+    upload(ctx_, table_, 0, t.data(), t.size() * sizeof(glm::vec4));
     range_min_ = static_cast<float>(tf.range_min());
     const double span = tf.range_max() - tf.range_min();
     range_scale_ = span == 0.0 ? 0.0f : static_cast<float>(1.0 / span);
@@ -67,18 +69,22 @@ class SampledCompositor final : public Compositor {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       const Push push{dev.list_count(), samples_, table_size_, range_min_, range_scale_, window_, 0, 0};
-      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &push, dev.list_count());
+      // The first dispatch reads the lists that fit a window, the later ones the long lists window by window.
+      const uint64_t rest = windowed_segments(batch, window_);
+      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &push, dev.list_count(),
+                       {(dev.segment_count() - rest) * sizeof(Segment), (rgba.size() - longs.index.size()) * sizeof(glm::vec4)});
       compute_barrier(cmd);
       for (std::size_t w = 0; w < longs.longest; w += window_) {
         const Push wp{static_cast<uint32_t>(longs.index.size()), samples_, table_size_, range_min_, range_scale_, window_, 1,
                       static_cast<uint32_t>(w)};
-        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &wp, longs.index.size());
+        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &table_, &out_, &longs_}, &wp, longs.index.size(),
+                         {windowed_segments(batch, window_, w) * sizeof(Segment), longs.index.size() * sizeof(glm::vec4)});
         compute_barrier(cmd);
       }
       timer_.write(cmd, 1);
     });
     device_seconds_ += timer_.seconds(0, 1);
-    std::memcpy(rgba.data(), out_.data(), rgba.size_bytes());
+    download(ctx_, out_, 0, rgba.data(), rgba.size_bytes());
   }
 
   nlohmann::json report() const override {

@@ -154,7 +154,8 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* n = tf.get("points")) s.tf_points = control_points(*n);
 
   const toml::table& render = table_of(table, "render");
-  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation", "batch_segments"});
+  check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation", "batch_segments",
+                                   "memory"});
   s.projector = module_choice(render, "projector", RenderDefaults::projector);
   s.sorter = module_choice(render, "sorter", RenderDefaults::sorter);
   s.compositor = module_choice(render, "compositor", RenderDefaults::compositor);
@@ -174,6 +175,11 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* n = render.get("device")) {
     if (auto i = n->value_exact<int64_t>()) s.device = std::to_string(*i);
     else s.device = text(*n, "render.device");
+  }
+  if (const toml::node* n = render.get("memory")) {
+    s.memory = text(*n, "render.memory");
+    if (s.memory != "auto" && s.memory != "mapped" && s.memory != "staged")
+      throw Error("render.memory = \"" + s.memory + "\" is unknown (valid: auto, mapped, staged)");
   }
   if (const toml::node* n = render.get("batch_segments")) {
     const int64_t v = integer(*n, "render.batch_segments");

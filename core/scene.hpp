@@ -46,6 +46,7 @@ struct Scene {
   uint64_t seed = 1;  // for the tile shuffle and anything else random in a run
   std::string device = "auto";  // Vulkan device: "auto", an index, or part of its name
   uint64_t batch_segments = 0;  // most segments per batch; 0: as many as the device can bind
+  std::string memory = "auto";  // how kernels' buffers meet the host: auto | mapped | staged (core/vulkan/device_memory.hpp)
   bool validation = false;      // the Vulkan validation layer (on in debug builds and tests)
   ParallelConfig parallel;
 };

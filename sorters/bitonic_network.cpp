@@ -5,6 +5,7 @@
 #include "core/error.hpp"
 #include "core/segment.hpp"
 #include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 #include "bitonic_compact.spv.h"
@@ -66,10 +67,9 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
     rows.push_back({base, c.log_size, c.list_begin, c.width, c.chunk_offset});
     base += c.width << c.log_size;
   }
-  // The host writes the row table directly; chunks are separate submissions, so no chunk's table or
-  // buffers are replaced while an earlier one still runs.
-  ensure_capacity(ctx_, rows_, rows.size() * sizeof(SortRow), "bitonic row table");
-  std::copy(rows.begin(), rows.end(), rows_.as<SortRow>());
+  // Chunks are separate submissions, so no chunk's table or buffers are replaced while an earlier one
+  // still runs.
+  upload_array<SortRow>(ctx_, rows_, rows, "bitonic row table");
   ensure_capacity(ctx_, sort_a_, elements * sizeof(Segment), "bitonic sorting buffer");
   ensure_capacity(ctx_, sort_b_, elements * sizeof(Segment), "bitonic sorting buffer");
 
@@ -79,7 +79,8 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
     timer_.reset(cmd);
     timer_.write(cmd, 0);
     const FillPush fp{static_cast<uint32_t>(elements), static_cast<uint32_t>(rows.size())};
-    fill_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &rows_, &sort_a_}, &fp, elements);
+    const uint64_t bytes = elements * sizeof(Segment);
+    fill_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &rows_, &sort_a_}, &fp, elements, {bytes, bytes});
     compute_barrier(cmd);
     ++stats.dispatches;
     ++stats.passes;
@@ -97,7 +98,8 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
       }
       for (int step = static_cast<int>(phase); step >= 0; --step) {
         const StepPush sp{active_end, final_begin, phase + 1, 1u << step};
-        step_.dispatch(cmd, {bufs[from], bufs[1 - from]}, &sp, active_end);
+        step_.dispatch(cmd, {bufs[from], bufs[1 - from]}, &sp, active_end,
+                       {uint64_t{active_end} * sizeof(Segment), uint64_t{active_end} * sizeof(Segment)});
         compute_barrier(cmd);
         from = 1 - from;
         ++stats.passes;
@@ -106,7 +108,7 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
       }
     }
     const CompactPush cp{static_cast<uint32_t>(elements), static_cast<uint32_t>(rows.size()), drop_tail ? 1u : 0u};
-    compact_.dispatch(cmd, {&sort_a_, &sort_b_, &rows_, &dev.offsets(), &dev.segments()}, &cp, elements);
+    compact_.dispatch(cmd, {&sort_a_, &sort_b_, &rows_, &dev.offsets(), &dev.segments()}, &cp, elements, {bytes, bytes});
     compute_barrier(cmd);
     ++stats.dispatches;
     ++stats.passes;

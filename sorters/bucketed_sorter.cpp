@@ -131,10 +131,14 @@ class BucketedSorter final : public Sorter {
     const DeviceLists& dev = *batch.device;
     std::vector<BitonicEntry> entries;
     std::vector<uint32_t> counts, firsts;
+    uint64_t in_small = 0;
     for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
       const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
       ++classes_[class_of(n)];
-      if (n <= small_) continue;
+      if (n <= small_) {
+        in_small += n;
+        continue;
+      }
       const uint32_t local = static_cast<uint32_t>(i - batch.list_begin);
       for (uint32_t c = 0; c < n; c += medium_)
         entries.push_back({static_cast<uint32_t>(std::countr_zero(std::bit_ceil(std::min(medium_, n - c)))), local, 1, c});
@@ -147,7 +151,8 @@ class BucketedSorter final : public Sorter {
       timer_->reset(cmd);
       timer_->write(cmd, 0);
       const InsertionPush push{dev.list_count(), small_};
-      insertion_->dispatch(cmd, {&dev.segments(), &dev.offsets()}, &push, dev.list_count());
+      insertion_->dispatch(cmd, {&dev.segments(), &dev.offsets()}, &push, dev.list_count(),
+                           {in_small * sizeof(Segment), in_small * sizeof(Segment)});
       compute_barrier(cmd);
       timer_->write(cmd, 1);
     });

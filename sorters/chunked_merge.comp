@@ -1,8 +1,11 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// One merge pass of chunked_bitonic: in every list longer than D, pairs of sorted runs of run_length
-// become one run. Each element finds its place by binary search in the partner run: its index in its
-// own run plus the partner elements that go before it (on ties, the left run's elements go first).
+// One merge pass of chunked_bitonic, radix and bucketed: in every list longer than D, pairs of sorted runs
+// of run_length become one run. Each element finds its place by binary search in the partner run: its
+// index in its own run plus the partner elements that go before it (on ties, the left run's elements go
+// first). The order is the whole visibility order, or, for radix's quantised keys (key_bits < 32), the
+// depth key's top bits alone, which is how those runs were sorted: merging them under the whole order
+// would place elements by a rank their run does not keep, losing some and doubling others.
 // The lists ping-pong between the batch's segment buffer (indexed by list offset) and a scratch
 // buffer holding only the long lists (indexed from elem_base).
 #include "core/vulkan/segment.glsl"
@@ -23,7 +26,20 @@ layout(push_constant) uniform Push {
   uint list_count;
   uint run_length;
   uint from_scratch;  // 0: read segments, write scratch; 1: the other way
+  uint key_bits;      // 32: the whole visibility order; fewer: radix's depth key, quantised
 };
+
+// The depth key radix sorts by (radix_sort.comp): grows as z_back falls, −0 as +0.
+uint depth_key(float z) {
+  uint f = floatBitsToUint(z);
+  if (f == 0x80000000u) f = 0u;
+  return ~(((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u));
+}
+
+bool before(Segment a, Segment b) {
+  if (key_bits >= 32u) return visibility_before(a, b);
+  return (depth_key(a.z_back) >> (32u - key_bits)) < (depth_key(b.z_back) >> (32u - key_bits));
+}
 
 vec4 load(LongList l, uint k) { return from_scratch != 0u ? scratch[l.elem_base + k] : segments[l.first + k]; }
 
@@ -51,8 +67,8 @@ void main() {
     while (a < b) {
       const uint m = (a + b) / 2;
       const Segment sm = unpack_segment(load(l, m));
-      const bool before = left ? visibility_before(sm, sx) : !visibility_before(sx, sm);
-      if (before) a = m + 1; else b = m;
+      const bool goes_first = left ? before(sm, sx) : !before(sx, sm);
+      if (goes_first) a = m + 1; else b = m;
     }
     rank = a - partner_start;
   }

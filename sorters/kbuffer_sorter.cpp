@@ -12,6 +12,7 @@
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 #include "sorters/gpu_sort_stats.hpp"
 
@@ -67,18 +68,26 @@ class KBufferSorter final : public Sorter {
       longest = std::max(longest, n);
     }
     windowed_ += longs.size();
-    ensure_capacity(ctx_, states_, longs.size() * sizeof(State), "k-buffer state");
-    std::copy(longs.begin(), longs.end(), states_.as<State>());
+    upload_array<State>(ctx_, states_, longs, "k-buffer state");
+    // Bytes each dispatch reads and writes: the lists that fit a window, then the long ones window by window.
+    uint64_t in_long = 0;
+    for (const State& s : longs) in_long += s.count;
+    auto in_window = [&](uint32_t w) {
+      uint64_t n = 0;
+      for (const State& s : longs) n += s.count > w ? std::min(s.count - w, window_) : 0;
+      return Traffic{n * sizeof(Segment), n * sizeof(Segment)};
+    };
+    const uint64_t fitting = (batch.segment_count() - in_long) * sizeof(Segment);
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       const Push push{dev.list_count(), k_, window_, 0, 0};
-      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &push, dev.list_count());
+      kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &push, dev.list_count(), {fitting, fitting});
       compute_barrier(cmd);
       ++gpu_.dispatches;
       for (uint32_t w = 0; w < longest; w += window_) {
         const Push wp{static_cast<uint32_t>(longs.size()), k_, window_, 1, w};
-        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &wp, longs.size());
+        kernel_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &states_}, &wp, longs.size(), in_window(w));
         compute_barrier(cmd);
         ++gpu_.dispatches;
       }

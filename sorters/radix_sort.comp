@@ -22,9 +22,11 @@ layout(push_constant) uniform Push {
   uint mode;
 };
 
-// IEEE bits made monotonic: ascending key = ascending value.
+// IEEE bits made monotonic: ascending key = ascending value, with −0 as +0 (they compare equal, and the
+// visibility order breaks their tie by the other fields, not by the sign).
 uint ascending(float x) {
-  const uint f = floatBitsToUint(x);
+  uint f = floatBitsToUint(x);
+  if (f == 0x80000000u) f = 0u;
   return ((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u);
 }
 

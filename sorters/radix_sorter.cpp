@@ -11,6 +11,7 @@
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 #include "sorters/gpu_sort_stats.hpp"
 #include "sorters/run_merger.hpp"
@@ -63,17 +64,23 @@ class RadixSorter final : public Sorter {
       firsts.push_back(first);
     }
     ensure_capacity(ctx_, scratch_, uint64_t{dev.segment_count()} * sizeof(Segment), "radix scratch buffer");
-    ensure_capacity(ctx_, chunk_table_, chunks.size() * sizeof(glm::uvec2), "radix chunk table");
-    std::copy(chunks.begin(), chunks.end(), chunk_table_.as<glm::uvec2>());
+    upload_array<glm::uvec2>(ctx_, chunk_table_, chunks, "radix chunk table");
+    // Each digit pass reads a run twice (count, scatter) and writes it once.
+    const uint64_t passes = key_bits_ / 4;
+    uint64_t in_chunks = 0;
+    for (const auto& c : chunks) in_chunks += c.y;
+    auto traffic = [&](uint64_t segments) { return Traffic{segments * sizeof(Segment) * 2 * passes, segments * sizeof(Segment) * passes}; };
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       const Push lists_push{dev.list_count(), key_bits_, chunk_, 0};
-      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &lists_push, dev.list_count());
+      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &lists_push, dev.list_count(),
+                       traffic(dev.segment_count() - in_chunks));
       compute_barrier(cmd);
       if (!chunks.empty()) {
         const Push chunk_push{static_cast<uint32_t>(chunks.size()), key_bits_, chunk_, 1};
-        kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &chunk_push, chunks.size());
+        kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &chunk_push, chunks.size(),
+                         traffic(in_chunks));
         compute_barrier(cmd);
         ++gpu_.dispatches;
       }
@@ -81,11 +88,9 @@ class RadixSorter final : public Sorter {
     });
     gpu_.device_seconds += timer_.seconds(0, 1);
     ++gpu_.dispatches;
-    // Each digit pass reads a run twice (count, scatter).
-    const uint64_t passes = key_bits_ / 4;
     gpu_.passes += passes;
     gpu_.elements += batch.segment_count() * 2 * passes;
-    merger_.merge(counts, firsts, chunk_, dev, gpu_);
+    merger_.merge(counts, firsts, chunk_, dev, gpu_, key_bits_);
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 

@@ -4,6 +4,7 @@
 
 #include "core/segment.hpp"
 #include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 #include "chunked_merge.spv.h"
@@ -16,7 +17,7 @@ struct LongList {
   uint32_t elem_base, first, count;
 };
 struct MergePush {
-  uint32_t total, list_count, run_length, from_scratch;
+  uint32_t total, list_count, run_length, from_scratch, key_bits;
 };
 
 }  // namespace
@@ -25,7 +26,7 @@ RunMerger::RunMerger(const VulkanContext& ctx)
     : ctx_(ctx), merge_(ctx, chunked_merge_spv, 3, sizeof(MergePush), "chunked_merge"), timer_(ctx, 2) {}
 
 void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
-                      const DeviceLists& dev, GpuSortStats& stats) {
+                      const DeviceLists& dev, GpuSortStats& stats, uint32_t key_bits) {
   if (counts.empty()) return;
   std::vector<LongList> table;
   uint32_t elements = 0, longest = 0;
@@ -34,8 +35,7 @@ void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uin
     elements += counts[i];
     longest = std::max(longest, counts[i]);
   }
-  ensure_capacity(ctx_, table_, table.size() * sizeof(LongList), "long-list table");
-  std::copy(table.begin(), table.end(), table_.as<LongList>());
+  upload_array<LongList>(ctx_, table_, table, "long-list table");
   ensure_capacity(ctx_, scratch_, uint64_t{elements} * sizeof(Segment), "merge scratch buffer");
   const uint32_t n = static_cast<uint32_t>(table.size());
   ctx_.run([&](VkCommandBuffer cmd) {
@@ -43,8 +43,9 @@ void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uin
     timer_.write(cmd, 0);
     uint32_t from_scratch = 0;
     auto pass = [&](uint32_t run_length) {
-      const MergePush push{elements, n, run_length, from_scratch};
-      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, elements);
+      const MergePush push{elements, n, run_length, from_scratch, key_bits};
+      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, elements,
+                      {uint64_t{elements} * sizeof(Segment), uint64_t{elements} * sizeof(Segment)});
       compute_barrier(cmd);
       from_scratch ^= 1u;
       ++stats.passes, ++stats.dispatches, ++passes_;

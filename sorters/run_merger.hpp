@@ -19,9 +19,11 @@ class RunMerger {
  public:
   explicit RunMerger(const VulkanContext& ctx);
 
-  // The lists to merge, by their length and first segment (batch-local), each longer than `run`.
+  // The lists to merge, by their length and first segment (batch-local), each longer than `run`. With
+  // `key_bits` < 32 the runs are ordered by the top `key_bits` of the depth key alone (radix's quantised
+  // keys), stable, and so is the merge; with 32, by the whole visibility order.
   void merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
-             const DeviceLists& dev, GpuSortStats& stats);
+             const DeviceLists& dev, GpuSortStats& stats, uint32_t key_bits = 32);
   uint64_t passes() const { return passes_; }
 
  private:

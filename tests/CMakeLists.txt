@@ -12,6 +12,7 @@ add_executable(strata_tests
   test_exact_list.cpp
   test_gmsh_tetgen.cpp
   test_lattice.cpp
+  test_memory_modes.cpp
   test_memory.cpp
   test_mesh_tables.cpp
   test_optical_model.cpp

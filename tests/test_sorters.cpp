@@ -30,15 +30,13 @@ namespace {
 using testing_support::vulkan;
 
 // Every registered sorter with its defaults, plus variants that reach paths the defaults leave out
-// (merging after short chunks, the device placement of bucketed, the k-buffer's smallest and largest k).
-// A variant is "name key=value ...". Radix with fewer key bits is not among them yet: its chunks of a
-// long list are merged by the full visibility order, which they are not sorted in, and segments are lost
-// and doubled (RadixQuantisedKeys below); add "radix key_bits=24", "radix key_bits=16 chunk=32" and
-// "radix key_bits=4" here once that is mended.
+// (merging after short chunks, the device placement of bucketed, the k-buffer's smallest and largest k,
+// radix's quantised keys, merged chunks of them included). A variant is "name key=value ...".
 std::vector<std::string> sorter_names() {
   std::vector<std::string> names = registered_names<Sorter>();
   for (const char* v : {"bucketed placement=\"device\"", "chunked_bitonic chunk=64", "radix chunk=32", "bucketed placement=\"device\" medium=64",
-                        "kbuffer k=1", "kbuffer k=2", "kbuffer k=64"})
+                        "kbuffer k=1", "kbuffer k=2", "kbuffer k=64", "radix key_bits=24", "radix key_bits=16 chunk=32",
+                        "radix key_bits=4"})
     names.push_back(v);
   return names;
 }
@@ -503,12 +501,10 @@ TEST_F(RadixQuantisedKeys, InversionsOnlyWithinADepthBucket) {
   }
 }
 
-// The same on lists longer than `chunk`, whose sorted chunks are merged. Fails today: chunked_merge.comp
-// finds each segment's place by binary search under the full visibility order, and runs sorted by a
-// quantised key are not sorted in it, so two segments take one place and others none (lists come back
-// with segments lost and doubled). A merge on the same key (left run first on ties) would keep radix a
-// stable sort by bucket. Enable it with the variants in sorter_names() once mended.
-TEST_F(RadixQuantisedKeys, DISABLED_MergedLongListsStayPermutationsWithInversionsOnlyWithinABucket) {
+// The same on lists longer than `chunk`, whose sorted chunks are merged: the merge must order by the same
+// quantised key (left run first on ties), or segments are placed by a rank their run does not keep and
+// come back lost and doubled (as they did before chunked_merge.comp took radix's key bits).
+TEST_F(RadixQuantisedKeys, MergedLongListsStayPermutationsWithInversionsOnlyWithinABucket) {
   for (const char* variant : {"radix key_bits=24", "radix key_bits=16 chunk=32", "radix key_bits=4"}) {
     auto s = make(variant);
     SegmentLists lists = lists_of(20, 10, 2, 2, [](std::size_t i) { return uint32_t(100 + (i * 97) % 1500); }, 50);
@@ -519,10 +515,8 @@ TEST_F(RadixQuantisedKeys, DISABLED_MergedLongListsStayPermutationsWithInversion
 }
 
 // DESIGN.md's order calls depths +0 and −0 equal, so a longer segment at −0 goes before a shorter one at
-// +0. Fails today for radix (every key_bits): its depth key orders +0 before −0 whatever the lengths,
-// and with 32 bits it reports itself exact. Folding −0 into +0 in the key (z + 0.0) mends it; then add
-// −0 depths to lists_of's tied lists.
-TEST_F(RadixQuantisedKeys, DISABLED_SignedZeroDepthsAreOneDepth) {
+// +0 (radix's depth key once ordered them by sign whatever the lengths, and reported itself exact).
+TEST_F(RadixQuantisedKeys, SignedZeroDepthsAreOneDepth) {
   auto s = make("radix");
   SegmentLists lists;
   lists.allocate(TileLayout(1, 1, 1, 1), {2});

@@ -1,6 +1,7 @@
 #pragma once
-// One Vulkan context (validation layer on) shared by every GPU test, and a check after each test that the
-// layer stayed silent.
+// The Vulkan contexts (validation layer on) shared by every GPU test: one per memory mode, the staged one
+// with the layer's synchronisation checks as well, since its copies and kernels need barriers that one
+// memory type never shows missing. A check after each test that the layer stayed silent in both.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -10,25 +11,41 @@
 
 namespace strata::testing_support {
 
-inline VulkanContext& vulkan() {
-  static std::unique_ptr<VulkanContext> ctx = std::make_unique<VulkanContext>(VulkanContext::Options{"auto", true, {}, {}});
-  return *ctx;
+inline VulkanContext& vulkan(MemoryMode mode = MemoryMode::mapped) {
+  auto make = [](const char* memory, bool sync) {
+    VulkanContext::Options o;
+    o.validation = true;
+    o.memory = memory;
+    o.sync_validation = sync;
+    return std::make_unique<VulkanContext>(o);
+  };
+  if (mode == MemoryMode::staged) {
+    static std::unique_ptr<VulkanContext> staged = make("staged", true);
+    return *staged;
+  }
+  static std::unique_ptr<VulkanContext> mapped = make("mapped", false);
+  return *mapped;
 }
 
-// Fails the test that produced any validation message.
+// Fails the test that produced any validation message, in either context.
 class VulkanTest : public ::testing::Test {
  protected:
-  void SetUp() override { before_ = vulkan().validation_messages(); }
+  void SetUp() override {
+    for (auto m : {MemoryMode::mapped, MemoryMode::staged}) before_[int(m)] = vulkan(m).validation_messages();
+  }
   void TearDown() override {
-    const std::size_t after = vulkan().validation_messages();
-    if (after == before_) return;
-    std::string last;
-    for (const auto& m : vulkan().last_messages()) last += "\n  " + m;
-    ADD_FAILURE() << "the Vulkan validation layer reported " << after - before_ << " message(s); the last ones:" << last;
+    for (auto m : {MemoryMode::mapped, MemoryMode::staged}) {
+      const std::size_t after = vulkan(m).validation_messages();
+      if (after == before_[int(m)]) continue;
+      std::string last;
+      for (const auto& msg : vulkan(m).last_messages()) last += "\n  " + msg;
+      ADD_FAILURE() << "the Vulkan validation layer reported " << after - before_[int(m)] << " message(s) in "
+                    << to_string(m) << " memory; the last ones:" << last;
+    }
   }
 
  private:
-  std::size_t before_ = 0;
+  std::size_t before_[2] = {0, 0};
 };
 
 }  // namespace strata::testing_support

@@ -240,7 +240,7 @@ void SwapchainWindow::init_imgui() {
 
 void SwapchainWindow::upload_image(const std::vector<uint8_t>& rgba8, int w, int h) {
   VkDevice d = ctx_->device();
-  ensure_capacity(*ctx_, staging_, rgba8.size(), "viewer picture staging buffer");
+  ensure_capacity(*ctx_, staging_, rgba8.size(), "viewer picture staging buffer", BufferRole::staging);
   std::memcpy(staging_.data(), rgba8.data(), rgba8.size());
   if (w == picture_w_ && h == picture_h_ && picture_) return;
   if (picture_) vkDestroyImage(d, picture_, nullptr), picture_ = VK_NULL_HANDLE;
@@ -351,7 +351,7 @@ void SwapchainWindow::present(const std::vector<uint8_t>& rgba8, int w, int h) {
   vkCmdEndRenderPass(cmd_);
   const bool capture = !capture_path_.empty();
   if (capture) {
-    ensure_capacity(*ctx_, capture_, std::size_t{extent_.width} * extent_.height * 4, "window capture buffer");
+    ensure_capacity(*ctx_, capture_, std::size_t{extent_.width} * extent_.height * 4, "window capture buffer", BufferRole::staging);
     barrier(cmd_, target, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT,
             VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT);
     VkBufferImageCopy copy{};

@@ -177,7 +177,7 @@ class DistributedRun {
         projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, nullptr);
       if (roles_.compositor) {
         if (scene_needs_vulkan(scene_))
-          vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+          vulkan_ = std::make_unique<VulkanContext>(vulkan_options(scene_));
         stage_ = std::make_unique<ImageStage>(scene_, vulkan_.get());
       }
     } catch (const std::exception& e) {
@@ -228,7 +228,8 @@ class DistributedRun {
       ft.set(Build, now() - s, now());
       PhaseTimes ph;
       std::size_t batches = 0;
-      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches);
+      work_ = PhaseWork{};
+      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches, &work_);
       const double stage_end = now();
       ft.set(Upload, ph.upload, stage_end), ft.set(Sort, ph.sort, stage_end), ft.set(Composite, ph.composite, stage_end);
       const ListStats ls = list_stats(lists);
@@ -347,6 +348,8 @@ class DistributedRun {
     run.transfer_function = tf_.get();
     run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
     run.vulkan_device = vulkan_ ? vulkan_->describe() : json(nullptr);
+    // Compositor 0's device work in the last frame (the other compositors' is not gathered).
+    if (vulkan_) run.work = work_record(*vulkan_, work_), run.work["rank"] = root;
     json rec = run_record(run);
     // The frame time of a sequence: the median wall time between successive timed frames' completion (their
     // image written) at this rank.
@@ -392,6 +395,7 @@ class DistributedRun {
   std::vector<FrameTimes> times_;
   std::vector<FrameCounts> counts_;
   std::size_t batches_ = 0;
+  PhaseWork work_;
   double t0_ = 0.0;
 };
 

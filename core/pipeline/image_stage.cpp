@@ -14,6 +14,14 @@ namespace {
 using Clock = std::chrono::steady_clock;
 }
 
+VulkanContext::Options vulkan_options(const Scene& scene) {
+  VulkanContext::Options o;
+  o.device = scene.device;
+  o.validation = scene.validation;
+  o.memory = scene.memory;
+  return o;
+}
+
 bool scene_needs_vulkan(const Scene& scene) {
   return ProjectorRegistry::instance().find(scene.projector.name).needs_vulkan ||
          SorterRegistry::instance().find(scene.sorter.name).needs_vulkan ||
@@ -28,7 +36,8 @@ ImageStage::ImageStage(const Scene& scene, VulkanContext* vulkan) : scene_(scene
 
 ImageStage::~ImageStage() = default;
 
-std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batch_count) {
+std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batch_count,
+                                       PhaseWork* work) {
   const bool sort_on_device = sorter_->residence() == Residence::device;
   const bool composite_on_device = compositor_->residence() == Residence::device;
   uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
@@ -38,9 +47,18 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   std::vector<glm::vec4> rgba;
   size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
               glm::vec4(0.0f));
-  auto timed = [](double& phase, auto&& work) {
+  // Each step's wall seconds into its phase, and the device's work (counters before and after) into the
+  // phase's work.
+  PhaseWork local;
+  PhaseWork& pw = work ? *work : local;
+  auto counted = [&](WorkCounters& phase_work, auto&& step) {
+    const WorkCounters w0 = vulkan_ ? vulkan_->work() : WorkCounters{};
+    step();
+    if (vulkan_) phase_work += vulkan_->work() - w0;
+  };
+  auto timed = [&](double& phase, WorkCounters& phase_work, auto&& step) {
     const auto t0 = Clock::now();
-    work();
+    counted(phase_work, step);
     phase += std::chrono::duration<double>(Clock::now() - t0).count();
   };
   // A compositor that sorts its own lists (fused) leaves the sorter idle.
@@ -50,17 +68,17 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
     if (!fused && sort_on_device) {
-      timed(phases.upload, [&] { device_lists_->upload(batch); });
-      timed(phases.sort, [&] { sorter_->sort(batch); });
+      timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
+      timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
       // The host lists get the sorted order back: a host compositor needs it, and inversions are
       // counted there (that copy, for the statistics alone, is left out of the phases).
-      if (composite_on_device) device_lists_->download(batch);
-      else timed(phases.upload, [&] { device_lists_->download(batch); });
+      if (composite_on_device) counted(pw.statistics_copy, [&] { device_lists_->download(batch); });
+      else timed(phases.upload, pw.upload, [&] { device_lists_->download(batch); });
     } else if (!fused) {
-      timed(phases.sort, [&] { sorter_->sort(batch); });
+      timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
     }
-    if (composite_on_device && !sort_on_device) timed(phases.upload, [&] { device_lists_->upload(batch); });
-    timed(phases.composite, [&] {
+    if (composite_on_device && !sort_on_device) timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
+    timed(phases.composite, pw.composite, [&] {
       compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
     });
   }

@@ -9,11 +9,11 @@
 #include "core/scene.hpp"
 #include "core/sorter.hpp"
 #include "core/transfer_function.hpp"
+#include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
 
 class DeviceLists;
-class VulkanContext;
 
 // Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
 struct PhaseTimes {
@@ -21,8 +21,16 @@ struct PhaseTimes {
   double total() const { return project + upload + sort + composite + assemble; }
 };
 
+// The device's work in each phase that has any (DESIGN.md "Run record", `work`), and in the copy back of
+// sorted lists that only the frame's statistics need (outside every phase, as its time is).
+struct PhaseWork {
+  WorkCounters upload, sort, composite, statistics_copy;
+};
+
 // Whether any module the scene names needs a Vulkan device.
 bool scene_needs_vulkan(const Scene& scene);
+// The Vulkan context a scene asks for: its device, validation and memory mode.
+VulkanContext::Options vulkan_options(const Scene& scene);
 
 // The paper's image-space stage in one process: the lists of a frame, batch by batch, through the sorter
 // and the compositor, moved between host and device as their residences ask.
@@ -31,8 +39,10 @@ class ImageStage {
   ImageStage(const Scene& scene, VulkanContext* vulkan);
   ~ImageStage();
 
-  // One premultiplied RGBA per list of `lists`, in list order; the lists end sorted. Adds to `phases`.
-  std::vector<glm::vec4> run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches);
+  // One premultiplied RGBA per list of `lists`, in list order; the lists end sorted. Adds to `phases`,
+  // and to `work` when the stage has a Vulkan device.
+  std::vector<glm::vec4> run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
+                             PhaseWork* work = nullptr);
 
   const ModuleInstance<Sorter>& sorter() const { return sorter_; }
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }

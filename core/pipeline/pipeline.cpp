@@ -32,21 +32,25 @@ TransferFunction scene_transfer_function(const Scene& scene, const MeshStats& st
 }
 
 Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan) : scene_(scene), vulkan_(vulkan) {
-  if (scene_needs_vulkan(scene_) && !vulkan_) {
-    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
-    vulkan_ = own_vulkan_.get();
-  }
+  attach_vulkan();
   mesh_ = std::make_shared<const Mesh>(load_mesh(scene_.mesh, &mesh_info_));
   init();
 }
 
 Pipeline::Pipeline(const Scene& scene, VulkanContext* vulkan, std::shared_ptr<const Mesh> mesh, const MeshFileInfo& info)
     : scene_(scene), vulkan_(vulkan), mesh_(std::move(mesh)), mesh_info_(info) {
+  attach_vulkan();
+  init();
+}
+
+void Pipeline::attach_vulkan() {
   if (scene_needs_vulkan(scene_) && !vulkan_) {
-    own_vulkan_ = std::make_unique<VulkanContext>(VulkanContext::Options{scene_.device, scene_.validation, {}, {}});
+    own_vulkan_ = std::make_unique<VulkanContext>(vulkan_options(scene_));
     vulkan_ = own_vulkan_.get();
   }
-  init();
+  if (vulkan_ && scene_.memory != "auto" && scene_.memory != to_string(vulkan_->memory_mode()))
+    throw Error("render.memory = \"" + scene_.memory + "\", but the Vulkan context this pipeline shares runs " +
+                to_string(vulkan_->memory_mode()) + " memory");
 }
 
 void Pipeline::set_camera(const CameraConfig& camera) { camera_ = make_camera(camera, scene_.width, scene_.height, mesh_stats_); }
@@ -94,7 +98,7 @@ FrameResult Pipeline::render_frame() {
             static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
   }
 
-  const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, r.phases, r.batches);
+  const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, r.phases, r.batches, &r.work);
   r.stats.inversions = count_inversions(lists);
 
   t = Clock::now();
@@ -123,6 +127,7 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   run.transfer_function = tf_.get();
   run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
   run.vulkan_device = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
+  if (vulkan_) run.work = work_record(*vulkan_, f.work);
   return strata::run_record(run);
 }
 

@@ -21,6 +21,7 @@ struct FrameResult {
   Image image;
   FrameStats stats;
   PhaseTimes phases;
+  PhaseWork work;  // the device's, where the frame used one
   double warmup_seconds = 0.0;
   std::size_t batches = 0;
   std::vector<uint32_t> list_lengths;  // per pixel, row-major; only when Pipeline::record_list_lengths is set
@@ -61,6 +62,7 @@ class Pipeline {
 
  private:
   FrameResult render_frame();
+  void attach_vulkan();
   void init();
 
   Scene scene_;

@@ -60,7 +60,15 @@ nlohmann::json run_record(const RunDescription& run) {
   prov["vulkan_device"] = run.vulkan_device;
   prov["seeds"] = {{"render", scene.seed}, {"mesh", scene.mesh.generate.empty() ? 0 : scene.mesh.lattice.seed}};
   rec["provenance"] = prov;
+  if (!run.work.is_null()) rec["work"] = run.work;
   return rec;
+}
+
+nlohmann::json work_record(const VulkanContext& vulkan, const PhaseWork& w) {
+  return {{"memory", to_string(vulkan.memory_mode())},
+          {"memory_reason", vulkan.memory_reason()},
+          {"phases", {{"upload", w.upload.to_json()}, {"sort", w.sort.to_json()}, {"composite", w.composite.to_json()}}},
+          {"statistics_copy", w.statistics_copy.to_json()}};
 }
 
 void write_run_outputs(const std::filesystem::path& prefix, const Image& image, const glm::dvec3& background,

@@ -53,7 +53,11 @@ struct RunDescription {
   const TransferFunction* transfer_function = nullptr;
   int tiles_x = 1, tiles_y = 1;
   nlohmann::json vulkan_device;  // null without Vulkan
+  nlohmann::json work;           // work_record's, for a run that used Vulkan; null otherwise
 };
+
+// DESIGN.md's `work`: the memory mode and why, and per phase the device's counters (work_counters.hpp).
+nlohmann::json work_record(const VulkanContext& vulkan, const PhaseWork& work);
 
 nlohmann::json run_record(const RunDescription& run);
 

@@ -57,7 +57,7 @@ ComputeKernel::~ComputeKernel() {
 }
 
 void ComputeKernel::dispatch(VkCommandBuffer cmd, std::initializer_list<const Buffer*> buffers, const void* push,
-                             uint64_t invocations) const {
+                             uint64_t invocations, Traffic traffic) const {
   if (buffers.size() != buffers_) throw Error("internal: kernel " + name_ + " takes " + std::to_string(buffers_) + " buffers");
   if (invocations == 0) return;
   const uint64_t range = ctx_.limits().maxStorageBufferRange;
@@ -89,6 +89,11 @@ void ComputeKernel::dispatch(VkCommandBuffer cmd, std::initializer_list<const Bu
   if (gy > ctx_.limits().maxComputeWorkGroupCount[1])
     throw Error("internal: " + name_ + " needs " + std::to_string(groups) + " workgroups, over the device's limit");
   vkCmdDispatch(cmd, static_cast<uint32_t>(gx), static_cast<uint32_t>(gy), 1);
+  WorkCounters w;
+  w.dispatches = 1;
+  w.invocations = gx * gy * kLocalSize;
+  w.bytes_read = traffic.read, w.bytes_written = traffic.written;
+  ctx_.add_work(w);
 }
 
 void compute_barrier(VkCommandBuffer cmd) {

@@ -6,6 +6,8 @@
 
 #include <vulkan/vulkan.h>
 
+#include "core/vulkan/work_counters.hpp"
+
 namespace strata {
 
 class Buffer;
@@ -23,9 +25,10 @@ class ComputeKernel {
   ComputeKernel& operator=(const ComputeKernel&) = delete;
 
   // Binds `buffers` (whole, in binding order), pushes `push` and dispatches ceil(invocations/local_size)
-  // workgroups of the shader's local size.
-  void dispatch(VkCommandBuffer cmd, std::initializer_list<const Buffer*> buffers, const void* push,
-                uint64_t invocations) const;
+  // workgroups of the shader's local size. `traffic`: the bytes this dispatch's kernel reads and writes,
+  // as the caller counts them from the lists it processes (the context's work counters, DESIGN.md `work`).
+  void dispatch(VkCommandBuffer cmd, std::initializer_list<const Buffer*> buffers, const void* push, uint64_t invocations,
+                Traffic traffic) const;
 
   const std::string& name() const { return name_; }
   static constexpr uint32_t kLocalSize = 64;  // every strata compute shader's local_size_x

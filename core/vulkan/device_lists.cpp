@@ -1,16 +1,20 @@
 #include "core/vulkan/device_lists.hpp"
 
 #include <algorithm>
-#include <cstring>
+#include <vector>
 
 #include "core/error.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
 
 uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
-  // One binding of the segment buffer, and offsets that fit 32 bits.
-  return std::min<uint64_t>(ctx.limits().maxStorageBufferRange / sizeof(Segment), UINT32_MAX);
+  // One binding of the segment buffer, one allocation, offsets that fit 32 bits, and the kernels' heap as
+  // it stands: a batch's segments plus the two copies of them a sorter may keep (scratch, ping-pong).
+  constexpr uint64_t kBytesPerSegment = 3 * sizeof(Segment);
+  return std::min({uint64_t(ctx.limits().maxStorageBufferRange) / sizeof(Segment), ctx.max_allocation() / sizeof(Segment),
+                   ctx.kernel_heap_available() / kBytesPerSegment, uint64_t(UINT32_MAX)});
 }
 
 void DeviceLists::upload(const Batch& b) {
@@ -19,17 +23,18 @@ void DeviceLists::upload(const Batch& b) {
   segment_count_ = static_cast<uint32_t>(b.segment_count());
   ensure_capacity(ctx_, segments_, segment_count_ * sizeof(Segment), "segment buffer");
   ensure_capacity(ctx_, offsets_, (list_count_ + 1) * sizeof(uint32_t), "list offset buffer");
-  // An empty batch (nothing covered) has no segment storage: memcpy from null is undefined even for 0 bytes.
+  // An empty batch (nothing covered) has no segment storage to copy from.
   if (segment_count_ > 0)
-    std::memcpy(segments_.data(), b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
-  uint32_t* off = offsets_.as<uint32_t>();
+    strata::upload(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
+  offsets_host_.resize(b.list_count() + 1);
   for (std::size_t i = 0; i <= b.list_count(); ++i)
-    off[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);
+    offsets_host_[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);
+  strata::upload(ctx_, offsets_, 0, offsets_host_.data(), offsets_host_.size() * sizeof(uint32_t));
 }
 
 void DeviceLists::download(const Batch& b) const {
   if (segment_count_ == 0) return;
-  std::memcpy(b.lists->segments.data() + b.segment_begin, segments_.data(), segment_count_ * sizeof(Segment));
+  strata::download(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
 }
 
 }  // namespace strata

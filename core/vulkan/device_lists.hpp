@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <vector>
 
 #include "core/batch.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
@@ -15,7 +16,7 @@ class DeviceLists {
  public:
   explicit DeviceLists(const VulkanContext& ctx) : ctx_(ctx) {}
 
-  // Host → device (a copy into mapped memory).
+  // Host → device, in place or through staging as the memory mode asks (transfers.hpp).
   void upload(const Batch& batch);
   // Device → host: the batch's segments back into its host lists (after a device sort).
   void download(const Batch& batch) const;
@@ -24,12 +25,14 @@ class DeviceLists {
   const Buffer& offsets() const { return offsets_; }
   uint32_t list_count() const { return list_count_; }
   uint32_t segment_count() const { return segment_count_; }
-  // The largest number of segments one batch may hold on this device.
+  // The largest number of segments one batch may hold on this device: its binding range, its largest
+  // allocation and what its heap has left, never a constant.
   static uint64_t max_segments(const VulkanContext& ctx);
 
  private:
   const VulkanContext& ctx_;
   Buffer segments_, offsets_;
+  std::vector<uint32_t> offsets_host_;
   uint32_t list_count_ = 0, segment_count_ = 0;
 };
 

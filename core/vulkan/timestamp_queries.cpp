@@ -30,7 +30,11 @@ double TimestampQueries::seconds(uint32_t from, uint32_t to) const {
   vk_check(vkGetQueryPoolResults(ctx_.device(), pool_, to, 1, sizeof(uint64_t), &t[1], sizeof(uint64_t),
                                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
            "vkGetQueryPoolResults");
-  return static_cast<double>(t[1] - t[0]) * ctx_.timestamp_period_ns() * 1e-9;
+  const double s = static_cast<double>(t[1] - t[0]) * ctx_.timestamp_period_ns() * 1e-9;
+  WorkCounters w;
+  w.gpu_seconds = s;
+  ctx_.add_work(w);
+  return s;
 }
 
 }  // namespace strata

@@ -1,19 +1,25 @@
 #pragma once
 #include <cstddef>
+#include <string>
 
 #include <vulkan/vulkan.h>
+
+#include "core/vulkan/device_memory.hpp"
 
 namespace strata {
 
 class VulkanContext;
 
-// A storage buffer in host-visible memory, mapped for its whole life: on lavapipe (one memory type) and on
-// GPUs with resizable BAR the host writes device memory directly, so no staging copies are needed.
+// A buffer and its memory (RAII). Its role and the context's memory mode decide where it lives
+// (device_memory.hpp): a kernel's buffer is host-visible and mapped for its whole life in mapped mode,
+// device-local and never mapped in staged mode; a staging buffer is host-visible and mapped. The host
+// touches a kernel's buffer only through transfers.hpp, which copies in place or through staging as the
+// mode asks.
 class Buffer {
  public:
   Buffer() = default;
   // `what` names the buffer in errors, e.g. "bitonic sort buffer".
-  Buffer(const VulkanContext& ctx, std::size_t bytes, const char* what);
+  Buffer(const VulkanContext& ctx, std::size_t bytes, const char* what, BufferRole role = BufferRole::kernel);
   ~Buffer();
   Buffer(Buffer&& other) noexcept;
   Buffer& operator=(Buffer&& other) noexcept;
@@ -22,10 +28,13 @@ class Buffer {
 
   VkBuffer handle() const { return buffer_; }
   std::size_t size() const { return size_; }
-  void* data() const { return mapped_; }
+  bool mapped() const { return mapped_ != nullptr; }
+  const std::string& name() const { return name_; }
+  // The mapped bytes; Error when the buffer is not mapped (a kernel's buffer in staged mode).
+  void* data() const;
   template <class T>
   T* as() const {
-    return static_cast<T*>(mapped_);
+    return static_cast<T*>(data());
   }
 
  private:
@@ -35,10 +44,12 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   void* mapped_ = nullptr;
   std::size_t size_ = 0;
+  std::string name_;
 };
 
 // Keeps a buffer at least `bytes` large, reallocating only to grow: per-frame sizes follow the scene
-// without a worst-case allocation up front.
-void ensure_capacity(const VulkanContext& ctx, Buffer& buffer, std::size_t bytes, const char* what);
+// without a worst-case allocation up front, and a buffer serves every later batch and frame that fits.
+void ensure_capacity(const VulkanContext& ctx, Buffer& buffer, std::size_t bytes, const char* what,
+                     BufferRole role = BufferRole::kernel);
 
 }  // namespace strata

@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "core/error.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
 
 namespace strata {
 
@@ -59,7 +60,7 @@ bool has_device_extension(VkPhysicalDevice d, const char* name) {
   return false;
 }
 
-VkInstance make_instance(bool validation, const std::vector<std::string>& wanted = {}) {
+VkInstance make_instance(bool validation, const std::vector<std::string>& wanted = {}, bool sync_validation = false) {
   VkApplicationInfo app{};
   app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
   app.pApplicationName = "strata";
@@ -75,6 +76,14 @@ VkInstance make_instance(bool validation, const std::vector<std::string>& wanted
   VkInstanceCreateInfo ci{};
   ci.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
   ci.pApplicationInfo = &app;
+  // Synchronisation validation: the layer reports read-after-write and write-after-read hazards between
+  // copies and kernels that a missing barrier leaves, which a device with one memory type never shows.
+  const VkValidationFeatureEnableEXT sync = VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT;
+  VkValidationFeaturesEXT features{};
+  features.sType = VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT;
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = &sync;
+  if (validation && sync_validation) ci.pNext = &features;
   ci.enabledLayerCount = static_cast<uint32_t>(layers.size());
   ci.ppEnabledLayerNames = layers.data();
   ci.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
@@ -131,7 +140,7 @@ std::vector<std::string> VulkanContext::last_messages() const {
 }
 
 VulkanContext::VulkanContext(const Options& options) : validation_(options.validation) {
-  instance_ = make_instance(options.validation, options.instance_extensions);
+  instance_ = make_instance(options.validation, options.instance_extensions, options.sync_validation);
   try {
     if (options.validation) {
       VkDebugUtilsMessengerCreateInfoEXT mi{};
@@ -190,10 +199,17 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     props2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
     driver_.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
     props2.pNext = &driver_;
+    VkPhysicalDeviceMaintenance3Properties maintenance3{};
+    maintenance3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
+    driver_.pNext = &maintenance3;
     vkGetPhysicalDeviceProperties2(physical_, &props2);
+    driver_.pNext = nullptr;
     properties_ = props2.properties;
+    max_allocation_ = maintenance3.maxMemoryAllocationSize;
     if (driver_.driverID == VK_DRIVER_ID_MESA_LLVMPIPE) loop_limit_ = 65535;
-    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+    vkGetPhysicalDeviceMemoryProperties(physical_, &memory_props_);
+    memory_ = choose_memory_mode(memory_props_, options.memory);
+    memory_budget_ = has_device_extension(physical_, VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
 
     uint32_t nq = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physical_, &nq, nullptr);
@@ -238,6 +254,7 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     qi.pQueuePriorities = &priority;
     std::vector<const char*> ext = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
     if (surface_) ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    if (memory_budget_) ext.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
     VkDeviceCreateInfo di{};
     di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
     di.pNext = &want12;
@@ -270,6 +287,7 @@ VulkanContext::~VulkanContext() { release(); }
 void VulkanContext::release() {
   if (device_) {
     vkDeviceWaitIdle(device_);
+    staging_.reset();
     if (fence_) vkDestroyFence(device_, fence_, nullptr);
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
@@ -286,20 +304,61 @@ void VulkanContext::release() {
   instance_ = VK_NULL_HANDLE;
 }
 
-uint32_t VulkanContext::host_visible_memory_type(uint32_t allowed) const {
-  const VkMemoryPropertyFlags want = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
-  int best = -1;
-  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i) {
-    if (!(allowed & (1u << i))) continue;
-    const VkMemoryPropertyFlags f = memory_.memoryTypes[i].propertyFlags;
-    if ((f & want) != want) continue;
-    if (best < 0 || (f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT)) {
-      best = static_cast<int>(i);
-      if (f & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT) break;
-    }
+uint32_t VulkanContext::memory_type(uint32_t allowed, BufferRole role, const std::string& what) const {
+  const int t = pick_memory_type(memory_props_, allowed, role, memory_.mode);
+  if (t < 0)
+    throw Error("the Vulkan device has no memory type for the " + what + " (" +
+                (role == BufferRole::staging ? "host-visible, coherent" : memory_.mode == MemoryMode::mapped ? "host-visible, for mapped mode" : "device") +
+                ")");
+  return static_cast<uint32_t>(t);
+}
+
+std::string VulkanContext::heap_of(uint32_t type) const {
+  const uint32_t h = memory_props_.memoryTypes[type].heapIndex;
+  const nlohmann::json heaps = describe();
+  const nlohmann::json& heap = heaps["memory"]["heaps"][h];
+  char s[160];
+  std::snprintf(s, sizeof s, "heap %u: %.1f MiB%s%s", h, double(memory_props_.memoryHeaps[h].size) / double(1 << 20),
+                heap.value("device_local", false) ? ", device-local" : "", heap.value("host_visible", false) ? ", host-visible" : "");
+  std::string out = s;
+  if (heap.contains("budget_bytes"))
+    out += ", budget " + std::to_string(heap["budget_bytes"].get<uint64_t>() >> 20) + " MiB of which " +
+           std::to_string(heap["usage_bytes"].get<uint64_t>() >> 20) + " MiB in use";
+  return out;
+}
+
+uint64_t VulkanContext::kernel_heap_available() const {
+  const int t = pick_memory_type(memory_props_, UINT32_MAX, BufferRole::kernel, memory_.mode);
+  if (t < 0) return 0;
+  const uint32_t h = memory_props_.memoryTypes[t].heapIndex;
+  if (!memory_budget_) return memory_props_.memoryHeaps[h].size;
+  VkPhysicalDeviceMemoryBudgetPropertiesEXT budget{};
+  budget.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_BUDGET_PROPERTIES_EXT;
+  VkPhysicalDeviceMemoryProperties2 p2{};
+  p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_PROPERTIES_2;
+  p2.pNext = &budget;
+  vkGetPhysicalDeviceMemoryProperties2(physical_, &p2);
+  return budget.heapBudget[h] > budget.heapUsage[h] ? budget.heapBudget[h] - budget.heapUsage[h] : 0;
+}
+
+void VulkanContext::with_staging(std::size_t bytes, const std::function<void(const Buffer&)>& f) const {
+  std::lock_guard lock(staging_mutex_);
+  const std::size_t want = std::min(bytes, kStagingBytes);
+  if (!staging_ || staging_->size() < want) {
+    staging_.reset();
+    staging_ = std::make_unique<Buffer>(*this, want, "staging buffer", BufferRole::staging);
   }
-  if (best < 0) throw Error("the Vulkan device has no host-visible coherent memory");
-  return static_cast<uint32_t>(best);
+  f(*staging_);
+}
+
+WorkCounters VulkanContext::work() const {
+  std::lock_guard lock(work_mutex_);
+  return work_;
+}
+
+void VulkanContext::add_work(const WorkCounters& w) const {
+  std::lock_guard lock(work_mutex_);
+  work_ += w;
 }
 
 void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) const {
@@ -334,13 +393,24 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
 
 nlohmann::json VulkanContext::describe() const {
   const uint32_t v = properties_.apiVersion;
+  VkPhysicalDeviceMemoryBudgetPropertiesEXT budget{};
+  budget.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_BUDGET_PROPERTIES_EXT;
+  if (memory_budget_) {
+    VkPhysicalDeviceMemoryProperties2 p2{};
+    p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_PROPERTIES_2;
+    p2.pNext = &budget;
+    vkGetPhysicalDeviceMemoryProperties2(physical_, &p2);
+  }
+  const nlohmann::json heaps = describe_heaps(memory_props_, memory_budget_ ? &budget : nullptr);
   return {{"name", properties_.deviceName},
           {"type", type_name(properties_.deviceType)},
           {"driver", std::string(driver_.driverName) + " " + driver_.driverInfo},
           {"api_version", std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
                               std::to_string(VK_API_VERSION_PATCH(v))},
           {"validation", validation_},
-          {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)}};
+          {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},
+          {"memory", {{"mode", to_string(memory_.mode)}, {"reason", memory_.reason}, {"heaps", heaps},
+                      {"max_allocation_bytes", max_allocation_}, {"max_storage_buffer_range", properties_.limits.maxStorageBufferRange}}}};
 }
 
 std::vector<std::string> VulkanContext::list_devices() {

@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -9,7 +10,12 @@
 #include <nlohmann/json.hpp>
 #include <vulkan/vulkan.h>
 
+#include "core/vulkan/device_memory.hpp"
+#include "core/vulkan/work_counters.hpp"
+
 namespace strata {
+
+class Buffer;
 
 // Throws Error naming `what` when a Vulkan call fails.
 void vk_check(VkResult result, const char* what);
@@ -28,6 +34,10 @@ class VulkanContext {
     // instance exists (the queue must then be able to present to it, and the device gets swapchains).
     std::vector<std::string> instance_extensions;
     std::function<VkSurfaceKHR(VkInstance)> make_surface;
+    // render.memory: "auto", "mapped" or "staged" (device_memory.hpp).
+    std::string memory = "auto";
+    // With `validation`: the layer's synchronisation checks too (hazards between copies and kernels).
+    bool sync_validation = false;
   };
 
   explicit VulkanContext(const Options& options);
@@ -58,8 +68,26 @@ class VulkanContext {
   // not its exact cost.
   uint64_t loop_budget() const { return loop_limit_ == UINT64_MAX ? UINT64_MAX : loop_limit_ / 2; }
 
-  // Memory type for buffers the host writes and reads directly; device-local where the device has it.
-  uint32_t host_visible_memory_type(uint32_t allowed_types) const;
+  // How the kernels' buffers meet the host, and why (device_memory.hpp).
+  MemoryMode memory_mode() const { return memory_.mode; }
+  const std::string& memory_reason() const { return memory_.reason; }
+  // The memory type for a buffer of `role` among `allowed_types`; throws Error naming `what` if none fits.
+  uint32_t memory_type(uint32_t allowed_types, BufferRole role, const std::string& what) const;
+  // The heap a memory type lives in, with its size and budget, for an allocation's error message.
+  std::string heap_of(uint32_t memory_type) const;
+  // The largest single allocation (maxMemoryAllocationSize), and what the kernels' heap has left now
+  // (its budget less its usage with VK_EXT_memory_budget, else its size).
+  uint64_t max_allocation() const { return max_allocation_; }
+  uint64_t kernel_heap_available() const;
+
+  // The staging buffer the transfers (transfers.hpp) copy through, grown up to kStagingBytes and kept for
+  // the context's life; `f` runs with it held, so one thread copies through it at a time.
+  static constexpr std::size_t kStagingBytes = std::size_t{64} << 20;
+  void with_staging(std::size_t bytes, const std::function<void(const Buffer&)>& f) const;
+
+  // The work counters every dispatch, copy and timestamp query adds to (work_counters.hpp).
+  WorkCounters work() const;
+  void add_work(const WorkCounters& w) const;
 
   // Records commands into a fresh command buffer, submits it and waits for it to finish.
   void run(const std::function<void(VkCommandBuffer)>& record) const;
@@ -91,7 +119,13 @@ class VulkanContext {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
-  VkPhysicalDeviceMemoryProperties memory_{};
+  VkPhysicalDeviceMemoryProperties memory_props_{};
+  MemoryChoice memory_{MemoryMode::mapped, ""};
+  bool memory_budget_ = false;
+  uint64_t max_allocation_ = UINT64_MAX;
+  mutable std::mutex work_mutex_, staging_mutex_;
+  mutable std::unique_ptr<Buffer> staging_;
+  mutable WorkCounters work_;
   VkPhysicalDeviceDriverProperties driver_{};
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
   bool float16_ = false;
