@@ -8,6 +8,7 @@ add_executable(strata_tests
   test_convert.cpp
   test_cpu_list_sort.cpp
   test_cell_order.cpp
+  test_class_sort.cpp
   test_edge_lines.cpp
   test_exact_list.cpp
   test_gmsh_tetgen.cpp
@@ -27,8 +28,8 @@ add_executable(strata_tests
   test_vtu.cpp)
 target_link_libraries(strata_tests PRIVATE strata_pipeline strata_modules strata_bench GTest::gtest GTest::gtest_main ZLIB::ZLIB)
 target_compile_definitions(strata_tests PRIVATE
-  STRATA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  STRATA_TEST_DATA_DIR="${strata_data_root}/tests/data"
+  STRATA_SOURCE_DIR="${strata_data_root}"
   STRATA_EXE="$<TARGET_FILE:strata>")
 add_dependencies(strata_tests strata)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")

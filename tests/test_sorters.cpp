@@ -34,7 +34,8 @@ using testing_support::vulkan;
 // radix's quantised keys, merged chunks of them included). A variant is "name key=value ...".
 std::vector<std::string> sorter_names() {
   std::vector<std::string> names = registered_names<Sorter>();
-  for (const char* v : {"bucketed placement=\"device\"", "chunked_bitonic chunk=64", "radix chunk=32", "bucketed placement=\"device\" medium=64",
+  for (const char* v : {"bucketed placement=\"device\"", "chunked_bitonic chunk=64", "radix chunk=32",
+                        "bucketed placement=\"device\" thread_max=8 subgroup_max=32 workgroup_max=64",
                         "kbuffer k=1", "kbuffer k=2", "kbuffer k=64", "radix key_bits=24", "radix key_bits=16 chunk=32",
                         "radix key_bits=4"})
     names.push_back(v);
@@ -124,7 +125,7 @@ std::size_t first_difference(std::span<const Segment> a, std::span<const Segment
 // otherwise f | 0x80000000, so ascending keys are ascending depths), then complemented, so that ascending
 // keys are decreasing depths; `key_bits` b sorts (stably) on bits [32 − b, 32) of that key alone. Two
 // depths are told apart only when key >> (32 − b) differs: that is the quantisation bucket. −0 is taken
-// as +0 (one depth in DESIGN.md's order), which the shader's key does not do.
+// as +0 (one depth in DESIGN.md's order), as the shader's key does.
 uint32_t radix_depth_bucket(float z_back, int key_bits) {
   const float z = z_back + 0.0f;  // −0 + 0 = +0
   uint32_t f;

@@ -201,9 +201,22 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     props2.pNext = &driver_;
     VkPhysicalDeviceMaintenance3Properties maintenance3{};
     maintenance3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
+    VkPhysicalDeviceSubgroupProperties subgroup{};
+    subgroup.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES;
+    VkPhysicalDeviceSubgroupSizeControlPropertiesEXT size_control{};
+    size_control.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT;
     driver_.pNext = &maintenance3;
+    maintenance3.pNext = &subgroup;
+    const bool has_size_control = has_device_extension(physical_, VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME);
+    if (has_size_control) subgroup.pNext = &size_control;
     vkGetPhysicalDeviceProperties2(physical_, &props2);
     driver_.pNext = nullptr;
+    subgroup_size_ = subgroup.subgroupSize;
+    // A device with subgroup size control may run a pipeline at any size in its range.
+    min_subgroup_size_ = has_size_control && size_control.minSubgroupSize ? size_control.minSubgroupSize : subgroup.subgroupSize;
+    subgroup_shuffle_ = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                        (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT) &&
+                        (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_BASIC_BIT);
     properties_ = props2.properties;
     max_allocation_ = maintenance3.maxMemoryAllocationSize;
     if (driver_.driverID == VK_DRIVER_ID_MESA_LLVMPIPE) loop_limit_ = 65535;
@@ -408,6 +421,8 @@ nlohmann::json VulkanContext::describe() const {
           {"api_version", std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
                               std::to_string(VK_API_VERSION_PATCH(v))},
           {"validation", validation_},
+          {"subgroup", {{"size", subgroup_size_}, {"min_size", min_subgroup_size_}, {"shuffle", subgroup_shuffle_}}},
+          {"max_compute_shared_memory", properties_.limits.maxComputeSharedMemorySize},
           {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},
           {"memory", {{"mode", to_string(memory_.mode)}, {"reason", memory_.reason}, {"heaps", heaps},
                       {"max_allocation_bytes", max_allocation_}, {"max_storage_buffer_range", properties_.limits.maxStorageBufferRange}}}};

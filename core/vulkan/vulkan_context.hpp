@@ -58,6 +58,11 @@ class VulkanContext {
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
   bool float16() const { return float16_; }
+  // Compute subgroups: the size the device runs them at, the least it may run them at (subgroup size
+  // control), and whether compute shaders may shuffle across them.
+  uint32_t subgroup_size() const { return subgroup_size_; }
+  uint32_t min_subgroup_size() const { return min_subgroup_size_; }
+  bool subgroup_shuffle() const { return subgroup_shuffle_; }
   bool validation() const { return validation_; }
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set() const { return push_descriptor_set_; }
 
@@ -129,6 +134,8 @@ class VulkanContext {
   VkPhysicalDeviceDriverProperties driver_{};
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
   bool float16_ = false;
+  uint32_t subgroup_size_ = 1, min_subgroup_size_ = 1;
+  bool subgroup_shuffle_ = false;
   uint64_t loop_limit_ = UINT64_MAX;
   bool validation_ = false;
   std::atomic<std::size_t> messages_{0};

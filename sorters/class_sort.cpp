@@ -1,0 +1,229 @@
+#include "sorters/class_sort.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <glm/vec2.hpp>
+
+#include "core/error.hpp"
+#include "core/segment.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/transfers.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+
+#include "sort_subgroup.spv.h"
+#include "sort_subgroup_w16.spv.h"
+#include "sort_subgroup_w32.spv.h"
+#include "sort_subgroup_w64.spv.h"
+#include "sort_thread.spv.h"
+#include "sort_workgroup.spv.h"
+
+namespace strata {
+
+namespace {
+
+struct RunsPush {
+  uint32_t count;
+};
+
+constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgroup", "global"};
+
+}  // namespace
+
+ClassSort::ClassSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
+  thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 2, sizeof(RunsPush), "sort_thread");
+  workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
+  if (emulate_width) {
+    std::span<const uint32_t> spv;
+    if (emulate_width == 16) spv = sort_subgroup_w16_spv;
+    else if (emulate_width == 32) spv = sort_subgroup_w32_spv;
+    else if (emulate_width == 64) spv = sort_subgroup_w64_spv;
+    else throw Error("internal: the subgroup class is emulated at widths 16, 32 and 64 only");
+    subgroup_ = std::make_unique<ComputeKernel>(ctx, spv, 2, sizeof(RunsPush), "sort_subgroup (emulated)");
+    subgroup_capacity_ = emulate_width * kPerLane;
+    emulated_width_ = emulate_width;
+  } else if (ctx.subgroup_shuffle() && ctx.subgroup_size() <= ComputeKernel::kLocalSize) {
+    subgroup_ = std::make_unique<ComputeKernel>(ctx, sort_subgroup_spv, 2, sizeof(RunsPush), "sort_subgroup");
+    // A device that may run the pipeline at any size in its range holds what its least size holds.
+    subgroup_capacity_ = ctx.min_subgroup_size() * kPerLane;
+  }
+  set_bounds({32, subgroup_capacity_, kWorkgroupCapacity});
+}
+
+ClassSort::~ClassSort() = default;
+
+uint32_t ClassSort::thread_capacity() const {
+  // Insertion sort of n costs up to n(n − 1)/2 inner steps plus n outer ones in one invocation.
+  const uint64_t budget = ctx_.loop_budget();
+  uint32_t n = 2;
+  while (n < kWorkgroupCapacity && uint64_t(n + 1) * n / 2 + (n + 1) <= budget) ++n;
+  return n;
+}
+
+void ClassSort::set_bounds(const ClassBounds& b) {
+  bounds_.thread = std::min(b.thread, thread_capacity());
+  bounds_.subgroup = subgroup_ ? std::min(b.subgroup, subgroup_capacity_) : 0;
+  bounds_.workgroup = std::min(b.workgroup, kWorkgroupCapacity);
+}
+
+SortClass ClassSort::class_of(std::size_t n) const {
+  if (n <= bounds_.thread) return kThreadClass;
+  if (n <= bounds_.subgroup) return kSubgroupClass;
+  if (n <= bounds_.workgroup) return kWorkgroupClass;
+  return kGlobalClass;
+}
+
+void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
+  const SegmentLists& lists = *batch.lists;
+  const DeviceLists& dev = *batch.device;
+  std::vector<glm::uvec2> runs[3];
+  std::vector<uint32_t> counts, firsts;
+  uint64_t segments[3] = {0, 0, 0};
+  // The global class's lists are cut into chunks the workgroup class sorts, then merged.
+  const uint32_t chunk = bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity;
+  for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
+    const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
+    const SortClass c = class_of(n);
+    ++counts_[c];
+    if (n < 2) continue;
+    const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
+    if (c != kGlobalClass) {
+      runs[c].emplace_back(first, n);
+      segments[c] += n;
+      continue;
+    }
+    for (uint32_t k = 0; k < n; k += chunk) runs[kWorkgroupClass].emplace_back(first + k, std::min(chunk, n - k));
+    segments[kWorkgroupClass] += n;
+    counts.push_back(n);
+    firsts.push_back(first);
+  }
+  upload_array<glm::uvec2>(ctx_, thread_runs_, runs[kThreadClass], "thread-class run table");
+  upload_array<glm::uvec2>(ctx_, subgroup_runs_, runs[kSubgroupClass], "subgroup-class run table");
+  upload_array<glm::uvec2>(ctx_, workgroup_runs_, runs[kWorkgroupClass], "workgroup-class run table");
+  const uint32_t width = emulated_width_ ? emulated_width_ : ctx_.subgroup_size();
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    // The classes sort disjoint lists: one barrier after all three.
+    auto traffic = [](uint64_t n) { return Traffic{n * sizeof(Segment), n * sizeof(Segment)}; };
+    if (!runs[kThreadClass].empty()) {
+      const RunsPush p{static_cast<uint32_t>(runs[kThreadClass].size())};
+      thread_->dispatch(cmd, {&dev.segments(), &thread_runs_}, &p, p.count, traffic(segments[kThreadClass]));
+      ++stats.dispatches;
+    }
+    if (!runs[kSubgroupClass].empty()) {
+      const RunsPush p{static_cast<uint32_t>(runs[kSubgroupClass].size())};
+      const uint64_t per_group = ComputeKernel::kLocalSize / width;
+      subgroup_->dispatch(cmd, {&dev.segments(), &subgroup_runs_}, &p, (p.count + per_group - 1) / per_group * ComputeKernel::kLocalSize,
+                          traffic(segments[kSubgroupClass]));
+      ++stats.dispatches;
+    }
+    if (!runs[kWorkgroupClass].empty()) {
+      const RunsPush p{static_cast<uint32_t>(runs[kWorkgroupClass].size())};
+      workgroup_->dispatch(cmd, {&dev.segments(), &workgroup_runs_}, &p, uint64_t{p.count} * ComputeKernel::kLocalSize,
+                           traffic(segments[kWorkgroupClass]));
+      ++stats.dispatches;
+    }
+    compute_barrier(cmd);
+    timer_.write(cmd, 1);
+  });
+  stats.device_seconds += timer_.seconds(0, 1);
+  ++stats.passes;
+  stats.elements += segments[0] + segments[1] + segments[2];
+  merger_.merge(counts, firsts, chunk, dev, stats);
+}
+
+void ClassSort::measure() {
+  // One measurement a device (and emulated width) a process: every sorter made on it after the first
+  // takes its bounds.
+  static std::mutex cache_mutex;
+  static std::map<std::string, std::pair<ClassBounds, nlohmann::json>> cache;
+  const std::string key = ctx_.describe()["name"].get<std::string>() + "/" + std::to_string(emulated_width_);
+  {
+    std::lock_guard lock(cache_mutex);
+    if (auto it = cache.find(key); it != cache.end()) {
+      set_bounds(it->second.first);
+      measured_ = it->second.second;
+      return;
+    }
+  }
+  measure_now();
+  std::lock_guard lock(cache_mutex);
+  cache[key] = {bounds_, measured_};
+}
+
+void ClassSort::measure_now() {
+  // Lists of one length at a time, in random order (the insertion class's worst case), each class that
+  // holds them timed on the same copy twice (the first run also compiles the shaders); the bound of a
+  // class is the longest length at which it is the fastest of the classes that hold it.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  DeviceLists dev(ctx_);
+  nlohmann::json timings = nlohmann::json::object();
+  ClassBounds found{0, 0, kWorkgroupCapacity};
+  bool thread_leads = true, subgroup_leads = subgroup_ != nullptr;
+  // Powers of two, and each class's capacity, so that a class that wins up to its limit gets all of it.
+  std::vector<uint32_t> lengths;
+  for (uint32_t len = 16; len <= kWorkgroupCapacity; len *= 2) lengths.push_back(len);
+  lengths.push_back(thread_capacity());
+  if (subgroup_) lengths.push_back(subgroup_capacity_);
+  std::sort(lengths.begin(), lengths.end());
+  lengths.erase(std::unique(lengths.begin(), lengths.end()), lengths.end());
+  for (uint32_t len : lengths) {
+    const uint32_t lists_n = std::max<uint32_t>(64, 32768 / len);
+    const TileLayout layout(static_cast<int>(lists_n), 1, 1, 1);
+    SegmentLists original;
+    original.allocate(layout, std::vector<uint32_t>(lists_n, len));
+    for (auto& s : original.segments) s = {u(rng), std::abs(u(rng)), u(rng), u(rng)};
+    double best[3] = {INFINITY, INFINITY, INFINITY};
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t cap = c == kThreadClass ? thread_capacity() : c == kSubgroupClass ? (subgroup_ ? subgroup_capacity_ : 0) : kWorkgroupCapacity;
+      if (len > cap) continue;
+      ClassBounds only{0, 0, 0};
+      (c == kThreadClass ? only.thread : c == kSubgroupClass ? only.subgroup : only.workgroup) = len;
+      const ClassBounds saved = bounds_;
+      bounds_ = only;
+      for (int rep = 0; rep < 2; ++rep) {
+        SegmentLists lists = original;
+        std::vector<Batch> batches = plan_batches(lists, DeviceLists::max_segments(ctx_));
+        GpuSortStats s;
+        for (Batch& b : batches) {
+          b.device = &dev;
+          dev.upload(b);
+          sort(b, s);
+        }
+        best[c] = std::min(best[c], s.device_seconds);
+      }
+      bounds_ = saved;
+    }
+    counts_ = {};
+    nlohmann::json row = nlohmann::json::object();
+    for (int c = 0; c < 3; ++c)
+      if (std::isfinite(best[c])) row[kClassNames[c]] = best[c];
+    timings[std::to_string(len)] = row;
+    thread_leads = thread_leads && best[kThreadClass] <= std::min(best[kSubgroupClass], best[kWorkgroupClass]);
+    if (thread_leads) found.thread = len;
+    subgroup_leads = subgroup_leads && best[kSubgroupClass] <= best[kWorkgroupClass];
+    if (subgroup_leads) found.subgroup = len;
+  }
+  set_bounds(found);
+  measured_ = {{"seconds_per_length", timings}, {"lists", "random order, 32768 segments (64 lists at least) per length"}};
+}
+
+nlohmann::json ClassSort::report() const {
+  nlohmann::json per = nlohmann::json::object();
+  for (int c = 0; c < kClassCount; ++c) per[kClassNames[c]] = counts_[c];
+  return {{"bounds", {{"thread", bounds_.thread}, {"subgroup", bounds_.subgroup}, {"workgroup", bounds_.workgroup}}},
+          {"capacity", {{"thread", thread_capacity()}, {"subgroup", subgroup_capacity_}, {"workgroup", kWorkgroupCapacity}}},
+          {"subgroup_width", emulated_width_ ? emulated_width_ : ctx_.subgroup_size()},
+          {"subgroup_emulated", emulated_width_ != 0},
+          {"measured", measured_},
+          {"lists_per_class", per}};
+}
+
+}  // namespace strata

@@ -1,0 +1,79 @@
+#pragma once
+// A segmented sort on the device by size class, as the field sorts many short segments (CUB's
+// DeviceSegmentedSort, HotSort, bb_segsort): each list goes to the class that holds it,
+//   thread:    one invocation, insertion sort in place (sort_thread.comp);
+//   subgroup:  one subgroup, a bitonic network in registers across its lanes (sort_subgroup.comp), for
+//              lists of up to min subgroup size × 8;
+//   workgroup: one workgroup, a bitonic network in 16 KiB of shared memory (sort_workgroup.comp), up to
+//              1024 segments;
+//   global:    longer lists, in chunks of 1024 by the workgroup class, then merged (RunMerger).
+// Every class compares by the whole visibility order, so the result is exact. Where one class ends and
+// the next begins is measured on the device (measure()), since the classes a CPU emulation favours
+// (cheap invocations, slow barriers: lavapipe) are not a GPU's.
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "core/batch.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+#include "sorters/gpu_sort_stats.hpp"
+#include "sorters/run_merger.hpp"
+
+namespace strata {
+
+class VulkanContext;
+
+// The longest list each class takes (a list goes to the first class that holds it); 0 turns a class off.
+struct ClassBounds {
+  uint32_t thread = 0, subgroup = 0, workgroup = 0;
+};
+
+enum SortClass { kThreadClass, kSubgroupClass, kWorkgroupClass, kGlobalClass, kClassCount };
+
+class ClassSort {
+ public:
+  static constexpr uint32_t kWorkgroupCapacity = 1024;  // sort_workgroup.comp's kCapacity
+  static constexpr uint32_t kPerLane = 8;               // sort_subgroup.comp's kPerLane
+
+  // `emulate_width` (tests): run the subgroup class as subgroups of that width in shared memory.
+  explicit ClassSort(const VulkanContext& ctx, uint32_t emulate_width = 0);
+  ~ClassSort();
+
+  // The most the subgroup class can hold on this device (0: no compute subgroup shuffles), and the
+  // thread class (lavapipe's loop budget bounds an insertion sort).
+  uint32_t subgroup_capacity() const { return subgroup_capacity_; }
+  uint32_t thread_capacity() const;
+
+  // Bounds given (each clamped to what its class can hold), or measured on this device: each class timed
+  // on synthetic lists of lengths 16 … 1024, the bound set where the next class gets faster.
+  void set_bounds(const ClassBounds& b);
+  void measure();  // once a device a process; later calls take the first one's bounds
+  const ClassBounds& bounds() const { return bounds_; }
+  SortClass class_of(std::size_t n) const;
+
+  // Sorts every list of `batch` on the device (its DeviceLists) in visibility order.
+  void sort(const Batch& batch, GpuSortStats& stats);
+
+  // Bounds, whether measured (and the timings), lists per class since the last reset.
+  nlohmann::json report() const;
+  void reset_counts() { counts_ = {}; }
+
+ private:
+  void measure_now();
+
+  const VulkanContext& ctx_;
+  uint32_t subgroup_capacity_ = 0, emulated_width_ = 0;
+  std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_;
+  RunMerger merger_;
+  TimestampQueries timer_;
+  Buffer thread_runs_, subgroup_runs_, workgroup_runs_;
+  ClassBounds bounds_;
+  nlohmann::json measured_ = nullptr;
+  std::array<uint64_t, kClassCount> counts_{};
+};
+
+}  // namespace strata

@@ -1,0 +1,133 @@
+// The segmented sort by size class (sorters/class_sort.hpp) against std::sort by DESIGN.md's visibility
+// order, bit for bit: each class forced on lists of every awkward length (0, 1, 2, odd, powers of two ±
+// 1, past a chunk, 50,000 and 150,001), the subgroup class also at emulated widths of 16, 32 and 64
+// lanes (shared memory for shuffles) beside the device's own, the measured bounds, both memory modes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+
+#include "core/vulkan/device_lists.hpp"
+#include "sorters/class_sort.hpp"
+#include "tests/vulkan_fixture.hpp"
+
+namespace strata {
+namespace {
+
+using testing_support::vulkan;
+
+// Lists of the given lengths: distinct values, many ties, all equal, equal depths with other keys apart.
+SegmentLists make_lists(const std::vector<uint32_t>& lengths, uint32_t seed) {
+  SegmentLists lists;
+  // One list a row, so that batches may cut between any two lists.
+  lists.allocate(TileLayout(1, static_cast<int>(lengths.size()), 1, 1), lengths);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> few(0, 5);
+  std::uniform_real_distribution<float> any(-10.0f, 10.0f);
+  for (std::size_t i = 0; i < lists.list_count(); ++i)
+    for (auto& s : lists.list(i)) {
+      switch (i % 4) {
+        case 0: s = {any(rng), std::abs(any(rng)), any(rng), any(rng)}; break;
+        case 1: s = {0.5f * few(rng), 0.25f * few(rng), float(few(rng)), float(few(rng))}; break;
+        case 2: s = {3.0f, 1.0f, 2.0f, 2.0f}; break;
+        default: s = {0.5f, 0.25f * few(rng), float(few(rng)), 1.0f}; break;
+      }
+    }
+  return lists;
+}
+
+// Sorts every list with `sort` on the device (in batches of at most `batch` segments), back on the host.
+void run(ClassSort& sort, const VulkanContext& ctx, SegmentLists& lists, uint64_t batch = UINT64_MAX) {
+  DeviceLists dev(ctx);
+  sort.reset_counts();
+  GpuSortStats stats;
+  for (Batch& b : plan_batches(lists, std::min(batch, DeviceLists::max_segments(ctx)))) {
+    b.device = &dev;
+    dev.upload(b);
+    sort.sort(b, stats);
+    dev.download(b);
+  }
+}
+
+void expect_sorted_like_std(const SegmentLists& got, const SegmentLists& input) {
+  ASSERT_EQ(got.offsets, input.offsets);
+  for (std::size_t i = 0; i < got.list_count(); ++i) {
+    std::vector<Segment> want(input.list(i).begin(), input.list(i).end());
+    std::sort(want.begin(), want.end(), visibility_before);
+    auto l = got.list(i);
+    ASSERT_EQ(std::memcmp(l.data(), want.data(), l.size_bytes()), 0) << "list " << i << " (length " << l.size() << ")";
+  }
+}
+
+const std::vector<uint32_t> kLengths = {0,  1,   2,   3,   7,   8,   9,   15,  16,  17,   31,   32,   33,   63,  64,
+                                        65, 127, 128, 129, 255, 256, 257, 511, 513, 1023, 1024, 1025, 2049, 5000};
+
+class ClassSortTest : public testing_support::VulkanTest, public testing::WithParamInterface<MemoryMode> {};
+
+TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
+  const VulkanContext& ctx = vulkan(GetParam());
+  ClassSort sort(ctx);
+  const SegmentLists input = make_lists(kLengths, 11);
+  struct Forced {
+    const char* name;
+    ClassBounds bounds;
+    SortClass expect;
+  };
+  // Each class takes every list it can hold; what is longer goes to the global class (chunks + merges).
+  for (const Forced& f : {Forced{"thread", {sort.thread_capacity(), 0, 0}, kThreadClass},
+                          Forced{"subgroup", {0, sort.subgroup_capacity(), 0}, kSubgroupClass},
+                          Forced{"workgroup", {0, 0, ClassSort::kWorkgroupCapacity}, kWorkgroupClass},
+                          Forced{"small chunks", {0, 0, 64}, kWorkgroupClass}}) {
+    SCOPED_TRACE(f.name);
+    if (f.expect == kSubgroupClass && sort.subgroup_capacity() == 0) continue;
+    sort.set_bounds(f.bounds);
+    SegmentLists lists = input;
+    run(sort, ctx, lists);
+    expect_sorted_like_std(lists, input);
+    const auto per = sort.report()["lists_per_class"];
+    EXPECT_GT(per[std::string(f.name) == "small chunks" ? "workgroup" : f.name].get<uint64_t>(), 0u);
+    EXPECT_GT(per["global"].get<uint64_t>(), 0u) << "some lists are past every class and must be chunked and merged";
+  }
+}
+
+TEST_P(ClassSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
+  const VulkanContext& ctx = vulkan(GetParam());
+  const SegmentLists input = make_lists(kLengths, 12);
+  for (uint32_t width : {16u, 32u, 64u}) {
+    SCOPED_TRACE("emulated width " + std::to_string(width));
+    ClassSort sort(ctx, width);
+    ASSERT_EQ(sort.subgroup_capacity(), width * ClassSort::kPerLane);
+    sort.set_bounds({0, sort.subgroup_capacity(), 0});
+    SegmentLists lists = input;
+    run(sort, ctx, lists);
+    expect_sorted_like_std(lists, input);
+    EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
+  }
+}
+
+TEST_P(ClassSortTest, MeasuredBoundsAndHugeListsGiveStdSortsBits) {
+  const VulkanContext& ctx = vulkan(GetParam());
+  ClassSort sort(ctx);
+  sort.measure();
+  const nlohmann::json r = sort.report();
+  ASSERT_TRUE(r["measured"].is_object());
+  EXPECT_GT(r["bounds"]["thread"].get<uint32_t>(), 0u) << "the thread class wins some lengths everywhere";
+  std::vector<uint32_t> lengths = kLengths;
+  lengths.push_back(50000);
+  lengths.push_back(150001);
+  const SegmentLists input = make_lists(lengths, 13);
+  SegmentLists lists = input;
+  run(sort, ctx, lists);
+  expect_sorted_like_std(lists, input);
+  // The same in small batches: lists stay whole within a batch, so the huge ones travel alone.
+  SegmentLists small = input;
+  run(sort, ctx, small, 160000);
+  expect_sorted_like_std(small, input);
+}
+
+INSTANTIATE_TEST_SUITE_P(Memory, ClassSortTest, testing::Values(MemoryMode::mapped, MemoryMode::staged),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+}  // namespace
+}  // namespace strata
