@@ -54,6 +54,15 @@ endfunction()
 
 enable_testing()
 
+# Where the tests and the benchmarks read configs/ and tests/data/ at run time (compiled in): the source
+# tree, unless STRATA_DATA_ROOT names the folder a relocated copy will lie in (bench/gpu-check.sh bundle).
+set(STRATA_DATA_ROOT "" CACHE PATH "folder holding configs/ and tests/data/ at run time (empty: the source tree)")
+if(STRATA_DATA_ROOT)
+  set(strata_data_root "${STRATA_DATA_ROOT}")
+else()
+  set(strata_data_root "${PROJECT_SOURCE_DIR}")
+endif()
+
 # The wings of DESIGN.md "Code layout", each folder one target; dependencies point one way.
 add_subdirectory(core/mesh)
 add_subdirectory(core)
