@@ -32,7 +32,8 @@ class BucketedSorter final : public Sorter {
     if (ctx_ && placement_ != "host") {
       classes_ = std::make_unique<ClassSort>(*ctx_);
       const ClassBounds given{uint32_t(p.integer("thread_max")), uint32_t(p.integer("subgroup_max")), uint32_t(p.integer("workgroup_max"))};
-      if (given.thread == 0 && given.subgroup == 0 && given.workgroup == 0) classes_->measure();
+      measure_on_first_batch_ = given.thread == 0 && given.subgroup == 0 && given.workgroup == 0;
+      if (measure_on_first_batch_) classes_->measure();
       else classes_->set_bounds(given);
     }
     if (placement_ == "auto") placement_ = ctx_ ? measure_placement() : "host";
@@ -107,7 +108,15 @@ class BucketedSorter final : public Sorter {
     return best;
   }
 
-  void sort_on_device(Batch& batch) { classes_->sort(batch, gpu_); }
+  void sort_on_device(Batch& batch) {
+    // The bounds measured on random lists until the first batch's own lists can tell.
+    if (measure_on_first_batch_) {
+      classes_->measure_on(batch);
+      classes_->reset_counts();
+      measure_on_first_batch_ = false;
+    }
+    classes_->sort(batch, gpu_);
+  }
 
   // Both placements timed on the same synthetic frame (short, medium and a few long lists, in random
   // order), the device's time including the copies to it and back that its placement costs.
@@ -158,6 +167,7 @@ class BucketedSorter final : public Sorter {
   std::string placement_;
   std::optional<ListSortChoice> how_;  // measured on the first batch the host sorts
   std::unique_ptr<ClassSort> classes_;  // the device's classes, where the device may sort
+  bool measure_on_first_batch_ = false;
   GpuSortStats gpu_;
   double seconds_ = 0.0;
   nlohmann::json measured_ = nullptr;

@@ -152,15 +152,19 @@ void ClassSort::measure() {
       return;
     }
   }
-  measure_now();
+  measure_now(nullptr);
   std::lock_guard lock(cache_mutex);
   cache[key] = {bounds_, measured_};
 }
 
-void ClassSort::measure_now() {
-  // Lists of one length at a time, in random order (the insertion class's worst case), each class that
-  // holds them timed on the same copy twice (the first run also compiles the shaders); the bound of a
-  // class is the longest length at which it is the fastest of the classes that hold it.
+void ClassSort::measure_on(const Batch& sample) { measure_now(&sample); }
+
+void ClassSort::measure_now(const Batch* sample) {
+  // A ladder of lengths; at each, lists no longer than it (and longer than the rung below): the sample's
+  // own where it has some (up to 32768 segments), as they came, else random ones of that length (the
+  // insertion class's worst case). Each class that holds them is timed on the same copy twice (the first
+  // run also compiles the shaders); a class's bound is the longest rung at which it is the fastest of the
+  // classes that hold it.
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   DeviceLists dev(ctx_);
@@ -174,12 +178,32 @@ void ClassSort::measure_now() {
   if (subgroup_) lengths.push_back(subgroup_capacity_);
   std::sort(lengths.begin(), lengths.end());
   lengths.erase(std::unique(lengths.begin(), lengths.end()), lengths.end());
+  uint32_t below = 1;
+  std::size_t real_rungs = 0;
   for (uint32_t len : lengths) {
-    const uint32_t lists_n = std::max<uint32_t>(64, 32768 / len);
-    const TileLayout layout(static_cast<int>(lists_n), 1, 1, 1);
+    std::vector<uint32_t> picked;
+    uint64_t picked_segments = 0;
+    if (sample)
+      for (std::size_t i = sample->list_begin; i < sample->list_end && picked_segments < 32768; ++i) {
+        const std::size_t n = sample->lists->list_size(i);
+        if (n > below && n <= len) picked.push_back(static_cast<uint32_t>(i)), picked_segments += n;
+      }
+    below = len;
     SegmentLists original;
-    original.allocate(layout, std::vector<uint32_t>(lists_n, len));
-    for (auto& s : original.segments) s = {u(rng), std::abs(u(rng)), u(rng), u(rng)};
+    if (!picked.empty()) {
+      std::vector<uint32_t> counts;
+      for (uint32_t i : picked) counts.push_back(static_cast<uint32_t>(sample->lists->list_size(i)));
+      original.allocate(TileLayout(1, static_cast<int>(counts.size()), 1, 1), counts);
+      for (std::size_t k = 0; k < picked.size(); ++k) {
+        const auto from = sample->lists->list(picked[k]);
+        std::copy(from.begin(), from.end(), original.list(k).begin());
+      }
+      ++real_rungs;
+    } else {
+      const uint32_t lists_n = std::max<uint32_t>(64, 32768 / len);
+      original.allocate(TileLayout(1, static_cast<int>(lists_n), 1, 1), std::vector<uint32_t>(lists_n, len));
+      for (auto& s : original.segments) s = {u(rng), std::abs(u(rng)), u(rng), u(rng)};
+    }
     double best[3] = {INFINITY, INFINITY, INFINITY};
     for (int c = 0; c < 3; ++c) {
       const uint32_t cap = c == kThreadClass ? thread_capacity() : c == kSubgroupClass ? (subgroup_ ? subgroup_capacity_ : 0) : kWorkgroupCapacity;
@@ -205,6 +229,7 @@ void ClassSort::measure_now() {
     nlohmann::json row = nlohmann::json::object();
     for (int c = 0; c < 3; ++c)
       if (std::isfinite(best[c])) row[kClassNames[c]] = best[c];
+    row["lists"] = picked.empty() ? "random" : "sample";
     timings[std::to_string(len)] = row;
     thread_leads = thread_leads && best[kThreadClass] <= std::min(best[kSubgroupClass], best[kWorkgroupClass]);
     if (thread_leads) found.thread = len;
@@ -212,7 +237,9 @@ void ClassSort::measure_now() {
     if (subgroup_leads) found.subgroup = len;
   }
   set_bounds(found);
-  measured_ = {{"seconds_per_length", timings}, {"lists", "random order, 32768 segments (64 lists at least) per length"}};
+  measured_ = {{"seconds_per_length", timings},
+               {"lists", sample ? "the first batch's own lists at " + std::to_string(real_rungs) + " rungs, random ones elsewhere"
+                                : std::string("random order, 32768 segments (64 lists at least) per length")}};
 }
 
 nlohmann::json ClassSort::report() const {

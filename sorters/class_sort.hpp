@@ -51,7 +51,10 @@ class ClassSort {
   // Bounds given (each clamped to what its class can hold), or measured on this device: each class timed
   // on synthetic lists of lengths 16 … 1024, the bound set where the next class gets faster.
   void set_bounds(const ClassBounds& b);
-  void measure();  // once a device a process; later calls take the first one's bounds
+  void measure();  // on random lists, once a device a process; later calls take the first one's bounds
+  // The same on the lists of `sample` (a batch, on the host) where it has lists of a rung's lengths: the
+  // classes' costs depend on how ordered the lists come, which random lists do not show.
+  void measure_on(const Batch& sample);
   const ClassBounds& bounds() const { return bounds_; }
   SortClass class_of(std::size_t n) const;
 
@@ -63,7 +66,7 @@ class ClassSort {
   void reset_counts() { counts_ = {}; }
 
  private:
-  void measure_now();
+  void measure_now(const Batch* sample);
 
   const VulkanContext& ctx_;
   uint32_t subgroup_capacity_ = 0, emulated_width_ = 0;

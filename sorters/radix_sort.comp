@@ -1,92 +1,159 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// LSD radix sort of one run of at most `chunk` segments per invocation, 4-bit digits, between the segment
-// buffer and a scratch buffer of the same layout. The run is a whole list (mode 0: invocation = list) or
-// a chunk of a longer list (mode 1: invocation = entry of the chunk table); chunks are merged afterwards.
-// Depth first: key_bits/4 passes on the depth key. With all 32 bits, a run in which two depths tie is
-// then re-sorted by the whole visibility order (s_back, s_front, length, depth: 32 stable passes),
-// which makes the result exact; with fewer bits, close depths share a key and keep their incoming order.
-// Runs are bounded so that one invocation stays within lavapipe's loop budget.
+// A cooperative LSD radix sort, one workgroup a tile: a tile is a run of whole consecutive lists of at
+// most kTile segments together (or one chunk of a longer list, which RunMerger merges afterwards), sorted
+// in shared memory by the key (local list, depth key) — so short lists share a workgroup and each pass
+// is one workgroup-wide counting sort, never one invocation's serial loop. Per 4-bit pass: each
+// invocation counts the digits of its kPer consecutive positions into a digit-major table, the
+// workgroup scans the table (each invocation reduces 16 entries, one invocation scans the 64 sums, each
+// adds its prefix back: reduce-then-scan, within the workgroup, so nothing waits on another workgroup and
+// no forward-progress guarantee is needed), and each invocation scatters its positions, stably. Only a
+// permutation moves; depth keys and list indices stay where they were read. Depth passes first (key_bits
+// of them), list passes last. With 32 key bits a tile in which some list holds two equal depths is sorted
+// again by the whole visibility order (s_back, s_front, length, depth, list: stable passes on each), so
+// the result is exact, and bounded: an insertion of the ties could take n² steps. With fewer bits, close
+// depths share a key and keep their incoming order.
 #include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };
 layout(std430, binding = 1) buffer Scratch { vec4 scratch[]; };
 layout(std430, binding = 2) readonly buffer Offsets { uint offsets[]; };
-layout(std430, binding = 3) readonly buffer Chunks { uvec2 chunks[]; };  // first, count
+// first list (batch-local), lists, first segment (batch-local), segments
+layout(std430, binding = 3) readonly buffer Tiles { uvec4 tiles[]; };
 
 layout(push_constant) uniform Push {
-  uint count;     // lists (mode 0) or chunks (mode 1)
+  uint tile_count;
   uint key_bits;  // depth-key bits, a multiple of 4 in 4..32
-  uint chunk;     // longest run one invocation sorts
-  uint mode;
 };
 
-// IEEE bits made monotonic: ascending key = ascending value, with −0 as +0 (they compare equal, and the
-// visibility order breaks their tie by the other fields, not by the sign).
+const uint kTile = 512u, kPer = kTile / STRATA_LOCAL_SIZE, kDigits = 16u;
+// 12 KiB: well inside the 16 KiB every device has.
+shared uint depth[kTile];
+shared uint list_of[kTile];
+shared uint perm[2][kTile];
+shared uint table[kDigits * STRATA_LOCAL_SIZE];
+shared uint sums[STRATA_LOCAL_SIZE];
+shared bool ties;
+
+// IEEE bits made monotonic (ascending key = ascending value), −0 as +0: they compare equal, and the
+// visibility order breaks their tie by the other fields, not by the sign.
 uint ascending(float x) {
   uint f = floatBitsToUint(x);
   if (f == 0x80000000u) f = 0u;
   return ((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u);
 }
 
-// field 0: depth (descending), 1: length (descending), 2: s_front, 3: s_back (ascending).
-uint key_of(vec4 v, uint field) {
-  if (field == 0u) return ~ascending(v.x);
-  if (field == 1u) return ~ascending(v.y);
-  return ascending(field == 2u ? v.z : v.w);
+const uint kDepth = 0u, kLength = 1u, kFront = 2u, kBack = 3u, kList = 4u;
+uint first_segment;
+
+// Element e's key in `field`, ascending in sort order: depth and length descend, the scalars ascend.
+uint key_of(uint e, uint field) {
+  if (field == kDepth) return depth[e];
+  if (field == kList) return list_of[e];
+  const vec4 s = segments[first_segment + e];
+  return field == kLength ? ~ascending(s.y) : ascending(field == kFront ? s.z : s.w);
 }
 
-// One stable counting-sort pass on bits [shift, shift + 4) of `field`; returns the buffer now holding it.
-bool pass(uint first, uint n, uint field, uint shift, bool in_segments) {
-  uint pos[16];
-  for (uint d = 0; d < 16u; ++d) pos[d] = 0u;
-  for (uint k = 0; k < n; ++k)
-    ++pos[(key_of(in_segments ? segments[first + k] : scratch[first + k], field) >> shift) & 15u];
-  uint sum = 0;
-  for (uint d = 0; d < 16u; ++d) {
-    const uint c = pos[d];
-    pos[d] = sum;
-    sum += c;
+// One stable counting-sort pass of perm[from] into perm[1 − from] on digit `shift` of `field`.
+void pass(uint n, uint from, uint shift, uint field) {
+  const uint t = gl_LocalInvocationID.x;
+  uint counts[kDigits];
+  for (uint d = 0u; d < kDigits; ++d) counts[d] = 0u;
+  for (uint k = 0u; k < kPer; ++k) {
+    const uint p = t * kPer + k;
+    if (p < n) {
+      const uint e = perm[from][p];
+      ++counts[(key_of(e, field) >> shift) & 15u];
+    }
   }
-  for (uint k = 0; k < n; ++k) {
-    const vec4 v = in_segments ? segments[first + k] : scratch[first + k];
-    const uint d = (key_of(v, field) >> shift) & 15u;
-    if (in_segments) scratch[first + pos[d]] = v; else segments[first + pos[d]] = v;
-    ++pos[d];
+  for (uint d = 0u; d < kDigits; ++d) table[d * STRATA_LOCAL_SIZE + t] = counts[d];
+  barrier();
+  uint sum = 0u;
+  for (uint k = 0u; k < kDigits; ++k) sum += table[t * kDigits + k];
+  sums[t] = sum;
+  barrier();
+  if (t == 0u) {
+    uint run = 0u;
+    for (uint k = 0u; k < STRATA_LOCAL_SIZE; ++k) {
+      const uint s = sums[k];
+      sums[k] = run;
+      run += s;
+    }
   }
-  return !in_segments;
-}
-
-bool sort_field(uint first, uint n, uint field, uint bits, bool in_segments) {
-  for (uint shift = 32u - bits; shift < 32u; shift += 4u) in_segments = pass(first, n, field, shift, in_segments);
-  return in_segments;
+  barrier();
+  uint run = sums[t];
+  for (uint k = 0u; k < kDigits; ++k) {
+    const uint c = table[t * kDigits + k];
+    table[t * kDigits + k] = run;
+    run += c;
+  }
+  barrier();
+  for (uint d = 0u; d < kDigits; ++d) counts[d] = table[d * STRATA_LOCAL_SIZE + t];
+  for (uint k = 0u; k < kPer; ++k) {
+    const uint p = t * kPer + k;
+    if (p < n) {
+      const uint e = perm[from][p];
+      const uint d = (key_of(e, field) >> shift) & 15u;
+      perm[1u - from][counts[d]++] = e;
+    }
+  }
+  barrier();
 }
 
 void main() {
-  const uint i = invocation_index();
-  if (i >= count) return;
-  uint first, n;
-  if (mode == 0u) {
-    first = offsets[i];
-    n = offsets[i + 1] - first;
-    if (n > chunk) return;  // sorted in chunks by a mode-1 dispatch
-  } else {
-    first = chunks[i].x;
-    n = chunks[i].y;
-  }
-  if (n < 2u) return;
-  bool in_segments = sort_field(first, n, 0u, key_bits, true);
-  if (key_bits == 32u) {
-    bool ties = false;
-    for (uint k = 1; k < n; ++k) {
-      const float a = in_segments ? segments[first + k - 1u].x : scratch[first + k - 1u].x;
-      const float b = in_segments ? segments[first + k].x : scratch[first + k].x;
-      ties = ties || a == b;
+  const uint tile = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+  if (tile >= tile_count) return;  // uniform across the workgroup
+  const uvec4 tl = tiles[tile];
+  const uint first_list = tl.x, lists = tl.y, first = tl.z, n = tl.w;
+  first_segment = first;
+  const uint t = gl_LocalInvocationID.x;
+  if (t == 0u) ties = false;
+  for (uint p = t; p < n; p += STRATA_LOCAL_SIZE) {
+    depth[p] = ~ascending(segments[first + p].x);
+    // The list holding segment first + p: the last of the tile's lists that starts at or before it.
+    uint lo = 0u, hi = lists;
+    while (hi - lo > 1u) {
+      const uint mid = (lo + hi) / 2u;
+      if (offsets[first_list + mid] <= first + p) lo = mid; else hi = mid;
     }
-    if (ties)
-      for (uint field = 4u; field-- > 0u;) in_segments = sort_field(first, n, field, 32u, in_segments);
+    list_of[p] = lo;
+    perm[0][p] = p;
   }
-  if (!in_segments)
-    for (uint k = 0; k < n; ++k) segments[first + k] = scratch[first + k];
+  barrier();
+  uint from = 0u;
+  for (uint shift = 32u - key_bits; shift < 32u; shift += 4u) {
+    pass(n, from, shift, kDepth);
+    from = 1u - from;
+  }
+  for (uint shift = 0u; (lists - 1u) >> shift != 0u; shift += 4u) {
+    pass(n, from, shift, kList);
+    from = 1u - from;
+  }
+  if (key_bits == 32u) {
+    for (uint p = t + 1u; p < n; p += STRATA_LOCAL_SIZE) {
+      const uint a = perm[from][p - 1u], b = perm[from][p];
+      if (depth[a] == depth[b] && list_of[a] == list_of[b]) ties = true;
+    }
+    barrier();
+    if (ties) {
+      // Start again from the tile's own order: the least significant field first, each pass stable.
+      for (uint p = t; p < n; p += STRATA_LOCAL_SIZE) perm[0][p] = p;
+      barrier();
+      from = 0u;
+      for (uint field = kBack; field != kList; field = field == kDepth ? kList : field - 1u)
+        for (uint shift = 0u; shift < 32u; shift += 4u) {
+          pass(n, from, shift, field);
+          from = 1u - from;
+        }
+      for (uint shift = 0u; (lists - 1u) >> shift != 0u; shift += 4u) {
+        pass(n, from, shift, kList);
+        from = 1u - from;
+      }
+    }
+  }
+  for (uint p = t; p < n; p += STRATA_LOCAL_SIZE) scratch[first + p] = segments[first + perm[from][p]];
+  memoryBarrierBuffer();
+  barrier();
+  for (uint p = t; p < n; p += STRATA_LOCAL_SIZE) segments[first + p] = scratch[first + p];
 }

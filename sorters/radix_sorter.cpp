@@ -1,10 +1,12 @@
-// LSD radix sort on the depth key (GPU): lists of up to `chunk` segments are sorted one per invocation,
-// longer ones in chunks that are then merged (run_merger.hpp). key_bits = 32 is exact; 24 or 16 bits
+// A cooperative LSD radix sort on the depth key (GPU, radix_sort.comp): consecutive short lists packed
+// into tiles of at most `chunk` segments, one workgroup a tile, each pass a workgroup-wide counting sort
+// in shared memory; longer lists in chunks that are then merged (run_merger.hpp). key_bits = 32 is exact
+// (tiles with equal depths in a list are sorted again by the whole visibility order); 24 or 16 bits
 // mean fewer passes but quantised depths: segments closer than the key quantum keep their incoming
 // order, and the run reports the inversions that leaves.
 #include <chrono>
 
-#include <glm/vec2.hpp>
+#include <glm/vec4.hpp>
 
 #include "core/error.hpp"
 #include "core/sorter.hpp"
@@ -22,8 +24,11 @@ namespace strata {
 namespace {
 
 struct Push {
-  uint32_t count, key_bits, chunk, mode;
+  uint32_t tile_count, key_bits;
 };
+
+constexpr uint32_t kTile = 512;      // radix_sort.comp's kTile
+constexpr uint32_t kTileLists = 256;  // lists a tile may pack: two 4-bit passes on the list index
 
 class RadixSorter final : public Sorter {
  public:
@@ -36,13 +41,9 @@ class RadixSorter final : public Sorter {
         timer_(ctx, 2) {
     if (key_bits_ % 4 != 0)
       throw Error("render.sorter (radix): key_bits = " + std::to_string(key_bits_) + " must be a multiple of 4 (4-bit digits)");
-    // The worst run: 8 depth passes, a tie scan, 32 more passes and the copy back, each pass 2n + 36
-    // steps with its loops' exits.
-    const uint64_t worst = 40ull * (2ull * chunk_ + 36) + 2ull * chunk_ + 64;
-    if (worst > ctx.loop_budget())
-      throw Error("render.sorter (radix): chunk = " + std::to_string(chunk_) + " needs up to " + std::to_string(worst) +
-                  " loop iterations per invocation, more than this device's budget (" +
-                  std::to_string(ctx.loop_budget()) + "); use a smaller chunk");
+    if (chunk_ > kTile)
+      throw Error("render.sorter (radix): chunk = " + std::to_string(chunk_) + " is more than a tile holds (" + std::to_string(kTile) +
+                  " segments in shared memory)");
   }
 
   Residence residence() const override { return Residence::device; }
@@ -53,43 +54,48 @@ class RadixSorter final : public Sorter {
     const auto start = std::chrono::steady_clock::now();
     const DeviceLists& dev = *batch.device;
     const SegmentLists& lists = *batch.lists;
-    std::vector<glm::uvec2> chunks;
+    // Tiles: runs of whole consecutive lists of at most `chunk` segments and kTileLists lists, or one chunk
+    // of a longer list (merged afterwards).
+    std::vector<glm::uvec4> tiles;
     std::vector<uint32_t> counts, firsts;
-    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
+    auto offset = [&](std::size_t i) { return static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin); };
+    std::size_t i = batch.list_begin;
+    while (i < batch.list_end) {
       const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
-      if (n <= chunk_) continue;
-      const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
-      for (uint32_t c = 0; c < n; c += chunk_) chunks.emplace_back(first + c, std::min(chunk_, n - c));
-      counts.push_back(n);
-      firsts.push_back(first);
+      const uint32_t local = static_cast<uint32_t>(i - batch.list_begin);
+      if (n > chunk_) {
+        for (uint32_t c = 0; c < n; c += chunk_) tiles.emplace_back(local, 1, offset(i) + c, std::min(chunk_, n - c));
+        counts.push_back(n);
+        firsts.push_back(offset(i));
+        ++i;
+        continue;
+      }
+      std::size_t end = i;
+      uint64_t total = 0;
+      while (end < batch.list_end && end - i < kTileLists && lists.list_size(end) <= chunk_ && total + lists.list_size(end) <= chunk_)
+        total += lists.list_size(end++);
+      if (total > 1) tiles.emplace_back(local, static_cast<uint32_t>(end - i), offset(i), static_cast<uint32_t>(total));
+      i = end;
     }
     ensure_capacity(ctx_, scratch_, uint64_t{dev.segment_count()} * sizeof(Segment), "radix scratch buffer");
-    upload_array<glm::uvec2>(ctx_, chunk_table_, chunks, "radix chunk table");
-    // Each digit pass reads a run twice (count, scatter) and writes it once.
-    const uint64_t passes = key_bits_ / 4;
-    uint64_t in_chunks = 0;
-    for (const auto& c : chunks) in_chunks += c.y;
-    auto traffic = [&](uint64_t segments) { return Traffic{segments * sizeof(Segment) * 2 * passes, segments * sizeof(Segment) * passes}; };
+    upload_array<glm::uvec4>(ctx_, tiles_, tiles, "radix tile table");
+    const uint64_t passes = key_bits_ / 4 + 2;
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      const Push lists_push{dev.list_count(), key_bits_, chunk_, 0};
-      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &lists_push, dev.list_count(),
-                       traffic(dev.segment_count() - in_chunks));
+      const Push push{static_cast<uint32_t>(tiles.size()), key_bits_};
+      // Every segment is read and written twice (into shared memory and out through scratch); the passes
+      // themselves run in shared memory.
+      const uint64_t bytes = uint64_t{dev.segment_count()} * sizeof(Segment) * 2;
+      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &tiles_}, &push,
+                       uint64_t{push.tile_count} * ComputeKernel::kLocalSize, {bytes, bytes});
       compute_barrier(cmd);
-      if (!chunks.empty()) {
-        const Push chunk_push{static_cast<uint32_t>(chunks.size()), key_bits_, chunk_, 1};
-        kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &chunk_table_}, &chunk_push, chunks.size(),
-                         traffic(in_chunks));
-        compute_barrier(cmd);
-        ++gpu_.dispatches;
-      }
       timer_.write(cmd, 1);
     });
     gpu_.device_seconds += timer_.seconds(0, 1);
     ++gpu_.dispatches;
     gpu_.passes += passes;
-    gpu_.elements += batch.segment_count() * 2 * passes;
+    gpu_.elements += batch.segment_count() * passes;
     merger_.merge(counts, firsts, chunk_, dev, gpu_, key_bits_);
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
@@ -106,17 +112,18 @@ class RadixSorter final : public Sorter {
   ComputeKernel kernel_;
   RunMerger merger_;
   TimestampQueries timer_;
-  Buffer scratch_, chunk_table_;
+  Buffer scratch_, tiles_;
   GpuSortStats gpu_;
   double seconds_ = 0.0;
 };
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(
     {"radix",
-     "LSD radix sort on the depth key (GPU), per list or per chunk then merged; exact with 32 key bits",
+     "cooperative LSD radix sort on the depth key (GPU): short lists packed into tiles, one workgroup a tile, "
+     "each pass a workgroup counting sort in shared memory; long lists in chunks, then merged; exact with 32 key bits",
      {{"key_bits", int64_t{32}, "depth-key bits sorted (multiple of 4): 32 exact, 24 or 16 faster but approximate", {}, 4.0, 32.0},
-      {"chunk", int64_t{256}, "longest run one invocation sorts; longer lists are sorted in chunks and merged", {}, 2.0,
-       double(1 << 20)}},
+      {"chunk", int64_t{512}, "most segments a tile holds (at most 512); longer lists are sorted in chunks of this and merged",
+       {}, 2.0, 512.0}},
      [](const ModuleEnv& env) { return std::make_unique<RadixSorter>(env.params, *env.vulkan); },
      true});
 
