@@ -30,6 +30,9 @@ std::vector<BenchScene> sorter_scenes() {
   s.push_back({"default_centroid", "__default_centroid__"});
   s.push_back({"pulley", mesh_file("pulley.vtk")});
   s.push_back({"as1_assembly", mesh_file("as1_assembly.vtk")});
+  // The matrix's deep scenes, where bitonic refuses the lists (longer than D) and the long-list methods pay.
+  s.push_back({"deep5k", "@configs/deep.toml"});
+  s.push_back({"deep50k", "@configs/deep.toml|mesh.cells=[2, 2, 16700]|image.width=8|image.height=8"});
   return s;
 }
 
@@ -38,8 +41,21 @@ const ProjectedScene& projected_scene(const BenchScene& bs) {
   auto it = cache.find(bs.name);
   if (it != cache.end()) return it->second;
   const bool is_default = bs.toml.rfind("__default", 0) == 0;
-  const Scene scene = is_default ? load_scene(kSource + "/configs/default.toml", {"render.sorter=cpu"})
-                                 : parse_scene(toml::parse(bs.toml), ".");
+  Scene scene;
+  if (is_default) {
+    scene = load_scene(kSource + "/configs/default.toml", {"render.sorter=cpu"});
+  } else if (bs.toml.rfind('@', 0) == 0) {
+    // "@file|key=value|...": a scene file of the repository with overrides.
+    std::vector<std::string> parts;
+    for (std::size_t a = 1, b; a <= bs.toml.size(); a = b + 1) {
+      b = bs.toml.find('|', a);
+      if (b == std::string::npos) b = bs.toml.size();
+      parts.push_back(bs.toml.substr(a, b - a));
+    }
+    scene = load_scene(kSource + "/" + parts[0], std::vector<std::string>(parts.begin() + 1, parts.end()));
+  } else {
+    scene = parse_scene(toml::parse(bs.toml), ".");
+  }
   const Mesh mesh = load_mesh(scene.mesh);
   const MeshStats stats = compute_stats(mesh);
   const Camera camera = make_camera(scene.camera, scene.width, scene.height, stats);

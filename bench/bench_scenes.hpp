@@ -10,10 +10,10 @@ namespace strata::bench {
 
 struct BenchScene {
   std::string name;
-  std::string toml;  // scene text; mesh paths absolute
+  std::string toml;  // scene text (mesh paths absolute), or "@file|key=value|..." for a scene file of the repository
 };
 
-// Lattices of rising depth complexity, the default scene, and the shared real meshes.
+// Lattices of rising depth complexity, the default scene, the shared real meshes and the deep scenes.
 std::vector<BenchScene> sorter_scenes();
 
 struct ProjectedScene {

@@ -30,13 +30,19 @@ namespace {
 struct RunsPush {
   uint32_t count;
 };
+struct ThreadPush {
+  uint32_t count, loop_budget, shift_factor;
+};
+// Without a loop limit, the shifts the thread class may spend on a list, per segment, before it hands the
+// list on: what a far-from-ordered list can waste there.
+constexpr uint32_t kShiftFactor = 16;
 
 constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgroup", "global"};
 
 }  // namespace
 
 ClassSort::ClassSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
-  thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 2, sizeof(RunsPush), "sort_thread");
+  thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 3, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
   if (emulate_width) {
     std::span<const uint32_t> spv;
@@ -58,11 +64,11 @@ ClassSort::ClassSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ct
 ClassSort::~ClassSort() = default;
 
 uint32_t ClassSort::thread_capacity() const {
-  // Insertion sort of n costs up to n(n − 1)/2 inner steps plus n outer ones in one invocation.
+  // An invocation spends two loop steps a segment besides its shifts (sort_thread.comp); a list it cannot
+  // finish within the budget goes to its length's class, so the capacity is what leaves room for shifts.
   const uint64_t budget = ctx_.loop_budget();
-  uint32_t n = 2;
-  while (n < kWorkgroupCapacity && uint64_t(n + 1) * n / 2 + (n + 1) <= budget) ++n;
-  return n;
+  if (budget == UINT64_MAX) return uint32_t{1} << 16;
+  return static_cast<uint32_t>(std::min<uint64_t>((budget - 8) / 4, uint32_t{1} << 16));
 }
 
 void ClassSort::set_bounds(const ClassBounds& b) {
@@ -78,25 +84,44 @@ SortClass ClassSort::class_of(std::size_t n) const {
   return kGlobalClass;
 }
 
+SortClass ClassSort::class_without_thread(std::size_t n) const {
+  if (n <= bounds_.subgroup) return kSubgroupClass;
+  if (n <= bounds_.workgroup) return kWorkgroupClass;
+  return kGlobalClass;
+}
+
 void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
   const SegmentLists& lists = *batch.lists;
-  const DeviceLists& dev = *batch.device;
-  std::vector<glm::uvec2> runs[3];
-  std::vector<uint32_t> counts, firsts;
-  uint64_t segments[3] = {0, 0, 0};
-  // The global class's lists are cut into chunks the workgroup class sorts, then merged.
-  const uint32_t chunk = bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity;
+  std::vector<std::pair<uint32_t, uint32_t>> assigned[kClassCount];  // (first segment, count) a list
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
     const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
     const SortClass c = class_of(n);
     ++counts_[c];
-    if (n < 2) continue;
-    const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
-    if (c != kGlobalClass) {
-      runs[c].emplace_back(first, n);
-      segments[c] += n;
-      continue;
-    }
+    if (n >= 2) assigned[c].emplace_back(static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin), n);
+  }
+  // The thread class first, with the other classes' lists in the same submission; the lists it hands
+  // back (too far from ordered for its budget) then go to their length's class.
+  std::vector<uint32_t> failed = submit(assigned, *batch.device, stats);
+  if (failed.empty()) return;
+  std::vector<std::pair<uint32_t, uint32_t>> again[kClassCount];
+  for (uint32_t k : failed) {
+    const auto run = assigned[kThreadClass][k];
+    again[class_without_thread(run.second)].push_back(run);
+  }
+  handed_on_ += failed.size();
+  submit(again, *batch.device, stats);
+}
+
+std::vector<uint32_t> ClassSort::submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
+                                        GpuSortStats& stats) {
+  std::vector<glm::uvec2> runs[3];
+  std::vector<uint32_t> counts, firsts;
+  uint64_t segments[3] = {0, 0, 0};
+  for (int c = 0; c < 3; ++c)
+    for (const auto& [first, n] : lists[c]) runs[c].emplace_back(first, n), segments[c] += n;
+  // The global class's lists are cut into chunks the workgroup class sorts, then merged.
+  const uint32_t chunk = bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity;
+  for (const auto& [first, n] : lists[kGlobalClass]) {
     for (uint32_t k = 0; k < n; k += chunk) runs[kWorkgroupClass].emplace_back(first + k, std::min(chunk, n - k));
     segments[kWorkgroupClass] += n;
     counts.push_back(n);
@@ -105,6 +130,7 @@ void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
   upload_array<glm::uvec2>(ctx_, thread_runs_, runs[kThreadClass], "thread-class run table");
   upload_array<glm::uvec2>(ctx_, subgroup_runs_, runs[kSubgroupClass], "subgroup-class run table");
   upload_array<glm::uvec2>(ctx_, workgroup_runs_, runs[kWorkgroupClass], "workgroup-class run table");
+  ensure_capacity(ctx_, failed_, runs[kThreadClass].size() * sizeof(uint32_t), "thread-class hand-back flags");
   const uint32_t width = emulated_width_ ? emulated_width_ : ctx_.subgroup_size();
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
@@ -112,8 +138,9 @@ void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
     // The classes sort disjoint lists: one barrier after all three.
     auto traffic = [](uint64_t n) { return Traffic{n * sizeof(Segment), n * sizeof(Segment)}; };
     if (!runs[kThreadClass].empty()) {
-      const RunsPush p{static_cast<uint32_t>(runs[kThreadClass].size())};
-      thread_->dispatch(cmd, {&dev.segments(), &thread_runs_}, &p, p.count, traffic(segments[kThreadClass]));
+      const uint64_t budget = ctx_.loop_budget();
+      const ThreadPush p{static_cast<uint32_t>(runs[kThreadClass].size()), budget > UINT32_MAX ? UINT32_MAX : uint32_t(budget), kShiftFactor};
+      thread_->dispatch(cmd, {&dev.segments(), &thread_runs_, &failed_}, &p, p.count, traffic(segments[kThreadClass]));
       ++stats.dispatches;
     }
     if (!runs[kSubgroupClass].empty()) {
@@ -136,6 +163,14 @@ void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
   ++stats.passes;
   stats.elements += segments[0] + segments[1] + segments[2];
   merger_.merge(counts, firsts, chunk, dev, stats);
+  std::vector<uint32_t> failed;
+  if (!runs[kThreadClass].empty()) {
+    std::vector<uint32_t> flags(runs[kThreadClass].size());
+    download(ctx_, failed_, 0, flags.data(), flags.size() * sizeof(uint32_t));
+    for (uint32_t k = 0; k < flags.size(); ++k)
+      if (flags[k]) failed.push_back(k);
+  }
+  return failed;
 }
 
 void ClassSort::measure() {
@@ -169,17 +204,19 @@ void ClassSort::measure_now(const Batch* sample) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   DeviceLists dev(ctx_);
   nlohmann::json timings = nlohmann::json::object();
+  // The workgroup class takes what the two before it leave, up to its capacity (then global).
   ClassBounds found{0, 0, kWorkgroupCapacity};
   bool thread_leads = true, subgroup_leads = subgroup_ != nullptr;
   // Powers of two, and each class's capacity, so that a class that wins up to its limit gets all of it.
   std::vector<uint32_t> lengths;
-  for (uint32_t len = 16; len <= kWorkgroupCapacity; len *= 2) lengths.push_back(len);
+  for (uint32_t len = 16; len <= std::max(kWorkgroupCapacity, thread_capacity()); len *= 2) lengths.push_back(len);
   lengths.push_back(thread_capacity());
   if (subgroup_) lengths.push_back(subgroup_capacity_);
   std::sort(lengths.begin(), lengths.end());
   lengths.erase(std::unique(lengths.begin(), lengths.end()), lengths.end());
   uint32_t below = 1;
   std::size_t real_rungs = 0;
+  const uint64_t handed_on = handed_on_;
   for (uint32_t len : lengths) {
     std::vector<uint32_t> picked;
     uint64_t picked_segments = 0;
@@ -204,12 +241,16 @@ void ClassSort::measure_now(const Batch* sample) {
       original.allocate(TileLayout(1, static_cast<int>(lists_n), 1, 1), std::vector<uint32_t>(lists_n, len));
       for (auto& s : original.segments) s = {u(rng), std::abs(u(rng)), u(rng), u(rng)};
     }
+    // With a sample, only the rungs its own lists fill decide; without one, every rung does.
+    if (sample && picked.empty()) continue;
     double best[3] = {INFINITY, INFINITY, INFINITY};
     for (int c = 0; c < 3; ++c) {
-      const uint32_t cap = c == kThreadClass ? thread_capacity() : c == kSubgroupClass ? (subgroup_ ? subgroup_capacity_ : 0) : kWorkgroupCapacity;
+      // Past the workgroup class's capacity its column is the global class (its chunks, merged).
+      const uint32_t cap = c == kThreadClass ? thread_capacity() : c == kSubgroupClass ? (subgroup_ ? subgroup_capacity_ : 0) : UINT32_MAX;
       if (len > cap) continue;
       ClassBounds only{0, 0, 0};
-      (c == kThreadClass ? only.thread : c == kSubgroupClass ? only.subgroup : only.workgroup) = len;
+      (c == kThreadClass ? only.thread : c == kSubgroupClass ? only.subgroup : only.workgroup) =
+          c == kWorkgroupClass ? std::min(len, kWorkgroupCapacity) : len;
       const ClassBounds saved = bounds_;
       bounds_ = only;
       for (int rep = 0; rep < 2; ++rep) {
@@ -237,6 +278,7 @@ void ClassSort::measure_now(const Batch* sample) {
     if (subgroup_leads) found.subgroup = len;
   }
   set_bounds(found);
+  handed_on_ = handed_on;
   measured_ = {{"seconds_per_length", timings},
                {"lists", sample ? "the first batch's own lists at " + std::to_string(real_rungs) + " rungs, random ones elsewhere"
                                 : std::string("random order, 32768 segments (64 lists at least) per length")}};
@@ -250,7 +292,8 @@ nlohmann::json ClassSort::report() const {
           {"subgroup_width", emulated_width_ ? emulated_width_ : ctx_.subgroup_size()},
           {"subgroup_emulated", emulated_width_ != 0},
           {"measured", measured_},
-          {"lists_per_class", per}};
+          {"lists_per_class", per},
+          {"handed_on_by_thread_class", handed_on_}};
 }
 
 }  // namespace strata

@@ -1,7 +1,8 @@
 #pragma once
 // A segmented sort on the device by size class, as the field sorts many short segments (CUB's
 // DeviceSegmentedSort, HotSort, bb_segsort): each list goes to the class that holds it,
-//   thread:    one invocation, insertion sort in place (sort_thread.comp);
+//   thread:    one invocation, insertion sort in place within a shift budget (sort_thread.comp), so short
+//              lists and long nearly ordered ones; a list past its budget goes on to its length's class;
 //   subgroup:  one subgroup, a bitonic network in registers across its lanes (sort_subgroup.comp), for
 //              lists of up to min subgroup size × 8;
 //   workgroup: one workgroup, a bitonic network in 16 KiB of shared memory (sort_workgroup.comp), up to
@@ -13,6 +14,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -25,6 +28,7 @@
 
 namespace strata {
 
+class DeviceLists;
 class VulkanContext;
 
 // The longest list each class takes (a list goes to the first class that holds it); 0 turns a class off.
@@ -63,17 +67,23 @@ class ClassSort {
 
   // Bounds, whether measured (and the timings), lists per class since the last reset.
   nlohmann::json report() const;
-  void reset_counts() { counts_ = {}; }
+  void reset_counts() { counts_ = {}, handed_on_ = 0; }
 
  private:
   void measure_now(const Batch* sample);
+  SortClass class_without_thread(std::size_t n) const;
+  // One submission of the classes' lists (first segment, count); returns the indices of the thread
+  // class's lists it handed back.
+  std::vector<uint32_t> submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
+                               GpuSortStats& stats);
 
   const VulkanContext& ctx_;
   uint32_t subgroup_capacity_ = 0, emulated_width_ = 0;
   std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_;
   RunMerger merger_;
   TimestampQueries timer_;
-  Buffer thread_runs_, subgroup_runs_, workgroup_runs_;
+  Buffer thread_runs_, subgroup_runs_, workgroup_runs_, failed_;
+  uint64_t handed_on_ = 0;
   ClassBounds bounds_;
   nlohmann::json measured_ = nullptr;
   std::array<uint64_t, kClassCount> counts_{};

@@ -68,7 +68,9 @@ class ClassSortTest : public testing_support::VulkanTest, public testing::WithPa
 TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
   ClassSort sort(ctx);
-  const SegmentLists input = make_lists(kLengths, 11);
+  std::vector<uint32_t> lengths = kLengths;
+  lengths.push_back(sort.thread_capacity() + 1);  // past the thread class too
+  const SegmentLists input = make_lists(lengths, 11);
   struct Forced {
     const char* name;
     ClassBounds bounds;
@@ -88,7 +90,30 @@ TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
     const auto per = sort.report()["lists_per_class"];
     EXPECT_GT(per[std::string(f.name) == "small chunks" ? "workgroup" : f.name].get<uint64_t>(), 0u);
     EXPECT_GT(per["global"].get<uint64_t>(), 0u) << "some lists are past every class and must be chunked and merged";
+    if (f.expect == kThreadClass)
+      EXPECT_GT(sort.report()["handed_on_by_thread_class"].get<uint64_t>(), 0u)
+          << "long random lists exceed the thread class's shift budget and must go on to their length's class";
   }
+}
+
+// Long lists that come nearly ordered (a deep list seen end-on): the thread class sorts them within its
+// budget and hands none on; the result is still std::sort's.
+TEST_P(ClassSortTest, NearlyOrderedLongListsStayInTheThreadClass) {
+  const VulkanContext& ctx = vulkan(GetParam());
+  ClassSort sort(ctx);
+  sort.set_bounds({sort.thread_capacity(), 0, 0});
+  SegmentLists input = make_lists({3000, 5000, 1500}, 14);
+  std::mt19937 rng(3);
+  for (std::size_t i = 0; i < input.list_count(); ++i) {
+    auto l = input.list(i);
+    std::sort(l.begin(), l.end(), visibility_before);
+    for (std::size_t k = 0; k + 3 < l.size(); k += 7) std::swap(l[k], l[k + 1 + rng() % 3]);  // displaced by at most 3
+  }
+  SegmentLists lists = input;
+  run(sort, ctx, lists);
+  expect_sorted_like_std(lists, input);
+  EXPECT_EQ(sort.report()["lists_per_class"]["thread"].get<uint64_t>(), 3u);
+  EXPECT_EQ(sort.report()["handed_on_by_thread_class"].get<uint64_t>(), 0u);
 }
 
 TEST_P(ClassSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
