@@ -344,6 +344,53 @@ def failure_charts(rep, runs):
     return rep.save(fig, "failures.png"), text
 
 
+def work_chart(rep, scene, runs, bandwidth):
+    """Device sorters' and compositors' measured phase times beside the device's memory-bound limit (32 B
+    a segment, read once and written once, over its copy bandwidth: the same line for every method), and
+    the bytes per segment their kernels read and wrote (the run records' work counters)."""
+    rows = []
+    for r in runs:
+        w = r.get("work", {}).get("phases")
+        if not w or r["group"] != "method":
+            continue
+        segs = max(r["stats"]["segments"], 1)
+        for phase, role in (("sort", "sorter"), ("composite", "compositor")):
+            p = w[phase]
+            moved = p["bytes_read"] + p["bytes_written"]
+            if p["dispatches"] == 0 or runs_on(r, role) != "device":
+                continue
+            rows.append((f"{r['modules'][role]['name']} ({phase})", r["phases"][phase], moved / segs, segs))
+    if not rows or not bandwidth:
+        return None, ""
+    best = {}
+    for name, secs, bps, segs in rows:
+        if name not in best or secs < best[name][0]:
+            best[name] = (secs, bps, segs)
+    names = sorted(best, key=lambda n: best[n][0])
+    segs = next(iter(best.values()))[2]
+    limit = 32.0 * segs / bandwidth
+    fig, axes = plt.subplots(1, 2, figsize=(13, 0.35 * len(names) + 2.5))
+    y = np.arange(len(names))
+    axes[0].barh(y, [best[n][0] for n in names], color="tab:blue")
+    axes[0].axvline(limit, color="tab:red", ls="--", label=f"memory-bound limit {limit * 1e3:.1f} ms")
+    axes[0].set_xscale("log")
+    axes[0].set_xlabel("seconds (the phase's wall time, median)")
+    axes[0].legend(fontsize=8)
+    axes[1].barh(y, [best[n][1] for n in names], color="tab:green")
+    axes[1].axvline(32, color="tab:red", ls="--", label="32 B: each segment read and written once")
+    axes[1].set_xscale("log")
+    axes[1].set_xlabel("bytes the kernels read and wrote per segment")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.set_yticks(y, names, fontsize=8)
+        ax.grid(True, axis="x", alpha=0.3)
+    fig.suptitle(f"{scene}: device work against the device's memory-bound limit ({bandwidth / 1e9:.2f} GB/s copy bandwidth)")
+    text = (f"Memory-bound limit on {scene}: {limit * 1e3:.1f} ms ({segs:,} segments × 32 B at {bandwidth / 1e9:.2f} GB/s, "
+            "the device's copy bandwidth measured by a copy kernel at the start of the run). " +
+            "; ".join(f"{n}: {best[n][0] / limit:.1f}× the limit, {best[n][1]:.0f} B/segment" for n in names) + ".")
+    return rep.save(fig, f"work_{scene}.png"), text
+
+
 def maps(rep, results_dir, scene, runs):
     """Truth, depth complexity and each method's error map for one scene."""
     sdir = os.path.join(results_dir, "scenes", scene.replace(" ", "_"))
@@ -481,6 +528,7 @@ def main(results_dir, report_dir, scale_dir=None):
     for scene, rs in scenes.items():
         pareto_png, fronts = pareto_chart(rep, scene, rs, vtk_by_scene.get(scene, []))
         phases_png = phases_chart(rep, scene, rs)
+        work_png, work_text = work_chart(rep, scene, rs, m.get("copy_bandwidth_bytes_per_s"))
         truth_png, depth_png, errors_png = maps(rep, results_dir, scene, rs)
         fastest = min(rs, key=lambda r: r["total_s"])
         good = [r for r in rs if r["accuracy"]["max_abs"] <= 1 / 255]
@@ -518,6 +566,8 @@ def main(results_dir, report_dir, scale_dir=None):
         for v in vtk_by_scene.get(scene, []):
             text.append(f"VTK {v['mapper']}: {v['seconds'] * 1e3:.0f} ms per re-render, max error {v['accuracy']['max_abs']:.3g}, "
                         f"RMSE {v['accuracy']['rmse']:.3g} (colour over the background, 8-bit).")
+        if work_text:
+            text.append(work_text)
         failed_here = [r for r in failed if r["scene"] == scene]
         if failed_here:
             text.append("Refused or failed here: " + "; ".join(f"{r['method']} ({r.get('error', '')})" for r in failed_here) + ".")
@@ -526,7 +576,7 @@ def main(results_dir, report_dir, scale_dir=None):
                 "table's, the orange steps and rings the runs no other run beats in both (◆ in the table: front of RMSE, ◇: of max "
                 "error). Blue: methods; grey: parameter sweeps; red: VTK. The table keeps the float figures (RGBA against the "
                 "truth) beside the 8-bit ones.\n\n" + table(rs, fronts),
-                [p for p in [pareto_png, phases_png, truth_png, depth_png, errors_png] if p])
+                [p for p in [pareto_png, phases_png, work_png, truth_png, depth_png, errors_png] if p])
     sorter_png, sorter_text = sorter_chart(rep, runs)
     if sorter_png:
         rep.add("Sorters against depth complexity", sorter_text, [sorter_png])
