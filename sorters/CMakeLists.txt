@@ -4,24 +4,15 @@ add_library(strata_sorters OBJECT
   bitonic_sorter.cpp
   bucketed_sorter.cpp
   chunked_bitonic_sorter.cpp
-  class_sort.cpp
   cpu_sorter.cpp
   kbuffer_sorter.cpp
-  radix_sorter.cpp
-  run_merger.cpp)
+  radix_sorter.cpp)
 
 strata_shader(strata_sorters bitonic_fill.comp)
 strata_shader(strata_sorters bitonic_step.comp)
 strata_shader(strata_sorters bitonic_compact.comp)
-strata_shader(strata_sorters chunked_merge.comp)
 strata_shader(strata_sorters kbuffer_sort.comp)
 strata_shader(strata_sorters radix_sort.comp)
-strata_shader(strata_sorters sort_thread.comp)
-strata_shader(strata_sorters sort_subgroup.comp)
-strata_shader(strata_sorters sort_subgroup.comp NAME sort_subgroup_w16 DEFINES EMULATE_WIDTH=16u)
-strata_shader(strata_sorters sort_subgroup.comp NAME sort_subgroup_w32 DEFINES EMULATE_WIDTH=32u)
-strata_shader(strata_sorters sort_subgroup.comp NAME sort_subgroup_w64 DEFINES EMULATE_WIDTH=64u)
-strata_shader(strata_sorters sort_workgroup.comp)
 
 target_link_libraries(strata_sorters PUBLIC strata_core strata_vulkan)
 target_sources(strata_modules INTERFACE $<TARGET_OBJECTS:strata_sorters>)

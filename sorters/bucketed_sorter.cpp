@@ -1,5 +1,5 @@
 // On the device, lists binned by length class, each class sorted by the method that suits it
-// (class_sort.hpp: a thread, a subgroup or a workgroup per list, chunks and merges beyond), the classes'
+// (segmented_sort.hpp: a thread, a subgroup or a workgroup per list, chunks and merges beyond), the classes'
 // bounds measured on the device when the sorter is made unless given. Whether the device or the host
 // sorts is measured too, on synthetic lists, and the faster placement kept. On the host there are no
 // classes: it is the `cpu` sorter's list sort (which already picks insertion or radix per list by its
@@ -16,7 +16,7 @@
 #include "core/sorter.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/vulkan_context.hpp"
-#include "sorters/class_sort.hpp"
+#include "core/vulkan/segmented_sort.hpp"
 
 namespace strata {
 namespace {
@@ -30,7 +30,7 @@ class BucketedSorter final : public Sorter {
       : ctx_(ctx), threads_(static_cast<int>(p.integer("threads"))), placement_(p.text("placement")) {
     if (placement_ == "device" && !ctx_) throw Error("render.sorter (bucketed): placement = \"device\" needs a Vulkan device");
     if (ctx_ && placement_ != "host") {
-      classes_ = std::make_unique<ClassSort>(*ctx_);
+      classes_ = std::make_unique<SegmentedSort>(*ctx_);
       const ClassBounds given{uint32_t(p.integer("thread_max")), uint32_t(p.integer("subgroup_max")), uint32_t(p.integer("workgroup_max"))};
       measure_on_first_batch_ = given.thread == 0 && given.subgroup == 0 && given.workgroup == 0;
       if (measure_on_first_batch_) classes_->measure();
@@ -166,7 +166,7 @@ class BucketedSorter final : public Sorter {
   int threads_;
   std::string placement_;
   std::optional<ListSortChoice> how_;  // measured on the first batch the host sorts
-  std::unique_ptr<ClassSort> classes_;  // the device's classes, where the device may sort
+  std::unique_ptr<SegmentedSort> classes_;  // the device's classes, where the device may sort
   bool measure_on_first_batch_ = false;
   GpuSortStats gpu_;
   double seconds_ = 0.0;

@@ -10,7 +10,7 @@
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 #include "sorters/bitonic_network.hpp"
-#include "sorters/run_merger.hpp"
+#include "core/vulkan/run_merger.hpp"
 
 namespace strata {
 namespace {

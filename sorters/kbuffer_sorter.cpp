@@ -14,7 +14,7 @@
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
-#include "sorters/gpu_sort_stats.hpp"
+#include "core/vulkan/gpu_sort_stats.hpp"
 
 #include "kbuffer_sort.spv.h"
 

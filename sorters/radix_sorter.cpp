@@ -15,8 +15,8 @@
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
-#include "sorters/gpu_sort_stats.hpp"
-#include "sorters/run_merger.hpp"
+#include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/run_merger.hpp"
 
 #include "radix_sort.spv.h"
 

@@ -1,4 +1,4 @@
-// The segmented sort by size class (sorters/class_sort.hpp) against std::sort by DESIGN.md's visibility
+// The segmented sort by size class (core/vulkan/segmented_sort.hpp) against std::sort by DESIGN.md's visibility
 // order, bit for bit: each class forced on lists of every awkward length (0, 1, 2, odd, powers of two ±
 // 1, past a chunk, 50,000 and 150,001), the subgroup class also at emulated widths of 16, 32 and 64
 // lanes (shared memory for shuffles) beside the device's own, the measured bounds, both memory modes.
@@ -9,7 +9,7 @@
 #include <random>
 
 #include "core/vulkan/device_lists.hpp"
-#include "sorters/class_sort.hpp"
+#include "core/vulkan/segmented_sort.hpp"
 #include "tests/vulkan_fixture.hpp"
 
 namespace strata {
@@ -38,7 +38,7 @@ SegmentLists make_lists(const std::vector<uint32_t>& lengths, uint32_t seed) {
 }
 
 // Sorts every list with `sort` on the device (in batches of at most `batch` segments), back on the host.
-void run(ClassSort& sort, const VulkanContext& ctx, SegmentLists& lists, uint64_t batch = UINT64_MAX) {
+void run(SegmentedSort& sort, const VulkanContext& ctx, SegmentLists& lists, uint64_t batch = UINT64_MAX) {
   DeviceLists dev(ctx);
   sort.reset_counts();
   GpuSortStats stats;
@@ -63,11 +63,11 @@ void expect_sorted_like_std(const SegmentLists& got, const SegmentLists& input) 
 const std::vector<uint32_t> kLengths = {0,  1,   2,   3,   7,   8,   9,   15,  16,  17,   31,   32,   33,   63,  64,
                                         65, 127, 128, 129, 255, 256, 257, 511, 513, 1023, 1024, 1025, 2049, 5000};
 
-class ClassSortTest : public testing_support::VulkanTest, public testing::WithParamInterface<MemoryMode> {};
+class SegmentedSortTest : public testing_support::VulkanTest, public testing::WithParamInterface<MemoryMode> {};
 
-TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
+TEST_P(SegmentedSortTest, EachClassAloneGivesStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
-  ClassSort sort(ctx);
+  SegmentedSort sort(ctx);
   std::vector<uint32_t> lengths = kLengths;
   lengths.push_back(sort.thread_capacity() + 1);  // past the thread class too
   const SegmentLists input = make_lists(lengths, 11);
@@ -79,7 +79,7 @@ TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
   // Each class takes every list it can hold; what is longer goes to the global class (chunks + merges).
   for (const Forced& f : {Forced{"thread", {sort.thread_capacity(), 0, 0}, kThreadClass},
                           Forced{"subgroup", {0, sort.subgroup_capacity(), 0}, kSubgroupClass},
-                          Forced{"workgroup", {0, 0, ClassSort::kWorkgroupCapacity}, kWorkgroupClass},
+                          Forced{"workgroup", {0, 0, SegmentedSort::kWorkgroupCapacity}, kWorkgroupClass},
                           Forced{"small chunks", {0, 0, 64}, kWorkgroupClass}}) {
     SCOPED_TRACE(f.name);
     if (f.expect == kSubgroupClass && sort.subgroup_capacity() == 0) continue;
@@ -98,9 +98,9 @@ TEST_P(ClassSortTest, EachClassAloneGivesStdSortsBits) {
 
 // Long lists that come nearly ordered (a deep list seen end-on): the thread class sorts them within its
 // budget and hands none on; the result is still std::sort's.
-TEST_P(ClassSortTest, NearlyOrderedLongListsStayInTheThreadClass) {
+TEST_P(SegmentedSortTest, NearlyOrderedLongListsStayInTheThreadClass) {
   const VulkanContext& ctx = vulkan(GetParam());
-  ClassSort sort(ctx);
+  SegmentedSort sort(ctx);
   sort.set_bounds({sort.thread_capacity(), 0, 0});
   SegmentLists input = make_lists({3000, 5000, 1500}, 14);
   std::mt19937 rng(3);
@@ -116,13 +116,13 @@ TEST_P(ClassSortTest, NearlyOrderedLongListsStayInTheThreadClass) {
   EXPECT_EQ(sort.report()["handed_on_by_thread_class"].get<uint64_t>(), 0u);
 }
 
-TEST_P(ClassSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
+TEST_P(SegmentedSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
   const SegmentLists input = make_lists(kLengths, 12);
   for (uint32_t width : {16u, 32u, 64u}) {
     SCOPED_TRACE("emulated width " + std::to_string(width));
-    ClassSort sort(ctx, width);
-    ASSERT_EQ(sort.subgroup_capacity(), width * ClassSort::kPerLane);
+    SegmentedSort sort(ctx, width);
+    ASSERT_EQ(sort.subgroup_capacity(), width * SegmentedSort::kPerLane);
     sort.set_bounds({0, sort.subgroup_capacity(), 0});
     SegmentLists lists = input;
     run(sort, ctx, lists);
@@ -131,9 +131,9 @@ TEST_P(ClassSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
   }
 }
 
-TEST_P(ClassSortTest, MeasuredBoundsAndHugeListsGiveStdSortsBits) {
+TEST_P(SegmentedSortTest, MeasuredBoundsAndHugeListsGiveStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
-  ClassSort sort(ctx);
+  SegmentedSort sort(ctx);
   sort.measure();
   const nlohmann::json r = sort.report();
   ASSERT_TRUE(r["measured"].is_object());
@@ -151,7 +151,7 @@ TEST_P(ClassSortTest, MeasuredBoundsAndHugeListsGiveStdSortsBits) {
   expect_sorted_like_std(small, input);
 }
 
-INSTANTIATE_TEST_SUITE_P(Memory, ClassSortTest, testing::Values(MemoryMode::mapped, MemoryMode::staged),
+INSTANTIATE_TEST_SUITE_P(Memory, SegmentedSortTest, testing::Values(MemoryMode::mapped, MemoryMode::staged),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "sorters/run_merger.hpp"
+#include "core/vulkan/run_merger.hpp"
 
 #include <algorithm>
 

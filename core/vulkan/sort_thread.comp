@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// The thread class of the segmented sort (class_sort.hpp): one invocation sorts one list by insertion, in
+// The thread class of the segmented sort (segmented_sort.hpp): one invocation sorts one list by insertion, in
 // place, as long as it shifts at most `shift_budget` segments in all; a list that would take more (far
 // from ordered) is marked in `failed` and left a permutation, for its length's class to sort. No padding
 // and no passes: for short lists, and for long ones that come nearly ordered (a deep list seen end-on),

@@ -23,8 +23,8 @@
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
-#include "sorters/gpu_sort_stats.hpp"
-#include "sorters/run_merger.hpp"
+#include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/run_merger.hpp"
 
 namespace strata {
 
@@ -38,14 +38,14 @@ struct ClassBounds {
 
 enum SortClass { kThreadClass, kSubgroupClass, kWorkgroupClass, kGlobalClass, kClassCount };
 
-class ClassSort {
+class SegmentedSort {
  public:
   static constexpr uint32_t kWorkgroupCapacity = 1024;  // sort_workgroup.comp's kCapacity
   static constexpr uint32_t kPerLane = 8;               // sort_subgroup.comp's kPerLane
 
   // `emulate_width` (tests): run the subgroup class as subgroups of that width in shared memory.
-  explicit ClassSort(const VulkanContext& ctx, uint32_t emulate_width = 0);
-  ~ClassSort();
+  explicit SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width = 0);
+  ~SegmentedSort();
 
   // The most the subgroup class can hold on this device (0: no compute subgroup shuffles), and the
   // thread class (lavapipe's loop budget bounds an insertion sort).

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
-// The subgroup class of the segmented sort (class_sort.hpp), after HotSort: one subgroup sorts one list of
+// The subgroup class of the segmented sort (segmented_sort.hpp), after HotSort: one subgroup sorts one list of
 // at most gl_SubgroupSize × kPerLane segments in registers, a bitonic network over lanes (shuffles) and
 // over each lane's slots. Element i of the network is slot i / width of lane i % width, so partners
 // closer than the width are in other lanes and the others in the same lane. The width is read at run

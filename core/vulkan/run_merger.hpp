@@ -5,7 +5,7 @@
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
-#include "sorters/gpu_sort_stats.hpp"
+#include "core/vulkan/gpu_sort_stats.hpp"
 
 namespace strata {
 

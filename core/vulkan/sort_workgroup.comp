@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// The workgroup class of the segmented sort (class_sort.hpp): one workgroup sorts one run of at most
+// The workgroup class of the segmented sort (segmented_sort.hpp): one workgroup sorts one run of at most
 // kCapacity segments in shared memory, a bitonic network padded to the run's power of two, a barrier
 // between steps. 16 KiB of shared memory, the least every Vulkan device has. Runs are whole lists, or
 // chunks of a longer list that RunMerger merges afterwards (the global class).

@@ -1,4 +1,4 @@
-#include "sorters/class_sort.hpp"
+#include "core/vulkan/segmented_sort.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,7 +41,7 @@ constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgro
 
 }  // namespace
 
-ClassSort::ClassSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
+SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 3, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
   if (emulate_width) {
@@ -61,9 +61,9 @@ ClassSort::ClassSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ct
   set_bounds({32, subgroup_capacity_, kWorkgroupCapacity});
 }
 
-ClassSort::~ClassSort() = default;
+SegmentedSort::~SegmentedSort() = default;
 
-uint32_t ClassSort::thread_capacity() const {
+uint32_t SegmentedSort::thread_capacity() const {
   // An invocation spends two loop steps a segment besides its shifts (sort_thread.comp); a list it cannot
   // finish within the budget goes to its length's class, so the capacity is what leaves room for shifts.
   const uint64_t budget = ctx_.loop_budget();
@@ -71,26 +71,26 @@ uint32_t ClassSort::thread_capacity() const {
   return static_cast<uint32_t>(std::min<uint64_t>((budget - 8) / 4, uint32_t{1} << 16));
 }
 
-void ClassSort::set_bounds(const ClassBounds& b) {
+void SegmentedSort::set_bounds(const ClassBounds& b) {
   bounds_.thread = std::min(b.thread, thread_capacity());
   bounds_.subgroup = subgroup_ ? std::min(b.subgroup, subgroup_capacity_) : 0;
   bounds_.workgroup = std::min(b.workgroup, kWorkgroupCapacity);
 }
 
-SortClass ClassSort::class_of(std::size_t n) const {
+SortClass SegmentedSort::class_of(std::size_t n) const {
   if (n <= bounds_.thread) return kThreadClass;
   if (n <= bounds_.subgroup) return kSubgroupClass;
   if (n <= bounds_.workgroup) return kWorkgroupClass;
   return kGlobalClass;
 }
 
-SortClass ClassSort::class_without_thread(std::size_t n) const {
+SortClass SegmentedSort::class_without_thread(std::size_t n) const {
   if (n <= bounds_.subgroup) return kSubgroupClass;
   if (n <= bounds_.workgroup) return kWorkgroupClass;
   return kGlobalClass;
 }
 
-void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
+void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   const SegmentLists& lists = *batch.lists;
   std::vector<std::pair<uint32_t, uint32_t>> assigned[kClassCount];  // (first segment, count) a list
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
@@ -112,7 +112,7 @@ void ClassSort::sort(const Batch& batch, GpuSortStats& stats) {
   submit(again, *batch.device, stats);
 }
 
-std::vector<uint32_t> ClassSort::submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
+std::vector<uint32_t> SegmentedSort::submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
                                         GpuSortStats& stats) {
   std::vector<glm::uvec2> runs[3];
   std::vector<uint32_t> counts, firsts;
@@ -173,7 +173,7 @@ std::vector<uint32_t> ClassSort::submit(const std::vector<std::pair<uint32_t, ui
   return failed;
 }
 
-void ClassSort::measure() {
+void SegmentedSort::measure() {
   // One measurement a device (and emulated width) a process: every sorter made on it after the first
   // takes its bounds.
   static std::mutex cache_mutex;
@@ -192,9 +192,9 @@ void ClassSort::measure() {
   cache[key] = {bounds_, measured_};
 }
 
-void ClassSort::measure_on(const Batch& sample) { measure_now(&sample); }
+void SegmentedSort::measure_on(const Batch& sample) { measure_now(&sample); }
 
-void ClassSort::measure_now(const Batch* sample) {
+void SegmentedSort::measure_now(const Batch* sample) {
   // A ladder of lengths; at each, lists no longer than it (and longer than the rung below): the sample's
   // own where it has some (up to 32768 segments), as they came, else random ones of that length (the
   // insertion class's worst case). Each class that holds them is timed on the same copy twice (the first
@@ -284,7 +284,7 @@ void ClassSort::measure_now(const Batch* sample) {
                                 : std::string("random order, 32768 segments (64 lists at least) per length")}};
 }
 
-nlohmann::json ClassSort::report() const {
+nlohmann::json SegmentedSort::report() const {
   nlohmann::json per = nlohmann::json::object();
   for (int c = 0; c < kClassCount; ++c) per[kClassNames[c]] = counts_[c];
   return {{"bounds", {{"thread", bounds_.thread}, {"subgroup", bounds_.subgroup}, {"workgroup", bounds_.workgroup}}},
