@@ -68,6 +68,8 @@ inline bool inside_edge(SnappedPoint a, SnappedPoint b, SnappedPoint q, int orie
 
 // Throws Error when cell c's projection reaches beyond the exact arithmetic's range.
 void check_screen_range(std::size_t cell, double xmin, double xmax, double ymin, double ymax);
+// The error of a cell found beyond it (where the check ran on a device).
+[[noreturn]] void throw_far_cell(std::size_t cell);
 
 // The segment between depths `back` and `front` (back ≥ front); adding 0 turns −0 into +0, so equal
 // segments are equal bit for bit.

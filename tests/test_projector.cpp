@@ -9,15 +9,15 @@
 #include "core/mesh/lattice_generator.hpp"
 #include "core/mesh/mesh.hpp"
 #include "core/projector.hpp"
-#include "tests/cpu_support.hpp"
 #include "tests/geometry_oracle.hpp"
+#include "tests/projector_support.hpp"
 #include "tests/registered.hpp"
 
 namespace strata {
 namespace {
 
 SegmentLists project(const std::string& projector, const Mesh& mesh, const Camera& camera, int tiles = 1) {
-  auto p = create_module<Projector>(projector, toml::table{}, "test", nullptr);
+  auto p = make_test_projector(projector);
   return p->project(mesh, camera, TileLayout(camera.width, camera.height, tiles, tiles));
 }
 
@@ -85,12 +85,7 @@ void check_single_tet(const std::string& projector, const TetCase& tc, const Cam
   EXPECT_GT(interior, 20) << "the test tetrahedron should cover a good many pixels";
 }
 
-class EveryProjector : public testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override {
-    if (!runs_on_this_cpu(GetParam())) GTEST_SKIP() << GetParam() << " needs an instruction set this CPU lacks";
-  }
-};
+class EveryProjector : public RegisteredProjectorTest {};
 
 TEST_P(EveryProjector, SingleTetMatchesRayCastingInManyOrientations) {
   std::mt19937 rng(7);

@@ -10,7 +10,7 @@
 #include "core/mesh/mesh_source.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/projector.hpp"
-#include "tests/cpu_support.hpp"
+#include "tests/projector_support.hpp"
 #include "tests/registered.hpp"
 
 namespace strata {
@@ -53,12 +53,13 @@ struct Projected {
   double z_scale = 0.0, s_scale = 0.0;
 };
 
-Projected project(const Case& c, const std::string& projector, const std::string& params = "") {
+Projected project(const Case& c, const std::string& projector, const std::string& params = "",
+                  MemoryMode mode = MemoryMode::mapped) {
   const Scene scene = parse_scene(toml::parse(c.toml + "[render]\ntiles = [3, 2]\n"), ".");
   const Mesh mesh = load_mesh(scene.mesh);
   const MeshStats stats = compute_stats(mesh);
   const Camera cam = make_camera(scene.camera, scene.width, scene.height, stats);
-  auto p = create_module<Projector>(projector, toml::parse(params), "test", nullptr);
+  auto p = make_test_projector(projector, toml::parse(params), mode);
   Projected out{p->project(mesh, cam, TileLayout(scene.width, scene.height, 3, 2))};
   for (const auto& v : mesh.positions) out.z_scale = std::max(out.z_scale, std::abs(cam.depth(glm::dvec3(v))));
   out.z_scale += stats.max_edge;
@@ -66,19 +67,15 @@ Projected project(const Case& c, const std::string& projector, const std::string
   return out;
 }
 
-class ProjectorTest : public testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override {
-    if (!runs_on_this_cpu(GetParam())) GTEST_SKIP() << GetParam() << " needs an instruction set this CPU lacks";
-  }
-};
+class ProjectorTest : public RegisteredProjectorTest {};
 
 class AgainstScalar : public ProjectorTest {};
 
 TEST_P(AgainstScalar, SameSegmentsAsTheReferenceOnEveryScene) {
+  for (const MemoryMode mode : projector_memory_modes(GetParam()))
   for (const Case& c : cases()) {
-    SCOPED_TRACE(c.name);
-    const Projected ref = project(c, "scalar"), got = project(c, GetParam());
+    SCOPED_TRACE(c.name + " in " + to_string(mode) + " memory");
+    const Projected ref = project(c, "scalar"), got = project(c, GetParam(), "", mode);
     ASSERT_EQ(ref.lists.segments.size(), got.lists.segments.size());
     ASSERT_EQ(ref.lists.offsets, got.lists.offsets) << "every pixel must get exactly the reference's segments";
     const double zt = 4 * FLT_EPSILON * ref.z_scale, st = 4 * FLT_EPSILON * ref.s_scale;

@@ -27,13 +27,13 @@ inline VulkanContext& vulkan(MemoryMode mode = MemoryMode::mapped) {
   return *mapped;
 }
 
-// Fails the test that produced any validation message, in either context.
-class VulkanTest : public ::testing::Test {
- protected:
-  void SetUp() override {
+// Fails the running test where the validation layer spoke, in either context, since start().
+class ValidationWatch {
+ public:
+  void start() {
     for (auto m : {MemoryMode::mapped, MemoryMode::staged}) before_[int(m)] = vulkan(m).validation_messages();
   }
-  void TearDown() override {
+  void check() const {
     for (auto m : {MemoryMode::mapped, MemoryMode::staged}) {
       const std::size_t after = vulkan(m).validation_messages();
       if (after == before_[int(m)]) continue;
@@ -46,6 +46,16 @@ class VulkanTest : public ::testing::Test {
 
  private:
   std::size_t before_[2] = {0, 0};
+};
+
+// Fails the test that produced any validation message, in either context.
+class VulkanTest : public ::testing::Test {
+ protected:
+  void SetUp() override { watch_.start(); }
+  void TearDown() override { watch_.check(); }
+
+ private:
+  ValidationWatch watch_;
 };
 
 }  // namespace strata::testing_support

@@ -18,14 +18,18 @@ uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
 }
 
 void DeviceLists::upload(const Batch& b) {
+  prepare(b);
+  // An empty batch (nothing covered) has no segment storage to copy from.
+  if (segment_count_ > 0)
+    strata::upload(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
+}
+
+void DeviceLists::prepare(const Batch& b) {
   if (b.segment_count() > max_segments(ctx_)) throw Error("internal: batch larger than the device can bind");
   list_count_ = static_cast<uint32_t>(b.list_count());
   segment_count_ = static_cast<uint32_t>(b.segment_count());
   ensure_capacity(ctx_, segments_, segment_count_ * sizeof(Segment), "segment buffer");
   ensure_capacity(ctx_, offsets_, (list_count_ + 1) * sizeof(uint32_t), "list offset buffer");
-  // An empty batch (nothing covered) has no segment storage to copy from.
-  if (segment_count_ > 0)
-    strata::upload(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
   offsets_host_.resize(b.list_count() + 1);
   for (std::size_t i = 0; i <= b.list_count(); ++i)
     offsets_host_[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);

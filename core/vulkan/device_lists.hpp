@@ -20,6 +20,9 @@ class DeviceLists {
   void upload(const Batch& batch);
   // Device → host: the batch's segments back into its host lists (after a device sort).
   void download(const Batch& batch) const;
+  // The batch's offsets on the device and room for its segments, for a kernel to write them (a device
+  // projector): no segment crosses from the host.
+  void prepare(const Batch& batch);
 
   const Buffer& segments() const { return segments_; }
   const Buffer& offsets() const { return offsets_; }

@@ -250,6 +250,7 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(physical_, &f2);
     float16_ = f12.shaderFloat16 && f11.storageBuffer16BitAccess;
+    int64_ = f2.features.shaderInt64, float64_ = f2.features.shaderFloat64;
 
     VkPhysicalDeviceVulkan12Features want12{};
 
@@ -259,6 +260,11 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     want12.shaderFloat16 = float16_;
     want11.storageBuffer16BitAccess = float16_;
     want12.pNext = &want11;
+    VkPhysicalDeviceFeatures2 want{};
+    want.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+    want.features.shaderInt64 = int64_;
+    want.features.shaderFloat64 = float64_;
+    want.pNext = &want12;
     const float priority = 1.0f;
     VkDeviceQueueCreateInfo qi{};
     qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
@@ -270,7 +276,7 @@ VulkanContext::VulkanContext(const Options& options) : validation_(options.valid
     if (memory_budget_) ext.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
     VkDeviceCreateInfo di{};
     di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
-    di.pNext = &want12;
+    di.pNext = &want;
     di.queueCreateInfoCount = 1;
     di.pQueueCreateInfos = &qi;
     di.enabledExtensionCount = static_cast<uint32_t>(ext.size());

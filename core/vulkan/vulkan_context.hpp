@@ -58,6 +58,9 @@ class VulkanContext {
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
   bool float16() const { return float16_; }
+  // 64-bit integers and doubles in shaders (the vulkan projector's exact coverage needs both).
+  bool int64() const { return int64_; }
+  bool float64() const { return float64_; }
   // Compute subgroups: the size the device runs them at, the least it may run them at (subgroup size
   // control), and whether compute shaders may shuffle across them.
   uint32_t subgroup_size() const { return subgroup_size_; }
@@ -133,7 +136,7 @@ class VulkanContext {
   mutable WorkCounters work_;
   VkPhysicalDeviceDriverProperties driver_{};
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
-  bool float16_ = false;
+  bool float16_ = false, int64_ = false, float64_ = false;
   uint32_t subgroup_size_ = 1, min_subgroup_size_ = 1;
   bool subgroup_shuffle_ = false;
   uint64_t loop_limit_ = UINT64_MAX;

@@ -1,0 +1,257 @@
+// The `vulkan` projector: the scalar reference's projection on the device. The mesh is uploaded once and
+// kept there (vertices, scalars, cells); per frame every vertex is placed on screen and snapped
+// (project_vertices.comp), each cell counts the pixels it covers into per-pixel counts, a large cell's box
+// in blocks of its own (project_cells.comp), and then, batch by batch of tile rows (as the device's
+// limits allow), fills its segments into its lists with a key of its visiting rank; the keys are sorted
+// per list by the segmented sort (core/vulkan/segmented_sort.hpp) and the segments gathered in that order
+// (project_gather.comp), so each list holds what `scalar` emits, in the order `scalar` emits it
+// (DESIGN.md's coverage rule exactly, values in double precision as the CPU projectors compute them).
+// The lists come back to the host here; a whole frame on the device (lists never leaving it) is the
+// image stage's part.
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "core/error.hpp"
+#include "core/projector.hpp"
+#include "core/vulkan/compute_kernel.hpp"
+#include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/segmented_sort.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
+#include "core/vulkan/transfers.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "projectors/cell_order.hpp"
+#include "projectors/cell_projector.hpp"
+#include "projectors/coverage.hpp"
+#include "projectors/projection_driver.hpp"
+
+#include "project_cells.spv.h"
+#include "project_gather.spv.h"
+#include "project_vertices.spv.h"
+
+namespace strata {
+namespace {
+
+struct VertexPush {
+  uint32_t vertex_count;
+};
+struct CellPush {
+  uint32_t count, mode, ordered, point_data;
+  int32_t width, height, tiles_x;
+  uint32_t list_begin, list_end, block_capacity;
+};
+struct GatherPush {
+  uint32_t segment_count, list_count;
+};
+enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3 };
+
+// Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
+// sort of cells by depth runs on the host's `threads`).
+std::vector<ParamSpec> vulkan_params() {
+  std::vector<ParamSpec> p = projector_params();
+  p.erase(std::remove_if(p.begin(), p.end(), [](const ParamSpec& s) { return s.name == "bin"; }), p.end());
+  return p;
+}
+
+class VulkanProjector final : public Projector {
+ public:
+  VulkanProjector(const ModuleParams& p, VulkanContext& ctx)
+      : ctx_(ctx),
+        order_(parse_cell_order(p.text("order"))),
+        threads_(static_cast<int>(p.integer("threads"))),
+        vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
+        cells_(ctx, project_cells_spv, 12, sizeof(CellPush), "project_cells"),
+        gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
+        timer_(ctx, 2),
+        filled_(ctx),
+        keys_(ctx),
+        out_(ctx),
+        sort_(ctx) {
+    if (!ctx.int64() || !ctx.float64())
+      throw Error(std::string("render.projector (vulkan): the Vulkan device lacks ") +
+                  (!ctx.int64() && !ctx.float64() ? "shaderInt64 and shaderFloat64" : !ctx.int64() ? "shaderInt64" : "shaderFloat64") +
+                  ", which exact coverage (64-bit snapped vertices, double-precision values) needs; use a CPU projector");
+    sort_.measure();
+  }
+
+  SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    const auto start = std::chrono::steady_clock::now();
+    device_seconds_ = 0.0;
+    upload_mesh(mesh);
+    const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
+    if (!order.empty()) upload_array<uint32_t>(ctx_, order_buffer_, order, "cell visiting order");
+    else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
+    const std::vector<uint32_t> counts = count(mesh, camera, layout, !order.empty());
+
+    SegmentLists lists;
+    lists.allocate(layout, counts, std::move(spare_), threads_);
+    for (Batch& b : plan_batches(lists, max_segments())) {
+      fill(b, mesh, camera, layout, !order.empty());
+      out_.download(b);
+    }
+    const ListStats ls = list_stats(lists);
+    segments_ = ls.segments, covered_ = ls.covered_pixels, longest_ = ls.longest_list;
+    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return lists;
+  }
+
+  nlohmann::json report() const override {
+    return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
+            {"seconds", seconds_}, {"device_seconds", device_seconds_}, {"large_cell_blocks", blocks_listed_},
+            {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
+  }
+
+ private:
+  // A batch's segments on the device: the filled ones, their keys, and the ordered ones.
+  uint64_t max_segments() const { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_) / 3); }
+
+  // The mesh once, while the same mesh (same arrays) comes back frame after frame.
+  void upload_mesh(const Mesh& mesh) {
+    if (&mesh == mesh_ && mesh.tets.size() == mesh_cells_ && mesh.positions.size() == mesh_points_ &&
+        mesh.scalars.data() == mesh_scalars_)
+      return;
+    upload_array<float>(ctx_, positions_, std::span<const float>(&mesh.positions[0].x, mesh.positions.size() * 3), "mesh vertices");
+    upload_array<glm::uvec4>(ctx_, tets_, mesh.tets, "mesh cells");
+    upload_array<float>(ctx_, scalars_, mesh.scalars, "mesh scalars");
+    ensure_capacity(ctx_, screen_, mesh.positions.size() * 4 * sizeof(double), "vertices on screen");
+    ensure_capacity(ctx_, snapped_, mesh.positions.size() * 2 * sizeof(int64_t), "snapped vertices");
+    mesh_ = &mesh, mesh_cells_ = mesh.tets.size(), mesh_points_ = mesh.positions.size(), mesh_scalars_ = mesh.scalars.data();
+    ++mesh_uploads_;
+  }
+
+  CellPush push(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered, uint32_t mode, uint32_t count) const {
+    return {count, mode, ordered ? 1u : 0u, mesh.scalar_location == ScalarLocation::point ? 1u : 0u, camera.width, camera.height,
+            layout.tiles_x(), 0, 0, block_capacity_};
+  }
+
+  void bind_cells(VkCommandBuffer cmd, const CellPush& p, uint64_t invocations, const Buffer& counts, const Buffer& out,
+                  const Buffer& keys, const Buffer& offsets, Traffic traffic) {
+    cells_.dispatch(cmd,
+                    {&tets_, &scalars_, &screen_, &snapped_, &order_buffer_, &row_base_, &tile_col_, &counts, &out, &keys, &blocks_,
+                     &offsets},
+                    &p, invocations, traffic);
+  }
+
+  // The vertices on screen and every list's count; the large cells' blocks listed for the fill.
+  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered) {
+    const std::vector<double> cam = {camera.target.x,    camera.target.y,    camera.target.z, camera.direction.x, camera.direction.y,
+                                     camera.direction.z, camera.right.x,     camera.right.y,  camera.right.z,     camera.up.x,
+                                     camera.up.y,        camera.up.z,        camera.world_width, camera.world_height,
+                                     double(camera.width), double(camera.height)};
+    upload_array<double>(ctx_, camera_, cam, "camera");
+    const ListMap map(layout);
+    std::vector<int32_t> row_base(map.row_base.size());
+    for (std::size_t k = 0; k < row_base.size(); ++k) row_base[k] = static_cast<int32_t>(map.row_base[k]);
+    upload_array<int32_t>(ctx_, row_base_, row_base, "list map rows");
+    upload_array<int32_t>(ctx_, tile_col_, map.tile_col, "list map tile columns");
+    const std::size_t pixels = layout.pixel_count();
+    ensure_capacity(ctx_, counts_, pixels * sizeof(uint32_t), "per-pixel list counts");
+    ensure_capacity(ctx_, dummy_, sizeof(Segment), "unused binding");
+    const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
+    for (;;) {
+      ensure_capacity(ctx_, blocks_, (2 + 3 * std::size_t{block_capacity_}) * sizeof(uint32_t), "large-cell block list");
+      const uint32_t header[2] = {0, UINT32_MAX};
+      upload(ctx_, blocks_, 0, header, sizeof header);
+      ctx_.run([&](VkCommandBuffer cmd) {
+        timer_.reset(cmd);
+        timer_.write(cmd, 0);
+        vkCmdFillBuffer(cmd, counts_.handle(), 0, pixels * sizeof(uint32_t), 0);
+        compute_barrier(cmd);
+        const VertexPush vp{static_cast<uint32_t>(mesh.positions.size())};
+        vertices_.dispatch(cmd, {&positions_, &camera_, &screen_, &snapped_}, &vp, vp.vertex_count,
+                           {mesh.positions.size() * 12, mesh.positions.size() * (32 + 16)});
+        compute_barrier(cmd);
+        bind_cells(cmd, push(mesh, camera, layout, ordered, kCount, cells), cells, counts_, dummy_, dummy_, dummy_,
+                   {uint64_t{cells} * 16 * 5, 0});
+        compute_barrier(cmd);
+        timer_.write(cmd, 1);
+      });
+      device_seconds_ += timer_.seconds(0, 1);
+      uint32_t header_back[2];
+      download(ctx_, blocks_, 0, header_back, sizeof header_back);
+      if (header_back[1] != UINT32_MAX) throw_far_cell(header_back[1]);
+      blocks_listed_ = header_back[0];
+      if (header_back[0] <= block_capacity_) break;
+      block_capacity_ = std::max(header_back[0], 2 * block_capacity_);  // room for every block, then again
+    }
+    if (blocks_listed_ > 0)
+      ctx_.run([&](VkCommandBuffer cmd) {
+        bind_cells(cmd, push(mesh, camera, layout, ordered, kCountBlocks, blocks_listed_), blocks_listed_, counts_, dummy_, dummy_,
+                   dummy_, {uint64_t{blocks_listed_} * 16 * 5, 0});
+        compute_barrier(cmd);
+      });
+    std::vector<uint32_t> counts(pixels);
+    download(ctx_, counts_, 0, counts.data(), pixels * sizeof(uint32_t));
+    return counts;
+  }
+
+  // The batch's segments, in visiting order, into out_.
+  void fill(const Batch& b, const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered) {
+    filled_.prepare(b);
+    keys_.prepare(b);
+    out_.prepare(b);
+    const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
+    const uint64_t bytes = b.segment_count() * sizeof(Segment);
+    ensure_capacity(ctx_, cursor_, std::max<std::size_t>(b.list_count(), 1) * sizeof(uint32_t), "fill cursors");
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      const VkBufferCopy region{0, 0, b.list_count() * sizeof(uint32_t)};
+      if (region.size) vkCmdCopyBuffer(cmd, keys_.offsets().handle(), cursor_.handle(), 1, &region);
+      compute_barrier(cmd);
+      CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
+      p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);
+      bind_cells(cmd, p, cells, cursor_, filled_.segments(), keys_.segments(), keys_.offsets(), {uint64_t{cells} * 16 * 5, 2 * bytes});
+      if (blocks_listed_ > 0) {
+        CellPush pb = p;
+        pb.mode = kFillBlocks, pb.count = blocks_listed_;
+        bind_cells(cmd, pb, blocks_listed_, cursor_, filled_.segments(), keys_.segments(), keys_.offsets(), {uint64_t{blocks_listed_} * 16 * 5, 0});
+      }
+      compute_barrier(cmd);
+      timer_.write(cmd, 1);
+    });
+    device_seconds_ += timer_.seconds(0, 1);
+    Batch keyed = b;
+    keyed.device = &keys_;
+    GpuSortStats stats;
+    sort_.sort(keyed, stats);
+    device_seconds_ += stats.device_seconds;
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      const GatherPush gp{static_cast<uint32_t>(b.segment_count()), static_cast<uint32_t>(b.list_count())};
+      gather_.dispatch(cmd, {&filled_.segments(), &keys_.segments(), &keys_.offsets(), &out_.segments()}, &gp, gp.segment_count,
+                       {2 * bytes, bytes});
+      compute_barrier(cmd);
+      timer_.write(cmd, 1);
+    });
+    device_seconds_ += timer_.seconds(0, 1);
+  }
+
+  VulkanContext& ctx_;
+  CellOrder order_;
+  int threads_;
+  ComputeKernel vertices_, cells_, gather_;
+  TimestampQueries timer_;
+  DeviceLists filled_, keys_, out_;
+  SegmentedSort sort_;
+  Buffer positions_, tets_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
+  const Mesh* mesh_ = nullptr;
+  std::size_t mesh_cells_ = 0, mesh_points_ = 0;
+  const float* mesh_scalars_ = nullptr;
+  uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
+  uint64_t mesh_uploads_ = 0;
+  std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
+  double seconds_ = 0.0, device_seconds_ = 0.0;
+};
+
+[[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
+    {"vulkan",
+     "the scalar reference's projection on the Vulkan device: mesh kept there, vertices snapped in double "
+     "precision, exact 64/128-bit edge functions (top-left rule), lists in visiting order; the same segments as "
+     "scalar (needs shaderInt64 and shaderFloat64)",
+     vulkan_params(), [](const ModuleEnv& env) { return std::make_unique<VulkanProjector>(env.params, *env.vulkan); }, true});
+
+}  // namespace
+}  // namespace strata
