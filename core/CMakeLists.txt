@@ -5,6 +5,7 @@ add_library(strata_core STATIC
   camera.cpp
   config.cpp
   image.cpp
+  list_shares.cpp
   memory.cpp
   module_params.cpp
   optical_model.cpp

@@ -28,8 +28,9 @@ std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments) {
     out.push_back(b);
     first = end;
   };
-  for (int t = 0; t < layout.tile_count(); ++t) {
-    const std::size_t r0 = layout.tile_first_row(t), r1 = layout.tile_first_row(t + 1);
+  for (int k = 0; k < layout.tile_count(); ++k) {
+    const int t = layout.tile_in_order(k);
+    const std::size_t r0 = layout.tile_first_row(t), r1 = r0 + static_cast<std::size_t>(layout.tile(t).height());
     if (segments_of(first, r1) <= max_segments) continue;
     flush(r0);
     if (segments_of(r0, r1) <= max_segments) continue;

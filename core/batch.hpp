@@ -8,6 +8,7 @@
 namespace strata {
 
 class DeviceLists;
+class ListGather;
 
 // A run of consecutive tile rows processed together by the sorter and compositor — whole tiles where
 // they fit — whose lists are one contiguous range of the frame's lists. The pipeline sizes batches
@@ -18,6 +19,8 @@ struct Batch {
   std::size_t list_begin = 0, list_end = 0;
   uint64_t segment_begin = 0, segment_end = 0;
   DeviceLists* device = nullptr;  // the same lists on the device, when a module works there
+  // Set when the batch's segments are not in `lists` yet and its upload is to gather them (list_gather.hpp).
+  const ListGather* gather = nullptr;
 
   std::size_t list_count() const { return list_end - list_begin; }
   uint64_t segment_count() const { return segment_end - segment_begin; }

@@ -198,7 +198,8 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
   if (const toml::node* pn = table.get("parallel")) {
     const toml::table* pt = pn->as_table();
     if (!pt) throw Error("[parallel] must be a table");
-    check_keys(*pt, "[parallel]", {"projectors", "compositors", "partition", "frames", "orbit", "fail_rank", "fail_stage"});
+    check_keys(*pt, "[parallel]",
+               {"projectors", "compositors", "partition", "frames", "orbit", "fail_rank", "fail_stage", "device", "part_segments"});
     ParallelConfig& c = s.parallel;
     c.present = true;
     if (const toml::node* n = pt->get("projectors")) c.projectors = static_cast<int>(integer(*n, "parallel.projectors"));
@@ -213,8 +214,16 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     if (const toml::node* n = pt->get("orbit")) c.orbit = number(*n, "parallel.orbit");
     if (const toml::node* n = pt->get("fail_rank")) c.fail_rank = static_cast<int>(integer(*n, "parallel.fail_rank"));
     if (const toml::node* n = pt->get("fail_stage")) c.fail_stage = text(*n, "parallel.fail_stage");
-    if (c.fail_stage != "load" && c.fail_stage != "project" && c.fail_stage != "composite")
-      throw Error("parallel.fail_stage = \"" + c.fail_stage + "\" is unknown (valid: load, project, composite)");
+    if (c.fail_stage != "load" && c.fail_stage != "project" && c.fail_stage != "exchange" && c.fail_stage != "composite")
+      throw Error("parallel.fail_stage = \"" + c.fail_stage + "\" is unknown (valid: load, project, exchange, composite)");
+    if (const toml::node* n = pt->get("device")) c.device = text(*n, "parallel.device");
+    if (c.device != "local_rank" && c.device != "auto")
+      throw Error("parallel.device = \"" + c.device + "\" is unknown (valid: local_rank, auto)");
+    if (const toml::node* n = pt->get("part_segments")) {
+      const int64_t v = integer(*n, "parallel.part_segments");
+      if (v < 1 || v > INT32_MAX) throw Error("parallel.part_segments must lie in 1..2^31-1");
+      c.part_segments = static_cast<uint64_t>(v);
+    }
   }
 
   s.table = std::move(table);

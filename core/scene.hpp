@@ -27,8 +27,13 @@ struct ParallelConfig {
   std::string partition = "contiguous";
   int frames = 1;              // frames rendered, the camera orbiting by `orbit` degrees per frame
   double orbit = 0.0;
-  int fail_rank = -1;          // testing: make this rank fail at `fail_stage` (load, project, composite)
+  int fail_rank = -1;          // testing: make this rank fail at `fail_stage` (load, project, exchange, composite)
   std::string fail_stage = "project";
+  // Each rank's Vulkan device where render.device names none: "local_rank" (the rank's index among the
+  // ranks on its node that need one, round-robin over the node's devices) or "auto" (every rank its own
+  // auto choice).
+  std::string device = "local_rank";
+  uint64_t part_segments = uint64_t{1} << 26;  // most segments one exchange message carries (1 GiB)
 };
 
 // A scene file (DESIGN.md "Scene file") with its [render] table, after --set overrides.

@@ -11,11 +11,17 @@ namespace strata {
 
 namespace {
 // The segment array to offsets.back() entries; an Error naming the frame and the size where it cannot be had.
+// An array kept from an earlier frame grows with room to spare: successive frames of a sequence differ a
+// little, and each reallocation faults the whole array in again (an MPI projection rank sends from it).
 void size_segments(SegmentLists& lists) {
   const uint64_t n = lists.offsets.back();
-  size_buffer(lists.segments, n,
-              "the segment lists of " + frame_name(lists.layout.width(), lists.layout.height()) + " (" + std::to_string(n) +
-                  " segments of " + std::to_string(sizeof(Segment)) + " bytes)");
+  const std::string what = "the segment lists of " + frame_name(lists.layout.width(), lists.layout.height()) + " (" +
+                           std::to_string(n) + " segments of " + std::to_string(sizeof(Segment)) + " bytes)";
+  if (n > lists.segments.capacity() && lists.segments.capacity() > 0) {
+    const uint64_t want = n + n / 16;
+    allocating(what, want * sizeof(Segment), [&] { lists.segments.reserve(want); });
+  }
+  size_buffer(lists.segments, n, what);
 }
 }  // namespace
 

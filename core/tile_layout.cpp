@@ -30,18 +30,6 @@ TileLayout::TileLayout(int width, int height, int tiles_x, int tiles_y, int comp
   for (int t = 0; t < tiles_y; ++t) std::fill(tile_row_.begin() + y_edges_[t], tile_row_.begin() + y_edges_[t + 1], t);
 
   const int n = tile_count();
-  tile_begin_.resize(n + 1);
-  tile_begin_[0] = 0;
-  for (int t = 0; t < n; ++t) tile_begin_[t + 1] = tile_begin_[t] + tile(t).pixels();
-  tile_first_row_.resize(n + 1);
-  for (int t = 0; t < n; ++t) {
-    tile_first_row_[t] = rows_.size();
-    const TileRect r = tile(t);
-    for (int y = r.y0; y < r.y1; ++y)
-      rows_.push_back({t, y, tile_begin_[t] + static_cast<std::size_t>(y - r.y0) * r.width(), r.width()});
-  }
-  tile_first_row_[n] = rows_.size();
-
   // std::shuffle's algorithm is unspecified across standard libraries; a hand-written Fisher–Yates on
   // mt19937_64 (whose output is specified) makes the same seed give the same layout everywhere.
   owner_.resize(n);
@@ -54,6 +42,27 @@ TileLayout::TileLayout(int width, int height, int tiles_x, int tiles_y, int comp
       std::swap(perm[i], perm[j]);
     }
     for (int k = 0; k < compositors && start + k < n; ++k) owner_[start + k] = perm[k];
+  }
+
+  order_begin_ = {0};
+  group_begin_.assign(compositors + 1, 0);
+  for (int c = 0; c < compositors; ++c) {
+    group_begin_[c] = order_begin_.back();
+    for (int t = 0; t < n; ++t)
+      if (owner_[t] == c) {
+        order_.push_back(t);
+        order_begin_.push_back(order_begin_.back() + tile(t).pixels());
+      }
+  }
+  group_begin_[compositors] = order_begin_.back();
+  tile_begin_.resize(n);
+  for (int k = 0; k < n; ++k) tile_begin_[order_[k]] = order_begin_[k];
+  tile_first_row_.resize(n);
+  for (int t : order_) {
+    tile_first_row_[t] = rows_.size();
+    const TileRect r = tile(t);
+    for (int y = r.y0; y < r.y1; ++y)
+      rows_.push_back({t, y, tile_begin_[t] + static_cast<std::size_t>(y - r.y0) * r.width(), r.width()});
   }
 }
 
@@ -70,7 +79,8 @@ std::vector<int> TileLayout::tiles_of(int compositor) const {
 }
 
 std::pair<int, int> TileLayout::pixel_of(std::size_t list) const {
-  const int t = static_cast<int>(std::upper_bound(tile_begin_.begin(), tile_begin_.end(), list) - tile_begin_.begin()) - 1;
+  const int k = static_cast<int>(std::upper_bound(order_begin_.begin(), order_begin_.end(), list) - order_begin_.begin()) - 1;
+  const int t = order_[k];
   const TileRect r = tile(t);
   const std::size_t local = list - tile_begin_[t];
   return {r.x0 + static_cast<int>(local % r.width()), r.y0 + static_cast<int>(local / r.width())};

@@ -41,40 +41,119 @@ case $case in
           echo "ok: $scene N=$1 P=$2 $part"
         done
       done
+    done
+    # Shares sent in parts of 37 segments (a frame here has a few thousand): the same images.
+    for np in "2 1" "3 2"; do
+      set -- $np
+      # shellcheck disable=SC2046
+      run_mpi $(($1 + $2)) render $(scene_args lattice) "${common[@]}" --projectors "$1" --compositors "$2" \
+        --set parallel.part_segments=37 -o "$work/parts-$1-$2" > /dev/null
+      same "$work/lattice-single.exr" "$work/parts-$1-$2.exr"
+      echo "ok: lattice N=$1 P=$2 in parts of 37 segments"
+    done
+    # A sequence: every frame of it through the double-buffered exchange, against one process's.
+    frames=(--set parallel.frames=4 --set parallel.orbit=9)
+    # shellcheck disable=SC2046
+    "$strata" render $(scene_args lattice) "${common[@]}" "${frames[@]}" -o "$work/seq-single" > /dev/null
+    # shellcheck disable=SC2046
+    run_mpi 4 render $(scene_args lattice) "${common[@]}" "${frames[@]}" --projectors 2 --compositors 2 \
+      --set parallel.part_segments=100 -o "$work/seq" > /dev/null
+    for f in 0 1 2 3; do same "$work/seq-single_$f.exr" "$work/seq_$f.exr"; done
+    echo "ok: 4 frames, N=2 P=2, each the single process's"
+    # The device path: a device sorter gathers each batch from the shares as it uploads it (in place and
+    # through staging); a host sorter before a device compositor gathers on the host.
+    for mods in "radix exact" "cpu exact"; do
+      set -- $mods
+      for memory in mapped staged; do
+        dev=(--set image.width=48 --set image.height=40 --set "render.tiles=[3, 2]" --set render.warmup=0
+             --set render.sorter="$1" --set render.compositor="$2" --set render.memory=$memory)
+        # shellcheck disable=SC2046
+        "$strata" render $(scene_args lattice) "${dev[@]}" -o "$work/dev-single-$1-$memory" > /dev/null
+        # shellcheck disable=SC2046
+        run_mpi 4 render $(scene_args lattice) "${dev[@]}" --projectors 2 --compositors 2 -o "$work/dev-$1-$memory" > /dev/null 2>&1
+        same "$work/dev-single-$1-$memory.exr" "$work/dev-$1-$memory.exr"
+        echo "ok: sorter $1, compositor $2, $memory memory, N=2 P=2"
+      done
     done ;;
   fault)
-    # What is timed is the ranks: from the start until no rank of this run is left. Debian 12's mpirun
-    # (OpenMPI 4.1, PMIx 4) now and then hangs or crashes in its own finalisation after an abort, with every
-    # rank already gone (seen: a segfault in PMIx_server_finalize); that is said, and mpirun is killed,
-    # but it is not the ranks' failure to stop.
-    for stage in load project composite; do
+    # What is timed is the ranks: from the first rank of the run ending (the failing one, or the first the
+    # launcher stops) to the last. Debian 12's mpirun (OpenMPI 4.1, PMIx 4) now and then hangs or crashes
+    # in its own finalisation after an abort, with every rank already gone (seen: a segfault in
+    # PMIx_server_finalize); that is said, and mpirun is killed, but it is not the ranks' failure to stop.
+    # `exchange`: rank 1 kills itself (SIGKILL, no word) once the first part of its share has gone, and the
+    # compositor waits on parts that never come; OpenMPI's launcher sees the rank die and stops the others.
+    for stage in load project exchange composite; do
       rank=1
       [ $stage = composite ] && rank=2
       tag="$work/fault-$stage-$$"
-      start=$(date +%s)
       set +e
       timeout 60 mpirun --oversubscribe --allow-run-as-root -np 3 "$strata" render $(scene_args lattice) "${common[@]}" \
-        --projectors 2 --compositors 1 --set parallel.fail_rank=$rank --set parallel.fail_stage=$stage -o "$tag" > "$tag.log" 2>&1 &
+        --projectors 2 --compositors 1 --set parallel.part_segments=50 --set parallel.fail_rank=$rank \
+        --set parallel.fail_stage=$stage -o "$tag" > "$tag.log" 2>&1 &
       launcher=$!
       ranks="^$strata render .*-o $tag"
-      # The ranks appear (or the run is already over), then they go.
-      while ! pgrep -f -- "$ranks" > /dev/null && kill -0 $launcher 2> /dev/null && [ $(( $(date +%s) - start )) -lt 20 ]; do sleep 0.05; done
-      while pgrep -f -- "$ranks" > /dev/null && [ $(( $(date +%s) - start )) -lt 60 ]; do sleep 0.05; done
-      elapsed=$(( $(date +%s) - start ))
+      start=$(date +%s.%N) most=0 first="" last=""
+      while :; do
+        alive=$(pgrep -f -- "$ranks" | wc -l)
+        t=$(date +%s.%N)
+        [ "$alive" -gt "$most" ] && most=$alive
+        [ -z "$first" ] && [ "$most" -gt 0 ] && [ "$alive" -lt "$most" ] && first=$t
+        if [ "$alive" -eq 0 ] && { [ "$most" -gt 0 ] || ! kill -0 $launcher 2> /dev/null; }; then last=$t; break; fi
+        awk -v a="$start" -v b="$t" 'BEGIN { exit !(b - a > 60) }' && break
+        sleep 0.02
+      done
+      [ -n "$first" ] || first=$last
       for _ in $(seq 1 50); do kill -0 $launcher 2> /dev/null || break; sleep 0.1; done
       if kill -0 $launcher 2> /dev/null; then
-        echo "note: every rank had ended after ${elapsed}s, but mpirun itself hung; killed"
+        echo "note: every rank had ended, but mpirun itself hung; killed"
         pkill -KILL -f -- "mpirun .*-o $tag" 2> /dev/null
       fi
       wait $launcher
       status=$?
       set -e
       msg=$(cat "$tag.log")
+      [ -n "$last" ] || { echo "ranks still running after 60 s ($stage)"; exit 1; }
       [ $status -ne 0 ] || { echo "a failing rank must fail the run ($stage)"; exit 1; }
-      [ $elapsed -le 10 ] || { echo "took ${elapsed}s to stop ($stage)"; exit 1; }
-      [[ $msg =~ rank\ $rank.*injected\ failure\ at\ stage\ \'$stage\' ]] || { echo "no clear message ($stage): $msg"; exit 1; }
-      [ "$(echo "$msg" | grep -c "strata: error")" -eq 1 ] || { echo "the error must be printed once ($stage): $msg"; exit 1; }
-      echo "ok: failure at $stage stopped every rank in ${elapsed}s"
+      took=$(awk -v a="$first" -v b="$last" 'BEGIN { printf "%.2f", b - a }')
+      awk -v d="$took" 'BEGIN { exit !(d <= 2.0) }' || { echo "the ranks took ${took}s to stop after the first ended ($stage)"; exit 1; }
+      if [ $stage = exchange ]; then
+        [[ $msg =~ rank\ $rank ]] && [[ $msg =~ (signal 9|exiting improperly) ]] || { echo "no word of the killed rank: $msg"; exit 1; }
+      else
+        [[ $msg =~ rank\ $rank.*injected\ failure\ at\ stage\ \'$stage\' ]] || { echo "no clear message ($stage): $msg"; exit 1; }
+        [ "$(echo "$msg" | grep -c "strata: error")" -eq 1 ] || { echo "the error must be printed once ($stage): $msg"; exit 1; }
+      fi
+      echo "ok: failure at $stage stopped every rank within ${took}s of the first"
+    done ;;
+  devices)
+    # Ranks that need a Vulkan device take the node's devices by node-local rank, round-robin: here two
+    # compositors, and a node whose devices may be fewer (this machine: lavapipe alone), which is said
+    # once. render.device (--device) names one for every rank, and nothing is said. The record names each
+    # rank's device (none for the projection rank).
+    dev=(--set image.width=48 --set image.height=40 --set "render.tiles=[3, 2]" --set render.warmup=0 --set render.sorter=cpu
+         --set render.compositor=exact)
+    for how in local_rank named; do
+      named=()
+      [ $how = named ] && named=(--device llvmpipe)
+      # shellcheck disable=SC2046
+      run_mpi 3 render $(scene_args lattice) "${dev[@]}" "${named[@]}" --projectors 1 --compositors 2 -o "$work/devices-$how" \
+        > /dev/null 2> "$work/devices-$how.log"
+      /usr/bin/python3 - "$work/devices-$how.json" "$work/devices-$how.log" $how <<'PY'
+import json, re, sys
+rec, log, how = json.load(open(sys.argv[1])), open(sys.argv[2]).read(), sys.argv[3]
+devices = [r["device"] for r in rec["ranks"]]
+assert devices[0] is None, devices
+assert all(d for d in devices[1:]), devices
+assert rec["provenance"]["vulkan_device"]["name"] == devices[1], (rec["provenance"]["vulkan_device"], devices)
+warnings = re.findall(r"strata: warning: (\d+) ranks on node \S+ need a Vulkan device and it has (\d+)", log)
+if how == "named":
+    assert "llvmpipe" in devices[1] and devices[1] == devices[2], devices
+    assert not warnings, log
+elif devices[1] == devices[2]:
+    assert warnings == [("2", "1")], log
+else:
+    assert not warnings, log
+print(f"ok: devices {how}: {devices}" + (f", warned {warnings}" if warnings else ""))
+PY
     done ;;
   pipelining)
     # Pipelined frames: projection of frame i+1 starts before compositing of frame i has finished (a

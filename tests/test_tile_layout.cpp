@@ -61,6 +61,49 @@ TEST(TileLayout, ListOrderIsABijectionWithContiguousTiles) {
   }
 }
 
+// Lists are stored owner by owner: compositor c's tiles, in tile order, fill [group_begin(c), group_end(c)),
+// each tile row-major inside; with one compositor that is row-major over tiles. The expected start of
+// every tile is summed here from the tile sizes and owners alone.
+TEST(TileLayout, ListsAreGroupedByOwner) {
+  for (int p : {1, 2, 3, 7}) {
+    const TileLayout l(53, 31, 5, 4, p, 3);
+    std::size_t next = 0;
+    std::vector<std::size_t> begin(l.tile_count());
+    for (int c = 0; c < p; ++c) {
+      EXPECT_EQ(l.group_begin(c), next);
+      for (int t = 0; t < l.tile_count(); ++t)
+        if (l.owner(t) == c) begin[t] = next, next += l.tile(t).pixels();
+      EXPECT_EQ(l.group_end(c), next);
+    }
+    EXPECT_EQ(next, l.pixel_count());
+    std::size_t rows = 0;
+    for (int k = 0; k < l.tile_count(); ++k) {
+      const int t = l.tile_in_order(k);
+      EXPECT_EQ(l.tile_begin(t), begin[t]);
+      EXPECT_EQ(l.tile_end(t), begin[t] + l.tile(t).pixels());
+      // Its rows follow one another in rows(), each at its place in list order.
+      EXPECT_EQ(l.tile_first_row(t), rows);
+      for (int y = l.tile(t).y0; y < l.tile(t).y1; ++y, ++rows) {
+        const TileRow& r = l.rows()[rows];
+        EXPECT_EQ(r.tile, t);
+        EXPECT_EQ(r.y, y);
+        EXPECT_EQ(r.list_begin, begin[t] + static_cast<std::size_t>(y - l.tile(t).y0) * l.tile(t).width());
+      }
+    }
+    EXPECT_EQ(rows, l.rows().size());
+    for (int y = 0; y < l.height(); ++y)
+      for (int x = 0; x < l.width(); ++x) {
+        const TileRect r = l.tile(l.tile_of(x, y));
+        const std::size_t k = begin[l.tile_of(x, y)] + static_cast<std::size_t>(y - r.y0) * r.width() + (x - r.x0);
+        ASSERT_EQ(l.list_index(x, y), k);
+        ASSERT_EQ(l.pixel_of(k), std::make_pair(x, y));
+      }
+    if (p == 1) {
+      for (int t = 0; t < l.tile_count(); ++t) EXPECT_EQ(l.tile_in_order(t), t);
+    }
+  }
+}
+
 TEST(TileLayout, RefusesBadCounts) {
   EXPECT_THROW(TileLayout(10, 10, 0, 1), std::exception);
   EXPECT_THROW(TileLayout(10, 10, 11, 1), std::exception);
@@ -100,28 +143,43 @@ namespace strata {
 namespace {
 
 TEST(Batches, CoverEveryRowOnceWithinTheLimit) {
+  // One compositor, and three (lists grouped by owner, so tiles are not in index order).
+  for (int p : {1, 3}) {
+    const TileLayout layout(30, 20, 3, 2, p, 4);
+    std::vector<uint32_t> counts(layout.pixel_count());
+    for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = static_cast<uint32_t>((i * 7) % 13);
+    SegmentLists lists;
+    lists.allocate(layout, counts);
+    for (uint64_t limit : {uint64_t{200}, uint64_t{1000}, uint64_t{5000}, UINT64_MAX}) {
+      const auto batches = plan_batches(lists, limit);
+      std::size_t next_list = 0, rows = 0;
+      for (const Batch& b : batches) {
+        EXPECT_EQ(b.list_begin, next_list);
+        EXPECT_LE(b.segment_count(), limit);
+        EXPECT_EQ(b.segment_begin, lists.offsets[b.list_begin]);
+        EXPECT_EQ(b.segment_end, lists.offsets[b.list_end]);
+        // The batch's rows are its lists, one after another.
+        std::size_t at = b.list_begin;
+        for (const TileRow& r : b.rows) {
+          EXPECT_EQ(r.list_begin, at);
+          at += static_cast<std::size_t>(r.width);
+        }
+        EXPECT_EQ(at, b.list_end);
+        next_list = b.list_end;
+        rows += b.rows.size();
+      }
+      EXPECT_EQ(next_list, lists.list_count());
+      EXPECT_EQ(rows, layout.rows().size());
+      if (limit == UINT64_MAX) {
+        EXPECT_EQ(batches.size(), 1u);
+      }
+    }
+  }
   const TileLayout layout(30, 20, 3, 2);
   std::vector<uint32_t> counts(layout.pixel_count());
   for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = static_cast<uint32_t>((i * 7) % 13);
   SegmentLists lists;
   lists.allocate(layout, counts);
-  for (uint64_t limit : {uint64_t{200}, uint64_t{1000}, uint64_t{5000}, UINT64_MAX}) {
-    const auto batches = plan_batches(lists, limit);
-    std::size_t next_list = 0, rows = 0;
-    for (const Batch& b : batches) {
-      EXPECT_EQ(b.list_begin, next_list);
-      EXPECT_LE(b.segment_count(), limit);
-      EXPECT_EQ(b.segment_begin, lists.offsets[b.list_begin]);
-      EXPECT_EQ(b.segment_end, lists.offsets[b.list_end]);
-      next_list = b.list_end;
-      rows += b.rows.size();
-    }
-    EXPECT_EQ(next_list, lists.list_count());
-    EXPECT_EQ(rows, layout.rows().size());
-    if (limit == UINT64_MAX) {
-      EXPECT_EQ(batches.size(), 1u);
-    }
-  }
   // One tile row of 10 lists holds up to 120 segments: a limit below that cannot be met.
   EXPECT_THROW(plan_batches(lists, 50), Error);
 }

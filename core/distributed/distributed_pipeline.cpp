@@ -27,9 +27,15 @@ namespace {
 
 using json = nlohmann::json;
 
-// The steps a rank spends on a frame (DESIGN.md "Run record", `ranks`).
-enum Step { Project, Pack, Exchange, Build, Upload, Sort, Composite, Assemble, Write, kSteps };
-constexpr const char* kStepNames[kSteps] = {"project", "pack", "exchange", "build", "upload", "sort", "composite", "assemble", "write"};
+// The steps a rank spends on a frame (DESIGN.md "Run record", `ranks`). `pack`: handing the lists to the
+// exchange (no copy); `exchange`: what the rank's own threads waited on it (a projection rank for frame f's
+// sends to finish before it reuses their buffers, a compositor for frame f to arrive); `build`: the
+// compositor's lists from the received shares (offsets, and the host's gathers; a device sorter's
+// gather is part of `upload`); `transfer`: frame f on the exchange thread, from posting its first message
+// to completing its last, which overlaps the other steps: 1 − exchange / transfer is the overlap got.
+enum Step { Project, Pack, Exchange, Build, Upload, Sort, Composite, Assemble, Write, Transfer, kSteps };
+constexpr const char* kStepNames[kSteps] = {"project", "pack",     "exchange", "build", "upload",
+                                            "sort",    "composite", "assemble", "write", "transfer"};
 
 // Per rank, per frame: wall seconds of each step and when it ended (seconds since the common start; upload,
 // sort and composite alternate batch by batch, so each ends when the image stage does). Plain doubles
@@ -121,6 +127,34 @@ json send_json(const json& value, int from, int to, int rank) {
   return nullptr;
 }
 
+// Every rank together: this rank's Vulkan device (VulkanContext::Options::device) when `needs` says it
+// opens one. render.device wins where the scene names one; else, with parallel.device = "local_rank" (the
+// default), the rank's index among the ranks of its node that need a device, dealt round-robin over the
+// node's devices of the kind "auto" would pick, with a warning from the node's first such rank where they
+// must share.
+std::string pick_device(const Scene& scene, bool needs, int rank) {
+  MPI_Comm node = MPI_COMM_NULL, users = MPI_COMM_NULL;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node);
+  MPI_Comm_split(node, needs ? 0 : MPI_UNDEFINED, rank, &users);
+  MPI_Comm_free(&node);
+  if (users == MPI_COMM_NULL) return scene.device;
+  int index = 0, count = 1;
+  MPI_Comm_rank(users, &index);
+  MPI_Comm_size(users, &count);
+  MPI_Comm_free(&users);
+  if (scene.device != "auto" || scene.parallel.device != "local_rank") return scene.device;
+  const std::vector<std::size_t> devices = VulkanContext::preferred_devices();
+  if (devices.empty()) return scene.device;  // the context says there is none, and what there is
+  if (count > static_cast<int>(devices.size()) && index == 0) {
+    char host[MPI_MAX_PROCESSOR_NAME] = {};
+    int length = 0;
+    MPI_Get_processor_name(host, &length);
+    std::fprintf(stderr, "strata: warning: %d ranks on node %s need a Vulkan device and it has %zu; they share them round-robin\n",
+                 count, host, devices.size());
+  }
+  return std::to_string(devices[static_cast<std::size_t>(index) % devices.size()]);
+}
+
 // One run of the N + P pipeline on one rank, step by step.
 class DistributedRun {
  public:
@@ -130,8 +164,16 @@ class DistributedRun {
   int run() {
     if (!load() || !set_up()) return 1;
     MPI_Comm_split(MPI_COMM_WORLD, roles_.compositor ? 0 : MPI_UNDEFINED, roles_.rank, &comp_comm_);
-    if (!roles_.alone()) exchange_ = std::make_unique<TileExchange>(layout_, roles_.n, roles_.p);
     const int frames = scene_.warmup + cfg_.frames;
+    if (!roles_.alone()) {
+      TileExchange::Options o;
+      o.projectors = roles_.n, o.compositors = roles_.p, o.rank = roles_.rank, o.frames = frames;
+      o.part_segments = cfg_.part_segments;
+      o.gather_threads = gather_threads();
+      o.die_mid_exchange = cfg_.fail_rank == roles_.rank && cfg_.fail_stage == "exchange";
+      exchange_ = std::make_unique<TileExchange>(
+          layout_, o, [this] { return now(); }, [this](const std::string& message) { abort_run(roles_.rank, roles_.name(), message); });
+    }
     times_.assign(static_cast<std::size_t>(frames), FrameTimes{});
     counts_.assign(static_cast<std::size_t>(frames), FrameCounts{});
     MPI_Barrier(MPI_COMM_WORLD);
@@ -145,6 +187,20 @@ class DistributedRun {
 
  private:
   double now() const { return MPI_Wtime() - t0_; }
+  // The compositor's gathers run on as many threads as the most its modules take (`threads`, 0: all cores),
+  // else one: a gather is a copy, as fast as the memory.
+  int gather_threads() const {
+    if (!stage_) return 1;
+    int most = 1;
+    for (const ModuleParams* p : {&stage_->compositor().params, &stage_->sorter().params})
+      for (const auto& [name, value] : p->values())
+        if (name == "threads") {
+          const int t = static_cast<int>(std::get<int64_t>(value));
+          if (t == 0) return 0;
+          most = std::max(most, t);
+        }
+    return most;
+  }
   void injected(const char* stage) const {
     if (cfg_.fail_rank == roles_.rank && cfg_.fail_stage == stage)
       throw Error(std::string("injected failure at stage '") + stage + "' (parallel.fail_rank)");
@@ -173,99 +229,116 @@ class DistributedRun {
       camera_ = make_camera(scene_.camera, scene_.width, scene_.height, global_);
       tf_ = std::make_unique<TransferFunction>(scene_transfer_function(scene_, global_));
       layout_ = TileLayout(scene_.width, scene_.height, scene_.tiles_x, scene_.tiles_y, roles_.p, scene_.seed);
-      if (roles_.projector)
-        projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where, nullptr);
-      if (roles_.compositor) {
-        if (scene_needs_vulkan(scene_))
-          vulkan_ = std::make_unique<VulkanContext>(vulkan_options(scene_));
-        stage_ = std::make_unique<ImageStage>(scene_, vulkan_.get());
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+    if (!all_succeeded(roles_, error)) return false;
+    const bool projector_vulkan = roles_.projector && ProjectorRegistry::instance().find(scene_.projector.name).needs_vulkan;
+    const bool needs_vulkan = projector_vulkan || (roles_.compositor && scene_needs_vulkan(scene_));
+    const std::string device = roles_.alone() ? scene_.device : pick_device(scene_, needs_vulkan, roles_.rank);
+    try {
+      if (needs_vulkan) {
+        VulkanContext::Options o = vulkan_options(scene_);
+        o.device = device;
+        vulkan_ = std::make_unique<VulkanContext>(o);
       }
+      if (roles_.projector)
+        projector_ = create_module<Projector>(scene_.projector.name, scene_.projector.params, scene_.projector.where,
+                                              projector_vulkan ? vulkan_.get() : nullptr);
+      if (roles_.compositor) stage_ = std::make_unique<ImageStage>(scene_, vulkan_.get());
     } catch (const std::exception& e) {
       error = e.what();
     }
     return all_succeeded(roles_, error);
   }
 
-  // Frame f: project and pack, exchange (the one point where projection and compositing ranks meet, so
-  // projection ranks go on to frame f+1 while compositors work on f), rebuild, composite, assemble.
+  // Frame f. A projection rank projects it, takes back the buffers of frame f − 1 once they have gone (the
+  // exchange thread sent them while this frame was projected) and hands this frame's lists over. A
+  // compositor waits for frame f's shares (received while it composited frame f − 1), composites them as
+  // they lie and assembles. One process composites its own lists.
   void frame(int f) {
     FrameTimes& ft = times_[f];
     const int view = std::max(0, f - scene_.warmup);
-    std::optional<SegmentLists> own;  // one process compositing its own lists: nothing to exchange
+    std::optional<SegmentLists> own;
     if (roles_.projector) {
       try {
         double s = now();
         injected("project");
         SegmentLists lists = projector_->project(part_, orbit(camera_, view * cfg_.orbit), layout_);
         ft.set(Project, now() - s, now());
-        s = now();
         if (roles_.alone()) {
           own = std::move(lists);
         } else {
-          exchange_->pack(lists);
-          projector_->recycle(std::move(lists));
+          if (f > 0) take_back(f - 1);
+          s = now();
+          exchange_->send(f, std::move(lists));
+          ft.set(Pack, now() - s, now());
+          if (f + 1 == static_cast<int>(times_.size())) take_back(f);
         }
-        ft.set(Pack, now() - s, now());
       } catch (const std::exception& e) {
         abort_run(roles_.rank, roles_.name(), e.what());
       }
     }
-    const double exchange_start = now();
-    if (!roles_.alone()) {
-      try {
-        exchange_->exchange(roles_.compositor_index);
-      } catch (const std::exception& e) {
-        abort_run(roles_.rank, roles_.name(), e.what());
-      }
-    }
-    ft.set(Exchange, now() - exchange_start, now());
     if (!roles_.compositor) return;
 
     try {
       injected("composite");
       double s = now();
-      SegmentLists lists = own ? std::move(*own) : exchange_->build(roles_.compositor_index);
-      ft.set(Build, now() - s, now());
+      const ListGather* gather = nullptr;
+      if (!own) {
+        exchange_->wait_received(f);
+        ft.set(Exchange, now() - s, now());
+        ft.set(Transfer, exchange_->transfer_seconds(f), exchange_->transfer_end(f));
+        s = now();
+        gather = &exchange_->shares(f, received_);
+      }
+      const double offsets_seconds = now() - s;
+      SegmentLists& lists = own ? *own : received_;
       PhaseTimes ph;
       std::size_t batches = 0;
       work_ = PhaseWork{};
-      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches, &work_);
+      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches, &work_, gather);
       const double stage_end = now();
+      if (!own) exchange_->release(f);
+      ft.set(Build, offsets_seconds + ph.build, stage_end);
       ft.set(Upload, ph.upload, stage_end), ft.set(Sort, ph.sort, stage_end), ft.set(Composite, ph.composite, stage_end);
       const ListStats ls = list_stats(lists);
       counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, count_inversions(lists)};
       batches_ = batches;
-      if (roles_.alone()) projector_->recycle(std::move(lists));
+      if (own) projector_->recycle(std::move(lists));
       assemble(f, view, rgba);
     } catch (const std::exception& e) {
       abort_run(roles_.rank, roles_.name(), e.what());
     }
   }
 
-  // Every compositor's tiles to compositor 0, which writes the image of each timed frame.
+  // A projection rank: frame f's buffers back from the exchange once sent, for the projector to reuse.
+  void take_back(int f) {
+    const double s = now();
+    SegmentLists lists = exchange_->sent(f);
+    times_[f].set(Exchange, now() - s, now());
+    times_[f].set(Transfer, exchange_->transfer_seconds(f), exchange_->transfer_end(f));
+    projector_->recycle(std::move(lists));
+  }
+
+  // Every compositor's tiles to compositor 0, which writes the image of each timed frame. A compositor's
+  // tiles are one range of the list order, so each sends its range as it lies and compositor 0 receives
+  // every range in its place.
   void assemble(int f, int view, const std::vector<glm::vec4>& rgba) {
     FrameTimes& ft = times_[f];
     const double s = now();
     const int c = roles_.compositor_index;
-    auto tiles_of = [&](int k) { return roles_.alone() ? layout_.tiles_of(0) : exchange_->tiles_of(k); };
-    auto pixels_of = [&](int k) { return roles_.alone() ? layout_.pixel_count() : exchange_->pixels_of(k); };
-    std::vector<glm::vec4> mine;
-    for (int t : tiles_of(c)) mine.insert(mine.end(), rgba.begin() + layout_.tile_begin(t), rgba.begin() + layout_.tile_end(t));
-    std::vector<int> sizes(roles_.p), displs(roles_.p, 0);
-    for (int k = 0; k < roles_.p; ++k) sizes[k] = static_cast<int>(pixels_of(k) * 4);
-    for (int k = 1; k < roles_.p; ++k) displs[k] = displs[k - 1] + sizes[k - 1];
-    std::vector<glm::vec4> all(c == 0 ? layout_.pixel_count() : 0);
-    MPI_Gatherv(mine.data(), static_cast<int>(mine.size() * 4), MPI_FLOAT, all.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
+    std::vector<int> sizes(roles_.p), displs(roles_.p);
+    for (int k = 0; k < roles_.p; ++k) {
+      sizes[k] = static_cast<int>((layout_.group_end(k) - layout_.group_begin(k)) * 4);
+      displs[k] = static_cast<int>(layout_.group_begin(k) * 4);
+    }
+    std::vector<glm::vec4> ordered(c == 0 ? layout_.pixel_count() : 0);
+    MPI_Gatherv(rgba.data() + layout_.group_begin(c), sizes[c], MPI_FLOAT, ordered.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
                 comp_comm_);
     if (c != 0) {
       ft.set(Assemble, now() - s, now());
       return;
-    }
-    std::vector<glm::vec4> ordered(layout_.pixel_count());
-    for (int k = 0; k < roles_.p; ++k) {
-      std::size_t at = displs[k] / 4;
-      for (int t : tiles_of(k))
-        for (std::size_t list = layout_.tile_begin(t); list < layout_.tile_end(t); ++list) ordered[list] = all[at++];
     }
     ft.set(Assemble, now() - s, now());
     if (f < scene_.warmup) return;
@@ -293,6 +366,12 @@ class DistributedRun {
                MPI_COMM_WORLD);
     MPI_Reduce(counts_.data(), max.data(), static_cast<int>(frames * kCountFields), MPI_UNSIGNED_LONG_LONG, MPI_MAX, root,
                MPI_COMM_WORLD);
+    // Each rank's Vulkan device, by name (empty: none).
+    constexpr int kName = 256;
+    char device[kName] = {};
+    if (vulkan_) std::snprintf(device, kName, "%s", vulkan_->describe()["name"].get<std::string>().c_str());
+    std::vector<char> devices(roles_.rank == root ? static_cast<std::size_t>(kName) * roles_.world : 0);
+    MPI_Gather(device, kName, MPI_CHAR, devices.data(), kName, MPI_CHAR, root, MPI_COMM_WORLD);
     json projector_side;
     if (roles_.rank == 0)
       projector_side = {{"params", projector_.params.to_json()}, {"report", projector_->report()},
@@ -319,7 +398,9 @@ class DistributedRun {
         }
         fr.push_back(steps);
       }
-      ranks.push_back({{"rank", r}, {"role", Roles::name_of(r, roles_.n, roles_.world)}, {"frames", fr}});
+      const char* name = devices.data() + static_cast<std::size_t>(r) * kName;
+      ranks.push_back({{"rank", r}, {"role", Roles::name_of(r, roles_.n, roles_.world)},
+                       {"device", *name ? json(std::string(name)) : json(nullptr)}, {"frames", fr}});
     }
     // The DESIGN.md phases of the last frame: the slowest rank of each role.
     const std::size_t last = frames - 1;
@@ -391,6 +472,7 @@ class DistributedRun {
   std::unique_ptr<VulkanContext> vulkan_;
   std::unique_ptr<ImageStage> stage_;
   std::unique_ptr<TileExchange> exchange_;
+  SegmentLists received_;  // a compositor's lists, kept from frame to frame
   MPI_Comm comp_comm_ = MPI_COMM_NULL;
   std::vector<FrameTimes> times_;
   std::vector<FrameCounts> counts_;
@@ -405,6 +487,12 @@ int run_distributed(const Scene& scene, const std::filesystem::path& prefix, Mpi
   const ParallelConfig& cfg = scene.parallel;
   Roles roles;
   roles.n = cfg.projectors, roles.p = cfg.compositors, roles.world = mpi.size(), roles.rank = mpi.rank();
+  if (roles.world > 1 && !mpi.threads_concurrent()) {
+    if (mpi.rank() == 0)
+      std::fprintf(stderr, "strata: error: this MPI does not let threads call it at once (MPI_THREAD_MULTIPLE), which the tile "
+                           "exchange's thread needs\n");
+    return 1;
+  }
   if (!(roles.n + roles.p == roles.world || (roles.world == 1 && roles.n == 1 && roles.p == 1))) {
     if (mpi.rank() == 0)
       std::fprintf(stderr,

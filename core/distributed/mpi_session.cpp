@@ -7,11 +7,12 @@
 namespace strata {
 
 MpiSession::MpiSession(int* argc, char*** argv) {
-  int provided = 0;
-  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  MPI_Init_thread(argc, argv, MPI_THREAD_MULTIPLE, &thread_level_);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
 }
+
+bool MpiSession::threads_concurrent() const { return thread_level_ >= MPI_THREAD_MULTIPLE; }
 
 MpiSession::~MpiSession() { MPI_Finalize(); }
 

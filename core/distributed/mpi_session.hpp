@@ -16,12 +16,14 @@ class MpiSession {
 
   int rank() const { return rank_; }
   int size() const { return size_; }
+  // Whether threads may call MPI at once (MPI_THREAD_MULTIPLE): the tile exchange's thread needs it.
+  bool threads_concurrent() const;
 
   // Whether this process was started by mpirun (so that the distributed pipeline is meant).
   static bool launched_by_mpirun();
 
  private:
-  int rank_ = 0, size_ = 1;
+  int rank_ = 0, size_ = 1, thread_level_ = 0;
 };
 
 // Startup stages every rank goes through together: `failed` and `message` from this rank; returns the

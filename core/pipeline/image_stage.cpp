@@ -37,9 +37,13 @@ ImageStage::ImageStage(const Scene& scene, VulkanContext* vulkan) : scene_(scene
 ImageStage::~ImageStage() = default;
 
 std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batch_count,
-                                       PhaseWork* work) {
+                                       PhaseWork* work, const ListGather* gather) {
   const bool sort_on_device = sorter_->residence() == Residence::device;
   const bool composite_on_device = compositor_->residence() == Residence::device;
+  // A compositor that sorts its own lists (fused) leaves the sorter idle.
+  const bool fused = compositor_->sorts_lists();
+  // Gathered segments go where the batch is first read: the device's upload when the device sorts it.
+  const bool gather_on_upload = gather && !fused && sort_on_device;
   uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
   if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
   std::vector<Batch> batches = plan_batches(lists, max_segments);
@@ -61,12 +65,17 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
     counted(phase_work, step);
     phase += std::chrono::duration<double>(Clock::now() - t0).count();
   };
-  // A compositor that sorts its own lists (fused) leaves the sorter idle.
-  const bool fused = compositor_->sorts_lists();
   sorter_->begin_frame();
   compositor_->begin_frame(tf);
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
+    if (gather_on_upload) {
+      batch.gather = gather;
+    } else if (gather) {
+      const auto t0 = Clock::now();
+      gather->gather(batch.segment_begin, batch.segment_count(), lists.segments.data() + batch.segment_begin);
+      phases.build += std::chrono::duration<double>(Clock::now() - t0).count();
+    }
     if (!fused && sort_on_device) {
       timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
       timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });

@@ -6,6 +6,7 @@
 
 #include "core/compositor.hpp"
 #include "core/image.hpp"
+#include "core/list_gather.hpp"
 #include "core/scene.hpp"
 #include "core/sorter.hpp"
 #include "core/transfer_function.hpp"
@@ -16,9 +17,11 @@ namespace strata {
 class DeviceLists;
 
 // Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
+// `build`: copying the lists out of an MPI compositor's received shares on the host (list_gather.hpp),
+// which one process has none of; it is a step of the run record's `ranks`, not one of its phases.
 struct PhaseTimes {
-  double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0;
-  double total() const { return project + upload + sort + composite + assemble; }
+  double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0, build = 0.0;
+  double total() const { return project + upload + sort + composite + assemble + build; }
 };
 
 // The device's work in each phase that has any (DESIGN.md "Run record", `work`), and in the copy back of
@@ -40,9 +43,11 @@ class ImageStage {
   ~ImageStage();
 
   // One premultiplied RGBA per list of `lists`, in list order; the lists end sorted. Adds to `phases`,
-  // and to `work` when the stage has a Vulkan device.
+  // and to `work` when the stage has a Vulkan device. With `gather`, the lists' offsets are final but
+  // their segments are still to be copied from it, batch by batch, as each batch is first read; the
+  // lists end holding them, sorted.
   std::vector<glm::vec4> run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
-                             PhaseWork* work = nullptr);
+                             PhaseWork* work = nullptr, const ListGather* gather = nullptr);
 
   const ModuleInstance<Sorter>& sorter() const { return sorter_; }
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }

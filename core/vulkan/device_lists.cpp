@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/list_gather.hpp"
 #include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
@@ -20,8 +21,13 @@ uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
 void DeviceLists::upload(const Batch& b) {
   prepare(b);
   // An empty batch (nothing covered) has no segment storage to copy from.
-  if (segment_count_ > 0)
+  if (segment_count_ > 0 && b.gather) {
+    strata::upload(ctx_, segments_, 0, segment_count_ * sizeof(Segment), sizeof(Segment), [&](void* out, std::size_t at, std::size_t n) {
+      b.gather->gather(b.segment_begin + at / sizeof(Segment), n / sizeof(Segment), static_cast<Segment*>(out));
+    });
+  } else if (segment_count_ > 0) {
     strata::upload(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
+  }
 }
 
 void DeviceLists::prepare(const Batch& b) {

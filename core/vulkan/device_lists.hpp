@@ -16,7 +16,8 @@ class DeviceLists {
  public:
   explicit DeviceLists(const VulkanContext& ctx) : ctx_(ctx) {}
 
-  // Host → device, in place or through staging as the memory mode asks (transfers.hpp).
+  // Host → device, in place or through staging as the memory mode asks (transfers.hpp); a batch with a
+  // gather is copied from it, not from its host lists.
   void upload(const Batch& batch);
   // Device → host: the batch's segments back into its host lists (after a device sort).
   void download(const Batch& batch) const;

@@ -24,18 +24,26 @@ constexpr VkAccessFlags kKernelAccess =
 }  // namespace
 
 void upload(const VulkanContext& ctx, const Buffer& dst, std::size_t offset, const void* src, std::size_t bytes) {
+  upload(ctx, dst, offset, bytes, 1,
+         [src](void* out, std::size_t at, std::size_t n) { std::memcpy(out, static_cast<const char*>(src) + at, n); });
+}
+
+void upload(const VulkanContext& ctx, const Buffer& dst, std::size_t offset, std::size_t bytes, std::size_t unit,
+            const std::function<void(void* out, std::size_t at, std::size_t n)>& fill) {
   if (bytes == 0) return;
   WorkCounters w;
   w.host_to_device = bytes;
   ctx.add_work(w);
   if (ctx.memory_mode() == MemoryMode::mapped) {
-    std::memcpy(static_cast<char*>(dst.data()) + offset, src, bytes);
+    fill(static_cast<char*>(dst.data()) + offset, 0, bytes);
     return;
   }
   ctx.with_staging(bytes, [&](const Buffer& staging) {
-    for (std::size_t done = 0; done < bytes; done += staging.size()) {
-      const std::size_t n = std::min(staging.size(), bytes - done);
-      std::memcpy(staging.data(), static_cast<const char*>(src) + done, n);
+    // The staging buffer may be left from a smaller upload of another unit.
+    const std::size_t piece = std::max(unit, staging.size() / unit * unit);
+    for (std::size_t done = 0; done < bytes; done += piece) {
+      const std::size_t n = std::min(piece, bytes - done);
+      fill(staging.data(), done, n);
       ctx.run([&](VkCommandBuffer cmd) {
         // Earlier kernels and copies finish with `dst` before the copy writes it; later ones see the copy.
         barrier(cmd, kKernels, kKernelAccess, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);

@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <climits>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
@@ -432,6 +433,23 @@ nlohmann::json VulkanContext::describe() const {
           {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},
           {"memory", {{"mode", to_string(memory_.mode)}, {"reason", memory_.reason}, {"heaps", heaps},
                       {"max_allocation_bytes", max_allocation_}, {"max_storage_buffer_range", properties_.limits.maxStorageBufferRange}}}};
+}
+
+std::vector<std::size_t> VulkanContext::preferred_devices() {
+  VkInstance instance = make_instance(false);
+  const std::vector<VkPhysicalDevice> devices = physical_devices(instance);
+  std::vector<std::size_t> out;
+  int best = INT_MAX;
+  for (std::size_t i = 0; i < devices.size(); ++i) {
+    if (!has_device_extension(devices[i], VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME)) continue;
+    VkPhysicalDeviceProperties p;
+    vkGetPhysicalDeviceProperties(devices[i], &p);
+    const int rank = preference(p.deviceType);
+    if (rank < best) best = rank, out.clear();
+    if (rank == best) out.push_back(i);
+  }
+  vkDestroyInstance(instance, nullptr);
+  return out;
 }
 
 std::vector<std::string> VulkanContext::list_devices() {

@@ -109,6 +109,9 @@ class VulkanContext {
   nlohmann::json describe() const;
   // Every Vulkan device the loader sees, for `strata devices` and error messages.
   static std::vector<std::string> list_devices();
+  // The indices (as Options::device takes them) of the usable devices of the kind "auto" would pick (the
+  // discrete GPUs where there are any, ...), in order: what ranks sharing a node deal among themselves.
+  static std::vector<std::size_t> preferred_devices();
 
  private:
   void release();
