@@ -1,15 +1,26 @@
 #include "viewer/render_worker.hpp"
 
-#include <sstream>
+#include <chrono>
 
 #include "core/config.hpp"
 #include "core/mesh/mesh_source.hpp"
+#include "core/parallel_for.hpp"
 
 namespace strata {
 
-RenderWorker::RenderWorker(const Scene& scene, VulkanContext& vulkan) : vulkan_(vulkan) {
-  mesh_ = std::make_shared<const Mesh>(load_mesh(scene.mesh, &info_));
-  stats_ = compute_stats(*mesh_, false);
+namespace {
+constexpr std::size_t kKeptPipelines = 4;
+}  // namespace
+
+LoadedMesh load_shared_mesh(const MeshSource& source) {
+  LoadedMesh m;
+  m.mesh = std::make_shared<const Mesh>(load_mesh(source, &m.info));
+  m.stats = compute_stats(*m.mesh, false);
+  return m;
+}
+
+RenderWorker::RenderWorker(LoadedMesh mesh, VulkanContext& vulkan, std::function<void()> wake)
+    : mesh_(std::move(mesh)), vulkan_(vulkan), wake_ui_(std::move(wake)) {
   thread_ = std::thread([this] { loop(); });
 }
 
@@ -17,6 +28,7 @@ RenderWorker::~RenderWorker() {
   {
     std::lock_guard lock(mutex_);
     stop_ = true;
+    cancel_ = true;
   }
   wake_.notify_all();
   thread_.join();
@@ -25,6 +37,7 @@ RenderWorker::~RenderWorker() {
 void RenderWorker::post(Request request) {
   {
     std::lock_guard lock(mutex_);
+    if (working_ != 0 && working_refine_) cancel_ = true;
     pending_ = std::move(request);
   }
   wake_.notify_all();
@@ -39,7 +52,12 @@ std::optional<RenderWorker::Result> RenderWorker::take() {
 
 bool RenderWorker::busy() const {
   std::lock_guard lock(mutex_);
-  return working_ || pending_.has_value();
+  return working_ != 0 || pending_.has_value();
+}
+
+uint64_t RenderWorker::working_on() const {
+  std::lock_guard lock(mutex_);
+  return working_;
 }
 
 void RenderWorker::loop() {
@@ -51,48 +69,60 @@ void RenderWorker::loop() {
       if (stop_) return;
       r = std::move(*pending_);
       pending_.reset();
-      working_ = true;
+      working_ = r.id;
+      working_refine_ = r.refine;
+      cancel_ = false;
     }
-    Result out = render(r);
-    std::lock_guard lock(mutex_);
-    done_ = std::move(out);
-    working_ = false;
+    std::optional<Result> out;
+    try {
+      const CancelScope scope(&cancel_);
+      out = render(r);
+    } catch (const Cancelled&) {
+      ++cancelled_;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      if (out) done_ = std::move(*out);
+      working_ = 0;
+    }
+    if (out) wake_ui_();
   }
 }
 
 RenderWorker::Result RenderWorker::render(const Request& r) {
+  const auto start = std::chrono::steady_clock::now();
   Result out;
   out.scale = r.scale;
+  out.refine = r.refine;
   out.id = r.id;
   try {
     toml::table t = r.scene;
-    const int w = std::max(8, int(t["image"]["width"].value_or(512) * r.scale));
-    const int h = std::max(8, int(t["image"]["height"].value_or(512) * r.scale));
-    apply_override(t, "image.width=" + std::to_string(w));
-    apply_override(t, "image.height=" + std::to_string(h));
-    // Fewer tiles than pixels, whatever the scale.
-    const int tx = std::min<int>(t["render"]["tiles"][0].value_or(1), w), ty = std::min<int>(t["render"]["tiles"][1].value_or(1), h);
+    apply_override(t, "image.width=" + std::to_string(r.width));
+    apply_override(t, "image.height=" + std::to_string(r.height));
+    // Fewer tiles than pixels, whatever the size.
+    const int tx = std::min<int>(t["render"]["tiles"][0].value_or(1), r.width);
+    const int ty = std::min<int>(t["render"]["tiles"][1].value_or(1), r.height);
     apply_override(t, "render.tiles=[" + std::to_string(tx) + ", " + std::to_string(ty) + "]");
     const Scene scene = parse_scene(t, ".");
     out.background = scene.background;
-    std::ostringstream key;
-    key << toml_to_json(*t["render"].as_table()).dump() << " " << w << "x" << h;
-    auto it = pipelines_.find(key.str());
+    const std::string key = toml_to_json(*t["render"].as_table()).dump() + " " + std::to_string(r.width) + "x" + std::to_string(r.height);
+    auto it = std::find_if(pipelines_.begin(), pipelines_.end(), [&](const auto& p) { return p.first == key; });
     if (it == pipelines_.end()) {
-      if (pipelines_.size() >= 4) pipelines_.clear();
-      it = pipelines_.emplace(key.str(), std::make_unique<Pipeline>(scene, &vulkan_, mesh_, info_)).first;
+      if (pipelines_.size() >= kKeptPipelines) pipelines_.pop_back();
+      pipelines_.emplace_front(key, std::make_unique<Pipeline>(scene, &vulkan_, mesh_.mesh, mesh_.info));
+    } else {
+      pipelines_.splice(pipelines_.begin(), pipelines_, it);
     }
-    Pipeline& p = *it->second;
+    Pipeline& p = *pipelines_.front().second;
     p.set_camera(r.camera);
-    p.set_transfer_function(scene_transfer_function(scene, stats_));
+    p.set_transfer_function(scene_transfer_function(scene, mesh_.stats));
     out.frame = p.render(0);
-    out.record = p.run_record(out.frame);
-    out.image = out.frame.image;
-    last_good_ = out.image;
+  } catch (const Cancelled&) {
+    throw;
   } catch (const std::exception& e) {
     out.error = e.what();
-    out.image = last_good_;
   }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -1,6 +1,8 @@
 #pragma once
+#include <atomic>
 #include <condition_variable>
-#include <map>
+#include <functional>
+#include <list>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -15,54 +17,74 @@ namespace strata {
 
 class VulkanContext;
 
-// Renders off the UI thread, so the window never freezes on a long frame: the UI posts the latest wish
-// (scene table, view, resolution scale), the worker renders the most recent one and publishes the image.
-// Pipelines are kept per (modules, size) and share the mesh, so switching method or refining a view costs
-// no reload and no shader recompilation.
+// A mesh read once and shared by every worker and pipeline that renders it.
+struct LoadedMesh {
+  std::shared_ptr<const Mesh> mesh;
+  MeshFileInfo info;
+  MeshStats stats;
+};
+LoadedMesh load_shared_mesh(const MeshSource& source);
+
+// Renders one method set off the UI thread, so the window never freezes on a long frame: the UI posts the
+// latest wish (scene table, view, size), the worker renders the most recent one and publishes the image.
+// A refinement in progress is cancelled by the next post (within one parallel_for chunk of CPU modules,
+// at the end of a phase on Vulkan ones), a moving frame is not: the user must see something move.
+// Pipelines are kept per (methods, size) and share the mesh, so switching method or size again costs no
+// reload, no shader compilation and no first touch of the frame's buffers.
 class RenderWorker {
  public:
   struct Request {
-    toml::table scene;  // the scene with the panel's edits
+    toml::table scene;  // the whole scene, with the panel's edits and this worker's methods
     CameraConfig camera;
-    double scale = 1.0;  // resolution scale of this frame
+    int width = 0, height = 0;
+    double scale = 1.0;  // of the view's full size, for the panel and the budget
+    bool refine = false;  // at rest: cancellable
     uint64_t id = 0;
   };
   struct Result {
-    Image image;
-    FrameResult frame;
-    nlohmann::json record;
-    std::string error;  // the method's failure, shown in the panel; `image` is then the last good one
+    FrameResult frame;  // frame.image is empty on failure
+    std::string error;  // the method's failure, shown in the panel
     double scale = 1.0;
+    bool refine = false;
     uint64_t id = 0;
+    double seconds = 0.0;  // wall time in the worker, pipeline set-up included
     glm::dvec3 background{0.0};
   };
 
-  RenderWorker(const Scene& scene, VulkanContext& vulkan);
+  // `wake` is called from the worker thread when a result is ready (the UI's event loop sleeps).
+  RenderWorker(LoadedMesh mesh, VulkanContext& vulkan, std::function<void()> wake);
   ~RenderWorker();
+  RenderWorker(const RenderWorker&) = delete;
+  RenderWorker& operator=(const RenderWorker&) = delete;
 
   void post(Request request);
   // The newest finished frame, if one arrived since the last call.
   std::optional<Result> take();
+  // A request is pending or being rendered.
   bool busy() const;
-  const MeshStats& mesh_stats() const { return stats_; }
+  // The id of the request being rendered, 0 when none is.
+  uint64_t working_on() const;
+  // Refinements abandoned for a newer request so far.
+  int cancelled() const { return cancelled_; }
 
  private:
   void loop();
   Result render(const Request& r);
 
-  std::filesystem::path base_;
+  LoadedMesh mesh_;
   VulkanContext& vulkan_;
-  std::shared_ptr<const Mesh> mesh_;
-  MeshFileInfo info_;
-  MeshStats stats_;
-  std::map<std::string, std::unique_ptr<Pipeline>> pipelines_;
-  Image last_good_;
+  std::function<void()> wake_ui_;
+  // Most recently used first; a handful covers full size and the moving scales of two method sets.
+  std::list<std::pair<std::string, std::unique_ptr<Pipeline>>> pipelines_;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::optional<Request> pending_;
   std::optional<Result> done_;
-  bool working_ = false, stop_ = false;
+  bool working_refine_ = false, stop_ = false;
+  uint64_t working_ = 0;
+  std::atomic<bool> cancel_{false};
+  std::atomic<int> cancelled_{0};
   std::thread thread_;
 };
 

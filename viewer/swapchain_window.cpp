@@ -275,13 +275,13 @@ void SwapchainWindow::upload_image(const std::vector<uint8_t>& rgba8, int w, int
   picture_w_ = w, picture_h_ = h;
 }
 
-void SwapchainWindow::present(const std::vector<uint8_t>& rgba8, int w, int h) {
+void SwapchainWindow::present(const std::vector<uint8_t>& rgba8, int w, int h, Area area) {
   VkDevice d = ctx_->device();
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
   if (fw == 0 || fh == 0) return;  // minimised
   vkWaitForFences(d, 1, &in_flight_, VK_TRUE, UINT64_MAX);
-  const bool have = w > 0 && h > 0 && !rgba8.empty();
+  const bool have = w > 0 && h > 0 && !rgba8.empty() && area.w > 0 && area.h > 0;
   if (have) upload_image(rgba8, w, h);
   uint32_t index = 0;
   VkResult r = vkAcquireNextImageKHR(d, swapchain_, UINT64_MAX, acquired_, VK_NULL_HANDLE, &index);
@@ -325,18 +325,18 @@ void SwapchainWindow::present(const std::vector<uint8_t>& rgba8, int w, int h) {
     vkCmdCopyBufferToImage(cmd_, staging_.handle(), picture_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
     barrier(cmd_, picture_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_ACCESS_TRANSFER_WRITE_BIT,
             VK_ACCESS_TRANSFER_READ_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT);
-    // Letterboxed: the largest rectangle of the picture's aspect that fits the window.
-    const double scale = std::min(double(extent_.width) / w, double(extent_.height) / h);
-    const int dw = std::max(1, int(w * scale)), dh = std::max(1, int(h * scale));
-    const int ox = (int(extent_.width) - dw) / 2, oy = (int(extent_.height) - dh) / 2;
+    // The area clipped to the swapchain image (the window may have changed size since it was laid out).
+    const int ox = std::clamp(area.x, 0, int(extent_.width)), oy = std::clamp(area.y, 0, int(extent_.height));
+    const int dw = std::min(area.w, int(extent_.width) - ox), dh = std::min(area.h, int(extent_.height) - oy);
     VkImageBlit blit{};
     blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     blit.srcOffsets[1] = {w, h, 1};
     blit.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     blit.dstOffsets[0] = {ox, oy, 0};
     blit.dstOffsets[1] = {ox + dw, oy + dh, 1};
-    vkCmdBlitImage(cmd_, picture_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit,
-                   dw == w && dh == h ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
+    if (dw > 0 && dh > 0)
+      vkCmdBlitImage(cmd_, picture_, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &blit,
+                     dw == w && dh == h ? VK_FILTER_NEAREST : VK_FILTER_LINEAR);
   }
   barrier(cmd_, target, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_ACCESS_TRANSFER_WRITE_BIT,
           VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,

@@ -29,9 +29,13 @@ class SwapchainWindow {
   VulkanContext& vulkan() const { return *ctx_; }
   bool should_close() const;
 
-  // Shows `rgba8` (w×h, top row first, already composited over the background) letterboxed, then the
-  // panel ImGui has rendered for this frame. Rebuilds the swapchain when the window changed size.
-  void present(const std::vector<uint8_t>& rgba8, int w, int h);
+  // Shows `rgba8` (w×h, top row first, already composited over the background) scaled into `area` of the
+  // window (framebuffer pixels), then the panel ImGui has rendered for this frame. Rebuilds the swapchain
+  // when the window changed size.
+  struct Area {
+    int x = 0, y = 0, w = 0, h = 0;
+  };
+  void present(const std::vector<uint8_t>& rgba8, int w, int h, Area area);
   // Writes the next presented frame, panel and all, to a PNG (for documentation and scripted checks).
   void capture_next_frame(const std::string& path) { capture_path_ = path; }
 
