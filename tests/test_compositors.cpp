@@ -89,23 +89,40 @@ TEST_F(Compositors, PreintegrationConvergesAtSecondOrderInItsTableSize) {
   EXPECT_LE(sxy / sxx, -1.5) << "bilinear interpolation of a smooth table: error ~ 1/n²";
 }
 
+// Twelve points, two of them a jump, colour and extinction changing at each: most segments of a lattice
+// cross one or more, so the exact CPU path cuts them into pieces.
+const std::string kTwelve = "[transfer_function]\nrange = [0.0, 1.0]\npoints = [[0.0, 0.1, 0.2, 0.9, 0.0], [0.09, 0.2, 0.3, 0.8, 4.0], "
+                            "[0.18, 0.3, 0.4, 0.7, 1.0], [0.27, 0.4, 0.5, 0.6, 9.0], [0.36, 0.5, 0.6, 0.5, 2.0], [0.45, 0.6, 0.7, 0.4, 12.0], "
+                            "[0.45, 0.9, 0.1, 0.1, 0.5], [0.55, 0.8, 0.2, 0.2, 6.0], [0.64, 0.7, 0.3, 0.3, 1.0], [0.73, 0.6, 0.4, 0.4, 8.0], "
+                            "[0.82, 0.5, 0.5, 0.5, 3.0], [1.0, 1.0, 0.9, 0.1, 10.0]]\n";
+
 TEST_F(Compositors, CpuPathIsBitStableAcrossThreadsAndFusedMatchesUnfused) {
-  const std::string scene = scenes()[0];
-  for (const char* method : {"exact", "sampled"}) {
-    FrameResult one;
-    const Image a = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
-                                   "render.compositor.threads=1"}, &one);
-    for (int t : {2, 3}) {
-      const Image b = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
-                                     "render.compositor.threads=" + std::to_string(t)});
-      EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method << " " << t;
+  for (const std::string& scene : {scenes()[0], scenes()[0] + kBand, scenes()[0] + kTwelve}) {
+    for (const char* method : {"exact", "sampled"}) {
+      FrameResult one;
+      const Image a = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
+                                     "render.compositor.threads=1"}, &one);
+      for (int t : {2, 3}) {
+        const Image b = render(scene, {"render.compositor.name=cpu", std::string("render.compositor.method=") + method,
+                                       "render.compositor.threads=" + std::to_string(t)});
+        EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method << " " << t;
+      }
+      FrameResult f;
+      const Image fused = render(scene, {"render.sorter=bitonic", "render.compositor.name=cpu",
+                                         std::string("render.compositor.method=") + method, "render.compositor.fused=true"}, &f);
+      EXPECT_EQ(f.phases.sort, 0.0);
+      EXPECT_EQ(f.stats.inversions, 0u);
+      EXPECT_EQ(std::memcmp(a.pixels.data(), fused.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method;
     }
-    FrameResult f;
-    const Image fused = render(scene, {"render.sorter=bitonic", "render.compositor.name=cpu",
-                                       std::string("render.compositor.method=") + method, "render.compositor.fused=true"}, &f);
-    EXPECT_EQ(f.phases.sort, 0.0);
-    EXPECT_EQ(f.stats.inversions, 0u);
-    EXPECT_EQ(std::memcmp(a.pixels.data(), fused.pixels.data(), a.pixels.size() * sizeof(glm::vec4)), 0) << method;
+  }
+}
+
+// The exact CPU path where most segments cross control points, against the truth on the same lists: DESIGN.md's
+// 1e-6 a channel.
+TEST_F(Compositors, CpuExactWithinOneMillionthWhereSegmentsCrossManyPoints) {
+  for (const std::string& scene : {scenes()[0] + kTwelve, scenes()[4] + kTwelve, scenes()[0] + kBand}) {
+    const Image truth = render(scene, {"render.compositor=reference"});
+    EXPECT_LE(compare_images(truth, render(scene, {"render.compositor.name=cpu", "render.compositor.fused=true"})).max_abs, 1e-6) << scene;
   }
 }
 
