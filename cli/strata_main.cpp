@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench/bench_runner.hpp"
+#include "core/auto_modules.hpp"
 #include "core/compositor.hpp"
 #include "core/distributed/distributed_pipeline.hpp"
 #include "core/distributed/mpi_session.hpp"
@@ -117,10 +118,12 @@ int cmd_convert(const std::string& in, const std::string& out, const std::string
 }
 
 template <class Module>
-void list_registry(const char* title, const char* default_name) {
+// `note`: where auto's pick depends on the other modules, how.
+void list_registry(const char* title, const AutoPick& pick, const char* note) {
   std::printf("%s:\n", title);
+  std::printf("  auto (default) — here %s%s\n", pick.reason.c_str(), note);
   for (const auto* e : Registry<Module>::instance().entries()) {
-    std::printf("  %s%s — %s\n", e->name.c_str(), e->name == default_name ? " (default)" : "", e->description.c_str());
+    std::printf("  %s%s — %s\n", e->name.c_str(), e->name == pick.name ? " (auto's pick here)" : "", e->description.c_str());
     for (const auto& p : e->params) {
       std::printf("      %-14s %-8s default %s", p.name.c_str(), type_name(p.default_value).c_str(),
                   to_string(p.default_value).c_str());
@@ -135,9 +138,11 @@ void list_registry(const char* title, const char* default_name) {
 }
 
 int cmd_list() {
-  list_registry<Projector>("projectors (render.projector)", RenderDefaults::projector);
-  list_registry<Sorter>("sorters (render.sorter)", RenderDefaults::sorter);
-  list_registry<Compositor>("compositors (render.compositor)", RenderDefaults::compositor);
+  list_registry<Projector>("projectors (render.projector)", auto_projector(), "");
+  list_registry<Sorter>("sorters (render.sorter)", auto_sorter(),
+                        "; bypassed where auto also picks the compositor, which then sorts each list itself");
+  list_registry<Compositor>("compositors (render.compositor)", auto_compositor(false),
+                            "; where the scene names a sorter, unfused after it");
   std::printf(
       "memory (render.memory) — how the Vulkan modules' buffers meet the host:\n"
       "  auto (default) — mapped where the device-local heap is host-visible in full (lavapipe, integrated GPUs,\n"

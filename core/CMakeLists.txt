@@ -1,6 +1,7 @@
 # The shared types and interfaces every wing builds on (DESIGN.md "Code layout"). Includes are written from
 # the repository root, so the root is the one include folder every target gets from here.
 add_library(strata_core STATIC
+  auto_modules.cpp
   batch.cpp
   camera.cpp
   config.cpp

@@ -1,5 +1,6 @@
 #include "core/scene.hpp"
 
+#include "core/auto_modules.hpp"
 #include "core/config.hpp"
 #include "core/error.hpp"
 
@@ -226,6 +227,7 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     }
   }
 
+  resolve_auto_modules(s);
   s.table = std::move(table);
   if (!s.mesh.path.empty()) s.table["mesh"].as_table()->insert_or_assign("path", s.mesh.path.string());
   return s;

@@ -18,6 +18,7 @@ struct ModuleChoice {
   std::string name;
   toml::table params;  // every key of the module's table but "name"
   std::string where;   // config location, e.g. "render.sorter"
+  std::string auto_reason;  // why `auto` (core/auto_modules.hpp) picked this module; empty when the scene named it
 };
 
 // The [parallel] table: the MPI pipeline's roles and frames.
@@ -56,17 +57,17 @@ struct Scene {
   ParallelConfig parallel;
 };
 
-// Modules for a scene that names none: the reference projector, the exact host sorter and the reference
-// compositor (exact and simple, not the fastest; `strata list` marks them).
+// Modules for a scene that names none: `auto`, the fastest exact choice for this machine, which parse_scene
+// resolves to a registered module (core/auto_modules.hpp); `strata list` says what it picks here and why.
 struct RenderDefaults {
-  static constexpr const char* projector = "scalar";
-  static constexpr const char* sorter = "cpu";
-  static constexpr const char* compositor = "reference";
+  static constexpr const char* projector = "auto";
+  static constexpr const char* sorter = "auto";
+  static constexpr const char* compositor = "auto";
 };
 
 // Reads `file` and applies `overrides` (each "key=value"). A mesh path in the file is relative to the
 // file's folder; one given by --set is relative to the working directory. Throws Error on any unknown
-// key, wrong type or bad value, naming it.
+// key, wrong type or bad value, naming it. Modules left to `auto` come back resolved.
 Scene load_scene(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
 
 // The same from an in-memory table (tests, generated scenes); `base` anchors relative mesh paths.

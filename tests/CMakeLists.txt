@@ -44,7 +44,14 @@ set(expect ${CMAKE_CURRENT_SOURCE_DIR}/expect_output.sh)
 add_test(NAME cli.render_default COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml
          -o ${CMAKE_BINARY_DIR}/test-out/default --set image.width=64 --set image.height=64)
 add_test(NAME cli.info_elbow COMMAND ${expect} 0 "^tetrahedra: 8161$" -- $<TARGET_FILE:strata> info ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk)
-add_test(NAME cli.list COMMAND ${expect} 0 "^sorters \\(render\\.sorter\\):$" "^  cpu \\(default\\) " "^ +threads +integer "
+# Each kind's default is `auto`, with what it picks on this machine and why; the pick is marked in the list.
+add_test(NAME cli.list COMMAND ${expect} 0
+         "^projectors \\(render\\.projector\\):$" "^  auto \\(default\\) — here (halfspace8|avx2|sse|scalar): the first of the ranking "
+         "^  [a-z0-9]+ \\(auto's pick here\\) — "
+         "^sorters \\(render\\.sorter\\):$" "^  auto \\(default\\) — here cpu: .*; bypassed where auto also picks the compositor"
+         "^  cpu \\(auto's pick here\\) " "^ +threads +integer "
+         "^compositors \\(render\\.compositor\\):$" "^  auto \\(default\\) — here cpu, method = exact, fused = true: "
+         "^  cpu \\(auto's pick here\\) "
          -- $<TARGET_FILE:strata> list)
 add_test(NAME cli.bad_key COMMAND strata render ${PROJECT_SOURCE_DIR}/configs/default.toml --set image.widht=3)
 set_tests_properties(cli.bad_key PROPERTIES WILL_FAIL TRUE)

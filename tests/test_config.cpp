@@ -28,15 +28,49 @@ toml::table lattice_scene(const std::string& extra = "") {
   return toml::parse("[mesh]\ngenerate = \"lattice\"\ncells = 2\n[image]\nwidth = 16\nheight = 12\n" + extra);
 }
 
+// What `auto` should pick on this CPU, from its features alone: the ranking of core/auto_modules.cpp.
+std::string expected_projector() {
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq")) return "halfspace8";
+  if (__builtin_cpu_supports("avx2")) return "avx2";
+  if (__builtin_cpu_supports("sse4.1")) return "sse";
+  return "scalar";
+}
+
 TEST(Scene, DefaultsWithoutRenderTable) {
   const Scene s = parse_scene(lattice_scene(), ".");
-  EXPECT_EQ(s.projector.name, RenderDefaults::projector);
-  EXPECT_EQ(s.sorter.name, RenderDefaults::sorter);
-  EXPECT_EQ(s.compositor.name, RenderDefaults::compositor);
+  EXPECT_EQ(std::string(RenderDefaults::projector), "auto");
+  // auto comes back resolved: this CPU's projector and the fused exact CPU path, each with its reason.
+  EXPECT_EQ(s.projector.name, expected_projector());
+  EXPECT_THAT(s.projector.auto_reason, HasSubstr("projectors-cpu.md"));
+  EXPECT_EQ(s.compositor.name, "cpu");
+  EXPECT_EQ(s.compositor.params["method"].value_or(std::string()), "exact");
+  EXPECT_EQ(s.compositor.params["fused"].value_or(false), true);
+  EXPECT_EQ(s.sorter.name, "cpu");
+  EXPECT_FALSE(s.sorter.auto_reason.empty());
   EXPECT_EQ(s.width, 16);
   EXPECT_EQ(s.height, 12);
   EXPECT_EQ(s.warmup, 1);
   EXPECT_EQ(s.mesh.lattice.cells[2], 2);
+}
+
+// A scene that names a sorter keeps it: auto's compositor is then the unfused one, which runs after it.
+// Parameters given beside auto go to its pick, over the pick's own; a named module has no reason.
+TEST(Scene, AutoKeepsWhatTheSceneNames) {
+  const Scene s = parse_scene(lattice_scene("[render]\nsorter = \"bitonic\"\nprojector = { name = \"auto\", threads = 1 }\n"
+                                            "compositor = { method = \"sampled\" }\n"), ".");
+  EXPECT_EQ(s.sorter.name, "bitonic");
+  EXPECT_TRUE(s.sorter.auto_reason.empty());
+  EXPECT_EQ(s.projector.name, expected_projector());
+  EXPECT_EQ(s.projector.params["threads"].value_or(int64_t{0}), 1);
+  EXPECT_EQ(s.compositor.name, "cpu");
+  EXPECT_EQ(s.compositor.params["method"].value_or(std::string()), "sampled");
+  EXPECT_FALSE(s.compositor.params.contains("fused"));
+  const Scene named = parse_scene(lattice_scene("[render]\nprojector = \"scalar\"\ncompositor = \"reference\"\n"), ".");
+  EXPECT_EQ(named.projector.name, "scalar");
+  EXPECT_TRUE(named.projector.auto_reason.empty());
+  EXPECT_EQ(named.compositor.name, "reference");
+  EXPECT_EQ(named.sorter.name, "cpu");
+  EXPECT_THAT(named.sorter.auto_reason, HasSubstr("cpu"));
 }
 
 TEST(Scene, UnknownKeyListsTheValidOnes) {

@@ -86,6 +86,26 @@ TEST(Pipeline, RunRecordKeepsEachModulesReportUnderItsRole) {
   EXPECT_TRUE(frec["modules"]["compositor"].contains("report"));
 }
 
+// A scene that names no module gets auto's picks, each recorded with its reason (a named module has none):
+// this CPU's projector and the fused exact CPU path, the sorter bypassed; its image is the truth's
+// (the reference compositor on the same lists) to DESIGN.md's 1e-6.
+TEST(Pipeline, AutoModulesAreRecordedWithTheirReasons) {
+  const std::string text = "[mesh]\ngenerate = \"lattice\"\ncells = 6\n[image]\nwidth = 40\nheight = 32\n";
+  Pipeline pipeline(parse_scene(toml::parse(text), "."));
+  const FrameResult f = pipeline.render(0);
+  const nlohmann::json rec = pipeline.run_record(f);
+  const auto& m = rec["modules"];
+  for (const char* kind : {"projector", "sorter", "compositor"}) EXPECT_TRUE(m[kind].contains("auto")) << kind;
+  EXPECT_EQ(m["projector"]["name"], pipeline.scene().projector.name);
+  EXPECT_EQ(m["compositor"]["name"], "cpu");
+  EXPECT_EQ(m["compositor"]["params"]["fused"], true);
+  EXPECT_TRUE(m["sorter"]["bypassed"].get<bool>());
+  Pipeline truth(parse_scene(toml::parse(text + "[render]\ncompositor = \"reference\"\nsorter = \"cpu\"\n"), "."));
+  const FrameResult t = truth.render(0);
+  EXPECT_FALSE(truth.run_record(t)["modules"]["compositor"].contains("auto"));
+  EXPECT_LE(compare_images(t.image, f.image).max_abs, 1e-6);
+}
+
 TEST(Pipeline, PngIsTheImageOverTheBackground) {
   Image img(2, 1);
   img.at(0, 0) = {0.25f, 0.0f, 0.5f, 0.5f};

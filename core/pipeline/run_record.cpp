@@ -17,6 +17,11 @@ nlohmann::json run_record(const RunDescription& run) {
   json rec;
   rec["scene"] = toml_to_json(scene.table);
   rec["modules"] = {{"projector", module(run.projector)}, {"sorter", module(run.sorter)}, {"compositor", module(run.compositor)}};
+  // A module the scene left to `auto`: why it was picked (core/auto_modules.hpp).
+  const std::pair<const char*, const ModuleChoice*> choices[] = {
+      {"projector", &scene.projector}, {"sorter", &scene.sorter}, {"compositor", &scene.compositor}};
+  for (const auto& [kind, choice] : choices)
+    if (!choice->auto_reason.empty()) rec["modules"][kind]["auto"] = choice->auto_reason;
   // Each module's report in its own entry, so two modules of one name keep both. A sorter a fused
   // compositor bypassed did not run: it says so and reports nothing.
   json& sorter = rec["modules"]["sorter"];
