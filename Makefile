@@ -75,7 +75,8 @@ bench-list-sort: build
 
 .PHONY: bench-exact-list
 bench-exact-list: build
-	./$(BUILD_DIR)/bench/exact_list_benchmark --benchmark_out=bench/results/exact-list.json --benchmark_out_format=json
+	./$(BUILD_DIR)/bench/exact_list_benchmark --benchmark_enable_random_interleaving=true \
+	  --benchmark_out=bench/results/exact-list.json --benchmark_out_format=json
 	/usr/bin/python3 bench/summarize_exact_list.py bench/results/exact-list.json > bench/results/exact-list.md
 
 .PHONY: bench-compositors

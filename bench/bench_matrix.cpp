@@ -1,6 +1,7 @@
 #include "bench/bench_matrix.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -69,12 +70,17 @@ Matrix load_matrix(const std::filesystem::path& file) {
       const std::string w = "scenes[" + std::to_string(i) + "]";
       const toml::table* t = scenes->get(i)->as_table();
       if (!t) throw Error(w + " must be a table");
-      check_keys(*t, w, {"name", "file", "set", "repetitions"});
+      check_keys(*t, w, {"name", "file", "set", "repetitions", "orbit"});
       SceneSpec s{text(*t, "name", w), file.parent_path() / text(*t, "file", w), strings(t->get("set"), w + ".set")};
       if (const toml::node* n = t->get("repetitions")) {
         auto v = n->value_exact<int64_t>();
         if (!v || *v < 1 || *v > 100) throw Error(w + ".repetitions must be an integer in 1..100");
         s.repetitions = static_cast<int>(*v);
+      }
+      if (const toml::node* n = t->get("orbit")) {
+        const auto d = n->value<double>();
+        if (!d || !(std::abs(*d) <= 360.0)) throw Error(w + ".orbit must be a number of degrees in -360..360");
+        s.orbit = *d;
       }
       for (const auto& other : m.scenes)
         if (other.name == s.name) throw Error(w + ": scene name '" + s.name + "' is used twice");
@@ -98,6 +104,7 @@ Matrix load_matrix(const std::filesystem::path& file) {
         r.id = s.name + " | " + method + (key.empty() ? "" : " = " + value);
         r.sets = s.sets;
         r.repetitions = s.repetitions ? s.repetitions : m.repetitions;
+        r.orbit = s.orbit;
         r.sets.insert(r.sets.end(), sets.begin(), sets.end());
         if (!key.empty()) r.sets.push_back(key + "=" + value);
         m.runs.push_back(std::move(r));

@@ -5,7 +5,9 @@
 //   warmup = 1                 # untimed runs before them
 //   keep_images = false        # also write each entry's EXR under images/
 //   [[scenes]]                 name, file (relative to the matrix), set = ["key=value", ...],
-//                              repetitions (optional: this scene's, for scenes too slow for the matrix's)
+//                              repetitions (optional: this scene's, for scenes too slow for the matrix's),
+//                              orbit (optional: degrees the camera turns each frame, warm-up frames too,
+//                              ending on the scene's own view, so that no frame reuses the last one's work)
 //   [[methods]]                name, set
 //   [[sweeps]]                 name, set, key, values = [...], scenes = [...] (optional subset)
 #include <filesystem>
@@ -19,6 +21,7 @@ struct SceneSpec {
   std::filesystem::path file;
   std::vector<std::string> sets;
   int repetitions = 0;  // 0: the matrix's
+  double orbit = 0.0;   // degrees a frame
 };
 
 // One entry of the expanded matrix.
@@ -30,6 +33,7 @@ struct RunSpec {
   std::string key, value;  // the swept key and its value (empty for plain methods)
   std::vector<std::string> sets;  // the scene's sets, then the method's
   int repetitions = 3;
+  double orbit = 0.0;
 };
 
 struct Matrix {

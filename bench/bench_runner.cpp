@@ -196,6 +196,8 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
     write_raw(dir / "depth.u32", f.list_lengths.data(), f.list_lengths.size() * sizeof(uint32_t));
     json rec = p.run_record(f);
     rec["image_size"] = {f.image.width, f.image.height};
+    // For the VTK peer, which turns its camera as the entries do (vtk_peer.py).
+    rec["orbit"] = s.orbit;
     write_json(dir / "scene.json", rec);
     write_vtk_legacy(dir / "mesh.vtk", p.mesh(), VtkEncoding::binary);
     truth[s.name] = f.image;
@@ -229,7 +231,24 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       const Scene scene = load_scene(s.file, r.sets);
       Pipeline p(scene, context_for(scene));
       std::vector<FrameResult> frames;
-      for (int rep = 0; rep < r.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+      if (r.orbit == 0.0) {
+        for (int rep = 0; rep < r.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+      } else {
+        // A moving view: frame k of n turned by (k − n + 1)·orbit degrees, so the last, the one scored, is the
+        // scene's own view (set from the scene again, bit for bit the truth's camera).
+        const Camera base = p.camera();
+        const int n = m.warmup + r.repetitions;
+        for (int k = 0; k < n; ++k) {
+          if (k + 1 < n) {
+            const Camera c = orbit(base, (k - n + 1) * r.orbit);
+            p.set_camera(CameraConfig{c.target, c.direction, c.up, c.world_height});
+          } else {
+            p.set_camera(scene.camera);
+          }
+          FrameResult f = p.render(0);
+          if (k >= m.warmup) frames.push_back(std::move(f));
+        }
+      }
       const FrameResult& last = frames.back();
       json phases, spread;
       double total = 0.0;
@@ -268,6 +287,7 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       entry["total_s"] = total;
       entry["total_spread"] = {*std::min_element(totals.begin(), totals.end()), *std::max_element(totals.begin(), totals.end())};
       entry["repetitions"] = r.repetitions;
+      entry["orbit"] = r.orbit;
       entry["stats"] = rec["stats"];
       entry["accuracy"] = to_json(acc);
       entry["accuracy_8bit"] = accuracy_8bit(t, last.image, scene.background);

@@ -1,12 +1,16 @@
 // Every registered projector at 1 and 2 threads on a lattice of 3 M cells at 1024² (in stored and in
-// centroid order) and on the largest shared real mesh: tets/s, segments/s for the whole projection (lists built), and its peak memory
-// against 1.5 × (mesh bytes + 16 B per segment); and a probe of how much a second thread gets here.
+// centroid order), on two shared real meshes (as1_assembly, pulley) at 1024² and on the ParaView-style scene
+// (configs/paraview.toml, 384 k cells at 512²): tets/s, segments/s for the whole projection (lists built),
+// and its peak memory against 1.5 × (mesh bytes + 16 B per segment); a probe of how much a second thread
+// gets here; and what `projector = auto` picks on this CPU, so that the summary can set the ranking
+// auto follows (core/auto_modules.cpp) beside the measured one.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <map>
 
 #include "bench/benchmark_main.hpp"
+#include "core/auto_modules.hpp"
 #include "core/error.hpp"
 #include "core/mesh/mesh_source.hpp"
 #include "core/parallel_for.hpp"
@@ -32,7 +36,8 @@ const Loaded& scene(const std::string& name) {
       name == "lattice80"
           ? std::string("[mesh]\ngenerate = \"lattice\"\ncells = 80\n")
           : "[mesh]\npath = \"" + kSource + "/tests/data/" + name + ".vtk\"\n";
-  const Scene s = parse_scene(toml::parse(text + "[image]\nwidth = 1024\nheight = 1024\n[render]\ntiles = [4, 4]\n"), ".");
+  const Scene s = name == "paraview" ? load_scene(kSource + "/configs/paraview.toml")
+                                     : parse_scene(toml::parse(text + "[image]\nwidth = 1024\nheight = 1024\n[render]\ntiles = [4, 4]\n"), ".");
   Loaded l{load_mesh(s.mesh), {}, {}};
   l.camera = make_camera(s.camera, s.width, s.height, compute_stats(l.mesh));
   l.layout = TileLayout(s.width, s.height, s.tiles_x, s.tiles_y);
@@ -66,6 +71,7 @@ void run(benchmark::State& state, const std::string& scene_name, const std::stri
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * segments));
   state.counters["tets_per_s"] = benchmark::Counter(double(sc.mesh.tets.size()) * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["segments"] = double(segments);
+  state.counters["width"] = double(sc.camera.width);
   state.counters["peak_bytes"] = report["peak_bytes"].get<double>();
   state.counters["peak_over_bound"] = report["peak_bytes"].get<double>() / bound;
   state.counters["bin_s"] = report["seconds"]["bin"].get<double>();
@@ -96,10 +102,10 @@ void machine_probe(benchmark::State& state, int threads) {
 
 // Each figure is the median of a scene's frames, one frame per repetition: run with
 // --benchmark_enable_random_interleaving (as `make bench-projectors` does), so that a noisy spell on this
-// shared machine spreads over every projector instead of landing on one. as1's frames are ten times
-// shorter than the lattice's, so a spell covers more of them: it takes three times the frames. The lattice
-// once more with order = centroid (the cells sorted back to front each frame, as the k-buffer wants):
-// three frames, for what the sort and the scattered visits cost.
+// shared machine spreads over every projector instead of landing on one. The real meshes' and the
+// ParaView-style scene's frames are ten times shorter than the lattice's, so a spell covers more of them:
+// they take three times the frames. The lattice once more with order = centroid (the cells sorted back to
+// front each frame, as the k-buffer wants): three frames, for what the sort and the scattered visits cost.
 void register_all() {
   struct Case {
     const char* label;
@@ -108,6 +114,7 @@ void register_all() {
     int repetitions;
   };
   for (const Case& c : {Case{"lattice80", "lattice80", "incoming", 5}, Case{"as1_assembly", "as1_assembly", "incoming", 15},
+                        Case{"pulley", "pulley", "incoming", 15}, Case{"paraview", "paraview", "incoming", 15},
                         Case{"lattice80_centroid", "lattice80", "centroid", 3}})
     for (const auto* e : ProjectorRegistry::instance().entries())
       for (int t : {1, 2})
@@ -130,5 +137,6 @@ void register_all() {
 }  // namespace strata::bench
 
 int main(int argc, char** argv) {
+  benchmark::AddCustomContext("auto_projector", strata::auto_projector().reason);
   return strata::bench::run_benchmarks(argc, argv, strata::bench::register_all);
 }

@@ -2,11 +2,19 @@
 """The peer on the same chart: each benchmark scene rendered with VTK 9.1's unstructured-grid volume
 mappers (ProjectedTetrahedra, RayCast, ZSweep), same orthographic view and transfer function, their
 re-renders timed and their images measured against strata's truth. Usage (under an X display, e.g.
-xvfb-run): vtk_peer.py RESULTS_DIR [REPEATS]. Writes RESULTS_DIR/vtk.json and RESULTS_DIR/vtk/*.png.
+xvfb-run): vtk_peer.py RESULTS_DIR [REPEATS] [--scene NAME]... [--mapper NAME]... Writes
+RESULTS_DIR/vtk.json and RESULTS_DIR/vtk/*.png; with --scene, only those scenes are rendered (with --mapper,
+only those mappers) and their runs replace theirs in vtk.json.
+
+A scene the matrix turns a degree a frame (`orbit`, in its scene.json) is re-rendered the same way: each
+timed re-render turns the camera about its up axis by `orbit` degrees, the last one on the scene's own view
+(the image scored), so VTK, like strata, does each frame's view-dependent work (its cell sort) and no more;
+a scene without it is re-rendered from the same view after mapper.Modified(), as before.
 
 VTK's mappers take opacity as attenuation per unit distance, tau = opacity / unit: the opacity points are
 tau / max(tau) with unit distance 1 / max(tau). Colour and opacity share their points, since VTK 9.1
 builds its tables from the colour points alone."""
+import argparse
 import json
 import os
 import sys
@@ -71,17 +79,28 @@ def render(mesh_path, rec, mapper_name, repeats):
     c = rec["camera"]
     target = np.array(c["target"])
     d = np.array(c["direction"])
+    up = np.array(c["up"])
     far = 10.0 * max(c["height"], c["width"])
     cam.ParallelProjectionOn()
     cam.SetFocalPoint(*target)
-    cam.SetPosition(*(target - far * d))
-    cam.SetViewUp(*c["up"])
+    cam.SetViewUp(*up)
     cam.SetParallelScale(c["height"] / 2.0)
     cam.SetClippingRange(far * 0.01, far * 3.0)
+    orbit = rec.get("orbit", 0.0)
+
+    def look(degrees):  # strata's orbit (core/camera.cpp): d turned about up by Rodrigues' formula
+        a = np.radians(degrees)
+        v = d * np.cos(a) + np.cross(up, d) * np.sin(a) + up * np.dot(up, d) * (1.0 - np.cos(a))
+        cam.SetPosition(*(target - far * v / np.linalg.norm(v)))
+
+    look(-repeats * orbit)
     win.Render()  # first render: builds the mapper's structures, not timed
     times = []
-    for _ in range(repeats):
-        mapper.Modified()
+    for k in range(repeats):
+        if orbit:
+            look((k - repeats + 1) * orbit)
+        else:
+            mapper.Modified()
         t = time.perf_counter()
         win.Render()
         times.append(time.perf_counter() - t)
@@ -92,7 +111,7 @@ def render(mesh_path, rec, mapper_name, repeats):
     grab.Update()
     img = grab.GetOutput()
     a = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, 3)
-    return np.flipud(a).astype(np.float64) / 255.0, sorted(times)[len(times) // 2], img
+    return np.flipud(a).astype(np.float64) / 255.0, times, img
 
 
 def accuracy(truth, test):
@@ -102,18 +121,24 @@ def accuracy(truth, test):
             "share_off_8bit": float(np.mean(np.any(d > 1.5 / 255, axis=2)))}
 
 
-def main(results_dir, repeats=3):
+def main(results_dir, repeats=3, only=(), mappers=tuple(MAPPERS)):
     out = {"vtk_version": vtk.vtkVersion.GetVTKVersion(), "runs": []}
+    out_path = os.path.join(results_dir, "vtk.json")
+    if only and os.path.exists(out_path):
+        out["runs"] = [r for r in json.load(open(out_path))["runs"] if r["scene"] not in only or r["mapper"] not in mappers]
+    out["load_average"] = os.getloadavg()[0]
     os.makedirs(os.path.join(results_dir, "vtk"), exist_ok=True)
     scenes_dir = os.path.join(results_dir, "scenes")
     for scene in sorted(os.listdir(scenes_dir)):
+        if only and scene not in only:
+            continue
         sdir = os.path.join(scenes_dir, scene)
         rec = json.load(open(os.path.join(sdir, "scene.json")))
         truth = read_png(os.path.join(sdir, "truth.png"))
-        for name in MAPPERS:
+        for name in mappers:
             print(f"vtk: {scene} with {name}...", file=sys.stderr)
             try:
-                image, seconds, vimg = render(os.path.join(sdir, "mesh.vtk"), rec, name, repeats)
+                image, times, vimg = render(os.path.join(sdir, "mesh.vtk"), rec, name, repeats)
             except Exception as e:  # a mapper VTK cannot run here is reported, not fatal
                 out["runs"].append({"scene": scene, "mapper": name, "status": "failed", "error": str(e)})
                 continue
@@ -122,10 +147,18 @@ def main(results_dir, repeats=3):
             writer.SetFileName(os.path.join(results_dir, png))
             writer.SetInputData(vimg)
             writer.Write()
-            out["runs"].append({"scene": scene, "mapper": name, "status": "ok", "seconds": seconds,
+            out["runs"].append({"scene": scene, "mapper": name, "status": "ok",
+                                "seconds": sorted(times)[len(times) // 2], "times": times,
+                                "orbit": rec.get("orbit", 0.0), "load_average": os.getloadavg()[0],
                                 "accuracy": accuracy(truth, image), "image": png})
-    json.dump(out, open(os.path.join(results_dir, "vtk.json"), "w"), indent=1)
+    json.dump(out, open(out_path, "w"), indent=1)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 3)
+    args = argparse.ArgumentParser()
+    args.add_argument("results_dir")
+    args.add_argument("repeats", nargs="?", type=int, default=3)
+    args.add_argument("--scene", action="append", default=[])
+    args.add_argument("--mapper", action="append", default=[], choices=list(MAPPERS))
+    a = args.parse_args()
+    main(a.results_dir, a.repeats, tuple(a.scene), tuple(a.mapper) or tuple(MAPPERS))

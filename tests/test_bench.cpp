@@ -85,6 +85,41 @@ TEST(BenchMatrix, BadMatricesAreClearErrors) {
   EXPECT_THAT(error_of("[[scenes]]\nname = \"a\"\nfile = \"s.toml\"\n[[methods]]\nname = \"m\"\n[[methods]]\nname = \"m\"\n"),
               testing::HasSubstr("same run 'a | m'"));
   EXPECT_THAT(error_of("[[scenes]\n"), testing::HasSubstr("bad.toml:1"));
+  EXPECT_THAT(error_of("[[scenes]]\nname = \"a\"\nfile = \"s.toml\"\norbit = 400\n[[methods]]\nname = \"m\"\n"),
+              testing::HasSubstr("scenes[0].orbit must be a number of degrees in -360..360"));
+}
+
+// A moving view: the frames before the last turn the camera, the last (the one scored) is the scene's own
+// view, so an exact method's image is the truth's (rendered from the scene's view) to 1e-6; had the camera
+// stayed turned, the lattice would be seen from 10° away.
+TEST(BenchRunner, AnOrbitingSceneIsScoredOnItsOwnView) {
+  const ScratchDir dir;
+  const bench::Matrix m = bench::load_matrix(write_matrix(dir, "orbit.toml", R"(
+repetitions = 2
+warmup = 1
+[[scenes]]
+name = "a"
+file = "scene.toml"
+orbit = 10.0
+[[methods]]
+name = "cpu fused exact"
+set = ["render.compositor.name=cpu", "render.compositor.fused=true"]
+)"));
+  ASSERT_EQ(m.runs.size(), 1u);
+  EXPECT_EQ(m.runs[0].orbit, 10.0);
+  bench::BenchOptions o;
+  o.out = dir / "out";
+  o.progress = false;
+  bench::run_bench(m, o);
+  const nlohmann::json r = nlohmann::json::parse(std::ifstream(o.out / "results.json"));
+  ASSERT_EQ(r["runs"].size(), 1u);
+  const auto& run = r["runs"][0];
+  ASSERT_EQ(run["status"], "ok") << run.dump();
+  EXPECT_EQ(run["orbit"], 10.0);
+  EXPECT_EQ(run["repetitions"], 2);
+  EXPECT_LE(run["accuracy"]["max_abs"].get<double>(), 1e-6);
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(o.out / "scenes" / "a" / "scene.json"));
+  EXPECT_EQ(scene["orbit"], 10.0);
 }
 
 TEST(BenchRunner, AccuracyMatchesCompareAndAResumedRunSkipsWhatIsDone) {
