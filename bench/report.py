@@ -438,30 +438,43 @@ def scaling_chart(rep, scale_dir):
             records.append(r)
     if not records:
         return None, ""
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.5))
+    model_file = os.path.join(scale_dir, "model.json")
+    model = json.load(open(model_file)) if os.path.exists(model_file) else None
+    fig, axes = plt.subplots(1, 3 if model else 2, figsize=(19 if model else 13, 4.5))
     text = []
     by_cells = {}
     for r in records:
         by_cells.setdefault(r["stats"]["tets"], []).append(r)
     w = 0.8 / (2 * len(by_cells))
+
+    def name_of(p):
+        # N = P = 1 in two ranks (bench/scale_run.sh's pinned run) beside the one process.
+        split = p["world"] > 1 and p["projectors"] + p["compositors"] == 2
+        return f"N{p['projectors']} P{p['compositors']}" + (" (2 ranks)" if split else "")
+
+    # One position per layout over every lattice, so lattices run on different layouts share the axis.
+    order = sorted({(r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"], r["parallel"]["world"]):
+                    name_of(r["parallel"]) for r in records}.items())
+    all_names = [n for _, n in order]
     for g, (cells, rs) in enumerate(sorted(by_cells.items())):
-        rs.sort(key=lambda r: (r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"]))
+        rs.sort(key=lambda r: (r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"],
+                               r["parallel"]["world"]))
         base = next((r for r in rs if r["parallel"]["world"] == 1), None)
         names, frame_rate, project_rate, eff = [], [], [], []
         for r in rs:
             p = r["parallel"]
             frame = frame_seconds(r)
-            names.append(f"N{p['projectors']} P{p['compositors']}")
+            names.append(name_of(p))
             frame_rate.append(cells / frame / 1e6)
             project_rate.append(cells / r["phases"]["project"] / 1e6)
             processes = p["projectors"] + p["compositors"] if p["world"] > 1 else 1
             eff.append(frame_rate[-1] / (cells / frame_seconds(base) / 1e6) / processes if base else float("nan"))
-        x = np.arange(len(rs))
+        x = np.array([all_names.index(n) for n in names])
         axes[0].bar(x - 0.4 + w * (2 * g + 0.5), frame_rate, w, label=f"{cells / 1e6:.1f} M cells: whole frame")
         axes[0].bar(x - 0.4 + w * (2 * g + 1.5), project_rate, w, label=f"{cells / 1e6:.1f} M cells: projection only")
-        axes[0].set_xticks(x, names)
         axes[1].plot(x, eff, "o-", label=f"{cells / 1e6:.1f} M cells")
-        axes[1].set_xticks(x, names)
+    for ax in axes[:2]:
+        ax.set_xticks(np.arange(len(all_names)), all_names, fontsize=7)
         best = max(range(len(rs)), key=lambda i: frame_rate[i])
         m = rs[0]["provenance"]
         text.append(f"{cells:,} cells ({rs[0]['stats']['segments']:,} segments, {m['hardware_threads']} hardware threads, "
@@ -475,16 +488,28 @@ def scaling_chart(rep, scale_dir):
     axes[1].set_ylabel("efficiency (speedup over 1 process ÷ processes)")
     axes[1].axhline(1.0, color="grey", lw=0.5)
     axes[1].legend(fontsize=7)
-    for ax in axes:
+    for ax in axes[:2]:
         ax.set_xlabel("ranks: N projection + P compositing")
         ax.grid(True, alpha=0.3)
+    if model:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import cluster_model
+        cluster_model.plot(axes[2], model)
+        text.append("Right: bench/cluster_model.py's prediction for 2–16 nodes (a projection and a compositing rank a node, "
+                    "as the paper ran) on three networks, calibrated on the single-process run here; the paper's Table 1 "
+                    "beside it; the layouts measured on this one machine with the model's value for each "
+                    f"(`{os.path.relpath(os.path.join(scale_dir, 'model.md'))}` has the check).")
     fig.suptitle("MPI pipeline: throughput and efficiency against ranks (the paper's Table 1)")
     text.append("Frame = the run record's period: the median time between successive frames' images at compositor 0, "
-                "every step of the overlapped pipeline (projection, packing, exchange, rebuilding the lists, sorting, "
+                "every step of the overlapped pipeline (projection, exchange, gathering the received shares, sorting, "
                 "compositing, assembly, writing) counted once. "
                 "Efficiency divides by processes, not cores: where processes outnumber cores they share them, and a "
                 "single process runs one thread per core, so efficiencies above 1/processes come from work that "
                 "shrinks when split (smaller lists per rank), not from more hardware.")
+    loads = [r["provenance"]["load_average"] for r in records]
+    text.append(f"The machine's 1-minute load average during these runs: {min(loads):.1f}–{max(loads):.1f} on "
+                f"{records[0]['provenance']['hardware_threads']} hardware threads; where it exceeds them, runs of more processes "
+                "get more of the machine's time slices, which the speedups above include.")
     text.append("Not like for like with the paper's Table 1 (2.53 M tets/s on 8 nodes): that is an 8-node cluster of "
                 "2007 GPUs on the paper's own data; these are CPU ranks sharing one machine's cores, on generated lattices.")
     return rep.save(fig, "mpi_scaling.png"), " ".join(text)
