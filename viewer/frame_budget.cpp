@@ -35,7 +35,9 @@ double FrameBudget::predict(double scale) const {
   if (var > 1e-9 * sxx) {
     k = (sxy - sx * sy / n) / var;
     f = (sy - k * sx) / n;
-    if (k <= 0.0) k = 0.0, f = sy / n;
+    // A cost that falls with the pixels is noise over a narrow range of levels: it would predict every
+    // level, full size too, at the mean. Take the cautious model instead.
+    if (k <= 0.0) k = sy / std::max(sx, 1e-12), f = 0.0;
     if (f < 0.0) f = 0.0, k = sxy / sxx;
   }
   return f + k * scale * scale;
@@ -43,9 +45,14 @@ double FrameBudget::predict(double scale) const {
 
 double FrameBudget::next_scale() const {
   if (recent_.empty()) return last_scale_;
-  for (double level : kLevels) {
-    const double limit = level > last_scale_ * 1.0001 ? budget_ * kClimbMargin : budget_;
-    if (predict(level) <= limit) return level;
+  // At most one level above the last frame's: the fit is measured on the few levels recent frames used and
+  // is not trusted far beyond them.
+  std::size_t top = 0;
+  while (top + 1 < kLevels.size() && kLevels[top] > last_scale_ * 1.0001) ++top;
+  if (top > 0) --top;
+  for (std::size_t i = top; i < kLevels.size(); ++i) {
+    const double limit = kLevels[i] > last_scale_ * 1.0001 ? budget_ * kClimbMargin : budget_;
+    if (predict(kLevels[i]) <= limit) return kLevels[i];
   }
   return kLevels.back();
 }

@@ -22,7 +22,7 @@ class FrameBudget {
   void record(double scale, double seconds);
   // Forget what was measured: a new scene, method set or window size makes it stale.
   void reset();
-  // The largest level predicted within the budget (the smallest when none is).
+  // The largest level predicted within the budget, at most one above the last frame's (the smallest when none is).
   double next_scale() const;
   // The predicted cost of a scale; 0 before anything was measured.
   double predict(double scale) const;

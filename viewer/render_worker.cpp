@@ -1,6 +1,8 @@
 #include "viewer/render_worker.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <iterator>
 
 #include "core/config.hpp"
 #include "core/mesh/mesh_source.hpp"
@@ -9,7 +11,9 @@
 namespace strata {
 
 namespace {
-constexpr std::size_t kKeptPipelines = 4;
+// A handful of moving scales (the budget's ladder moves a level at a time); full size for a method set and
+// the one before it (A/B, or a switch and back).
+constexpr std::size_t kKeptMoving = 4, kKeptFull = 2;
 }  // namespace
 
 LoadedMesh load_shared_mesh(const MeshSource& source) {
@@ -106,14 +110,18 @@ RenderWorker::Result RenderWorker::render(const Request& r) {
     const Scene scene = parse_scene(t, ".");
     out.background = scene.background;
     const std::string key = toml_to_json(*t["render"].as_table()).dump() + " " + std::to_string(r.width) + "x" + std::to_string(r.height);
-    auto it = std::find_if(pipelines_.begin(), pipelines_.end(), [&](const auto& p) { return p.first == key; });
+    auto it = std::find_if(pipelines_.begin(), pipelines_.end(), [&](const Kept& k) { return k.key == key; });
     if (it == pipelines_.end()) {
-      if (pipelines_.size() >= kKeptPipelines) pipelines_.pop_back();
-      pipelines_.emplace_front(key, std::make_unique<Pipeline>(scene, &vulkan_, mesh_.mesh, mesh_.info));
+      const bool full = r.scale == 1.0;
+      const auto same = [full](const Kept& k) { return k.full == full; };
+      if (std::size_t(std::count_if(pipelines_.begin(), pipelines_.end(), same)) >= (full ? kKeptFull : kKeptMoving))
+        pipelines_.erase(std::prev(std::find_if(pipelines_.rbegin(), pipelines_.rend(), same).base()));
+      pipelines_.push_front({key, full, std::make_unique<Pipeline>(scene, &vulkan_, mesh_.mesh, mesh_.info)});
+      out.set_up = true;
     } else {
       pipelines_.splice(pipelines_.begin(), pipelines_, it);
     }
-    Pipeline& p = *pipelines_.front().second;
+    Pipeline& p = *pipelines_.front().pipeline;
     p.set_camera(r.camera);
     p.set_transfer_function(scene_transfer_function(scene, mesh_.stats));
     out.frame = p.render(0);

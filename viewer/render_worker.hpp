@@ -48,6 +48,7 @@ class RenderWorker {
     bool refine = false;
     uint64_t id = 0;
     double seconds = 0.0;  // wall time in the worker, pipeline set-up included
+    bool set_up = false;   // this frame built its pipeline (a new method set or size): a one-off cost
     glm::dvec3 background{0.0};
   };
 
@@ -74,8 +75,14 @@ class RenderWorker {
   LoadedMesh mesh_;
   VulkanContext& vulkan_;
   std::function<void()> wake_ui_;
-  // Most recently used first; a handful covers full size and the moving scales of two method sets.
-  std::list<std::pair<std::string, std::unique_ptr<Pipeline>>> pipelines_;
+  // Most recently used first. Full-size pipelines and those of the moving scales are kept apart, so that a
+  // drag through a few scales never evicts the full-size one the refinement at rest needs next.
+  struct Kept {
+    std::string key;
+    bool full = false;
+    std::unique_ptr<Pipeline> pipeline;
+  };
+  std::list<Kept> pipelines_;
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;

@@ -24,8 +24,8 @@ namespace {
 
 // After the last wheel step or edit, the view counts as moving this long (a drag ends on release).
 constexpr double kRestDelay = 0.15;
-// The refinement goes through half resolution first when a full frame would take longer than this many
-// budgets: the user then sees a sharper image well before the exact one.
+// The refinement goes through half resolution first when the last full frame (of a pipeline already built)
+// took longer than this many budgets: the user then sees a sharper image well before the exact one.
 constexpr double kProgressiveBudgets = 15.0;
 
 // Paths dropped on the window, collected by GLFW's callback during glfwPollEvents (same thread).
@@ -285,9 +285,8 @@ void ViewerApp::schedule(double now) {
   moving_ = false;
   if (posted_.version != version_ || (!posted_.refine && plan_.empty() && !refined_)) {
     // At rest: refine this version, through half resolution first when a full frame is long.
-    const double full = last_full_seconds_ > 0.0 ? last_full_seconds_ : budget_.predict(1.0);
     plan_.clear();
-    if (full > kProgressiveBudgets * budget_.budget() && shown_.first.scale < 0.5) plan_.push_back(0.5);
+    if (last_full_seconds_ > kProgressiveBudgets * budget_.budget() && shown_.first.scale < 0.5) plan_.push_back(0.5);
     plan_.push_back(1.0);
     rest_start_ = now;
     const double s = plan_.front();
@@ -323,12 +322,14 @@ void ViewerApp::display(RenderWorker::Result a, std::optional<RenderWorker::Resu
   double posted_at = last_display_;
   for (const auto& [id, when] : post_times_)
     if (id == a.id) posted_at = when;
-  // What this frame cost the user: since the previous one was shown, or since it was asked for.
-  if (moving) budget_.record(a.scale, now - std::max(last_display_, posted_at));
+  // What this frame cost the user: since the previous one was shown, or since it was asked for. A frame
+  // that built its pipeline (first touch of its buffers included) cost up to three times a steady one at
+  // the same scale; kept in the fit, it would hold the scale down for the fit's whole window.
+  if (moving && !a.set_up && !(b && b->set_up)) budget_.record(a.scale, now - std::max(last_display_, posted_at));
   const std::string error = !a.error.empty() ? a.error : b && !b->error.empty() ? b->error : "";
   if (script_ == Script::orbit || script_ == Script::rest) {
     nlohmann::json f = {{"total", interval}, {"scale", a.scale}, {"moving", moving}, {"width", a.frame.image.width},
-                        {"height", a.frame.image.height}, {"render_s", std::max(a.seconds, b ? b->seconds : 0.0)},
+                        {"height", a.frame.image.height}, {"render_s", std::max(a.seconds, b ? b->seconds : 0.0)}, {"set_up", a.set_up || (b && b->set_up)},
                         {"phases", {{"project", a.frame.phases.project}, {"upload", a.frame.phases.upload}, {"sort", a.frame.phases.sort},
                                     {"composite", a.frame.phases.composite}, {"assemble", a.frame.phases.assemble}}}};
     if (b) f["render_b_s"] = b->seconds;
@@ -347,9 +348,12 @@ void ViewerApp::display(RenderWorker::Result a, std::optional<RenderWorker::Resu
     return;
   }
   if (a.refine && a.scale == 1.0) {
-    last_full_seconds_ = std::max(a.seconds, b ? b->seconds : 0.0);
+    const double full = std::max(a.frame.phases.total(), b ? b->frame.phases.total() : 0.0);
+    // A pipeline's first frame pays the first touch of its buffers (twice a later frame's cost on the
+    // default scene at 460x640): it would put a needless half-resolution step before the exact image.
+    if (!a.set_up && !(b && b->set_up)) last_full_seconds_ = full;
     // Until moving frames have been measured, the full frame's cost predicts theirs.
-    if (budget_.predict(1.0) == 0.0) budget_.record(1.0, last_full_seconds_);
+    if (budget_.predict(1.0) == 0.0) budget_.record(1.0, full);
   }
   shown_.first = std::move(a);
   shown_.second = b ? std::move(*b) : RenderWorker::Result{};

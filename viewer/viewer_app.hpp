@@ -133,7 +133,7 @@ class ViewerApp {
   double divider_ = 0.5;
   bool show_b_ = false, dragging_divider_ = false;
   FrameBudget budget_;
-  double last_full_seconds_ = 0.0;  // the last refined frame's render time (0: none since the last change)
+  double last_full_seconds_ = 0.0;  // the last full frame's phases, its pipeline already built (0: none since the methods changed)
 
   uint64_t version_ = 0, serial_ = 0;
   bool moving_ = false, dragging_ = false, refined_ = false;
