@@ -10,6 +10,7 @@
 #include "compositors/piecewise_light.hpp"
 #include "core/compositor.hpp"
 #include "core/cpu_list_sort.hpp"
+#include "core/list_gather.hpp"
 #include "core/parallel_for.hpp"
 
 namespace strata {
@@ -27,6 +28,9 @@ class CpuCompositor final : public Compositor {
 
   Residence residence() const override { return Residence::host; }
   bool sorts_lists() const override { return fused_; }
+  // Fused, each list is copied in from the received shares just before it is sorted, so the copy, the
+  // sort and the compositing meet the list in cache once.
+  bool gathers_lists() const override { return fused_; }
 
   void begin_frame(const TransferFunction& tf) override {
     range_min_ = tf.range_min();
@@ -49,6 +53,7 @@ class CpuCompositor final : public Compositor {
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         auto l = lists.list(batch.list_begin + k);
+        if (batch.gather) batch.gather->gather(lists.offsets[batch.list_begin + k], l.size(), l.data());
         if (fused_) sort_list_cpu(l);
         rgba[k] = exact_ ? composite_exact(*exact_table_, l) : fp64_ ? glm::vec4(sampled_list(l, table64_)) : sampled_list(l, table_);
       }

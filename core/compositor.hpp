@@ -20,6 +20,10 @@ class Compositor {
   // True when it puts each list in visibility order itself (a fused sort-and-composite): the pipeline
   // then runs no sorter and reports the sort phase as 0.
   virtual bool sorts_lists() const { return false; }
+  // True when composite() takes a batch whose segments are still to be gathered (batch.gather: an MPI
+  // compositor's received shares) and copies each list out of it as it loads that list: the image stage
+  // then makes no pass of its own over the batch.
+  virtual bool gathers_lists() const { return false; }
   // Called once per frame before the first batch, with the frame's transfer function.
   virtual void begin_frame(const TransferFunction& tf) = 0;
   // `rgba` has one entry per list of the batch, in list order.

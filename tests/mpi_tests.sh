@@ -51,6 +51,17 @@ case $case in
       same "$work/lattice-single.exr" "$work/parts-$1-$2.exr"
       echo "ok: lattice N=$1 P=$2 in parts of 37 segments"
     done
+    # The fused CPU compositor gathers each list from the received shares as it loads it: the same image.
+    fused=(--set image.width=48 --set image.height=40 --set "render.tiles=[3, 2]" --set render.warmup=0
+           --set render.compositor.name=cpu --set render.compositor.fused=true)
+    # shellcheck disable=SC2046
+    "$strata" render $(scene_args lattice) "${fused[@]}" -o "$work/fused-single" > /dev/null
+    # shellcheck disable=SC2046
+    run_mpi 4 render $(scene_args lattice) "${fused[@]}" --projectors 2 --compositors 2 --set parallel.part_segments=37 \
+      -o "$work/fused" > /dev/null
+    same "$work/fused-single.exr" "$work/fused.exr"
+    grep -q '"fused": true' "$work/fused.json" || { echo "the MPI run was not fused"; exit 1; }
+    echo "ok: fused cpu compositor gathering as it loads, N=2 P=2"
     # A sequence: every frame of it through the double-buffered exchange, against one process's.
     frames=(--set parallel.frames=4 --set parallel.orbit=9)
     # shellcheck disable=SC2046

@@ -92,8 +92,9 @@ TEST(ListShares, GatheredRangesAreTheListsTheSharesWereCutFrom) {
 }
 
 // The image stage on lists gathered from shares against the same lists whole: the same colours and, in
-// the end, the same sorted lists, bit for bit.
-void expect_gather_changes_nothing(const Scene& scene, VulkanContext* vulkan) {
+// the end, the same sorted lists, bit for bit. `host_pass`: whether the stage gathers in a pass of its own
+// (phase `build`) rather than in the upload or the compositor.
+void expect_gather_changes_nothing(const Scene& scene, VulkanContext* vulkan, bool host_pass) {
   const TileLayout layout(64, 48, 4, 3, 2, 9);
   const TransferFunction tf(TransferFunction::default_points(), 0.0, 1.0);
   const int c = 1;
@@ -112,6 +113,7 @@ void expect_gather_changes_nothing(const Scene& scene, VulkanContext* vulkan) {
   ASSERT_EQ(lists.segments.size(), whole.segments.size());
   EXPECT_TRUE(same_bits(lists.segments.data(), whole.segments.data(), whole.segments.size()));
   EXPECT_EQ(ph_whole.build, 0.0);
+  EXPECT_EQ(ph_gathered.build > 0.0, host_pass);
   EXPECT_GT(batches, 1u);
 }
 
@@ -120,10 +122,12 @@ Scene scene_with(std::vector<std::string> sets) {
   return load_scene(kSource / "configs/default.toml", sets);
 }
 
+// Unfused, the host gathers each batch before the sorter; fused, the CPU compositor gathers each list as
+// it loads it.
 TEST(ListShares, HostImageStageFromSharesIsTheSame) {
-  expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=cpu"}), nullptr);
+  expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=cpu"}), nullptr, true);
   expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor.name=cpu", "render.compositor.fused=true"}),
-                                nullptr);
+                                nullptr, false);
 }
 
 class DeviceListShares : public testing_support::VulkanTest {};
@@ -133,9 +137,11 @@ class DeviceListShares : public testing_support::VulkanTest {};
 TEST_F(DeviceListShares, DeviceImageStageFromSharesIsTheSame) {
   for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
     SCOPED_TRACE(mode == MemoryMode::mapped ? "mapped" : "staged");
-    expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor=exact"}), &testing_support::vulkan(mode));
-    expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor.name=cpu"}), &testing_support::vulkan(mode));
-    expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=exact"}), &testing_support::vulkan(mode));
+    expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor=exact"}), &testing_support::vulkan(mode),
+                                  false);
+    expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor.name=cpu"}), &testing_support::vulkan(mode),
+                                  false);
+    expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=exact"}), &testing_support::vulkan(mode), true);
   }
 }
 

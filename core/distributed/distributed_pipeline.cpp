@@ -31,7 +31,7 @@ using json = nlohmann::json;
 // exchange (no copy); `exchange`: what the rank's own threads waited on it (a projection rank for frame f's
 // sends to finish before it reuses their buffers, a compositor for frame f to arrive); `build`: the
 // compositor's lists from the received shares (offsets, and the host's gathers; a device sorter's
-// gather is part of `upload`); `transfer`: frame f on the exchange thread, from posting its first message
+// gather is part of `upload`, a fused CPU compositor's of `composite`); `transfer`: frame f on the exchange thread, from posting its first message
 // to completing its last, which overlaps the other steps: 1 − exchange / transfer is the overlap got.
 enum Step { Project, Pack, Exchange, Build, Upload, Sort, Composite, Assemble, Write, Transfer, kSteps };
 constexpr const char* kStepNames[kSteps] = {"project", "pack",     "exchange", "build", "upload",

@@ -42,8 +42,9 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   const bool composite_on_device = compositor_->residence() == Residence::device;
   // A compositor that sorts its own lists (fused) leaves the sorter idle.
   const bool fused = compositor_->sorts_lists();
-  // Gathered segments go where the batch is first read: the device's upload when the device sorts it.
-  const bool gather_on_upload = gather && !fused && sort_on_device;
+  // Gathered segments go where the batch is first read: the device's upload when the device sorts it, a
+  // fused compositor that gathers as it loads each list; else a host pass before the sorter.
+  const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device);
   uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
   if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
   std::vector<Batch> batches = plan_batches(lists, max_segments);
@@ -69,7 +70,7 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   compositor_->begin_frame(tf);
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
-    if (gather_on_upload) {
+    if (gather_in_module) {
       batch.gather = gather;
     } else if (gather) {
       const auto t0 = Clock::now();
@@ -83,6 +84,7 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
       // counted there (that copy, for the statistics alone, is left out of the phases).
       if (composite_on_device) counted(pw.statistics_copy, [&] { device_lists_->download(batch); });
       else timed(phases.upload, pw.upload, [&] { device_lists_->download(batch); });
+      batch.gather = nullptr;  // the host lists hold the batch now, sorted
     } else if (!fused) {
       timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
     }

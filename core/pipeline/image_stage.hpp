@@ -17,7 +17,7 @@ namespace strata {
 class DeviceLists;
 
 // Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
-// `build`: copying the lists out of an MPI compositor's received shares on the host (list_gather.hpp),
+// `build`: copying the lists out of an MPI compositor's received shares in a host pass (list_gather.hpp),
 // which one process has none of; it is a step of the run record's `ranks`, not one of its phases.
 struct PhaseTimes {
   double project = 0.0, upload = 0.0, sort = 0.0, composite = 0.0, assemble = 0.0, build = 0.0;
