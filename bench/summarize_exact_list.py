@@ -29,6 +29,7 @@ def main(path):
             methods.append(method)
         ns[(int(tf), int(length))][method] = (b["label"], 1e9 / b["items_per_second"])
     print_header("The CPU compositor's exact list kernel", single_thread_lines(ctx))
+    print(f"- git: {ctx.get('git_commit', 'unknown')}")
     print("- ns per segment (lower is better); `reference` integrates every segment by piecewise_segment,")
     print("  the others are composite_exact on 2 (SSE2), 4 (AVX2) or 8 (AVX-512) double lanes\n")
     print("| transfer function | list length | " + " | ".join(methods) + " | reference / fastest |")
