@@ -1,32 +1,31 @@
 #include "viewer/fast_methods.hpp"
 
+#include "core/auto_modules.hpp"
+
 namespace strata {
 
+namespace {
+// A pick as a [render] entry: its name alone, or a table with its parameters.
+void insert(toml::table& render, const char* kind, const AutoPick& pick) {
+  if (pick.params.empty()) {
+    render.insert_or_assign(kind, pick.name);
+    return;
+  }
+  toml::table t = pick.params;
+  t.insert_or_assign("name", pick.name);
+  render.insert_or_assign(kind, std::move(t));
+}
+}  // namespace
+
 FastMethods fastest_exact_methods() {
-  struct Rank {
-    const char* projector;
-    bool runs;
-    const char* needs;
-  };
-  __builtin_cpu_init();
-  const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
-  const bool avx2 = __builtin_cpu_supports("avx2") != 0;
-  const Rank ranking[] = {{"halfspace8", avx512, "AVX-512 F/VL/DQ"},
-                          {"avx2", avx2, "AVX2"},
-                          {"sse", __builtin_cpu_supports("sse4.1") != 0, "SSE4.1"},
-                          {"scalar", true, "no SIMD"}};
-  // halfspace (AVX2) ranks between avx2 and sse, but a CPU with AVX2 already runs avx2.
-  const Rank* pick = &ranking[3];
-  for (const Rank& r : ranking)
-    if (r.runs) {
-      pick = &r;
-      break;
-    }
+  // `auto`'s picks as a scene naming no modules gets them, written out by name, so that a saved view
+  // renders the same methods on any machine.
+  const AutoPick projector = auto_projector(), sorter = auto_sorter(), compositor = auto_compositor(false);
   FastMethods m;
-  m.render.insert("projector", pick->projector);
-  m.render.insert("sorter", "cpu");
-  m.render.insert("compositor", toml::table{{"name", "cpu"}, {"method", "exact"}, {"fused", true}});
-  m.reason = std::string("fastest exact on this CPU (") + pick->needs + "): " + pick->projector + " + cpu compositor, fused exact";
+  insert(m.render, "projector", projector);
+  insert(m.render, "sorter", sorter);
+  insert(m.render, "compositor", compositor);
+  m.reason = "auto, the fastest exact for this machine: " + projector.reason + "; " + compositor.reason;
   return m;
 }
 

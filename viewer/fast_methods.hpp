@@ -5,10 +5,8 @@
 
 namespace strata {
 
-// The fastest exact methods this machine runs: the projector by a fixed ranking of CPU features
-// (halfspace8 > avx2 > halfspace > sse > scalar, as bench/results/projectors-cpu.md measures them, fixed so
-// that the choice does not flip between runs on a noisy host) and the fused exact CPU compositor, which
-// sorts each list itself in cache. The viewer starts on these whatever the scene names.
+// The methods the viewer starts on whatever the scene names: what `auto` picks for a scene that names no
+// modules (core/auto_modules.hpp: the fastest projector this CPU runs, the fused exact cpu compositor).
 struct FastMethods {
   toml::table render;  // projector, sorter and compositor keys of a [render] table
   std::string reason;  // why these, for the panel
