@@ -8,6 +8,24 @@
 
 namespace strata {
 
+struct Batch;
+class DeviceLists;
+
+// A projector whose lists can stay on the Vulkan device (the `vulkan` projector), for a frame sorted and
+// composited there: the frame's counts first, then each batch's segments written straight into the
+// device lists the sorter and compositor read, so that no segment crosses to the host.
+class DeviceProjection {
+ public:
+  virtual ~DeviceProjection() = default;
+  // Segments per list, in list order (the layout's); the frame's projection starts here.
+  virtual std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout) = 0;
+  // The batch's segments, each list in incoming order as project() would give them, into `out`, for the
+  // frame count() last began. The batch's host lists hold offsets only.
+  virtual void fill(const Batch& batch, DeviceLists& out) = 0;
+  // The most segments a batch may hold, leaving room for the projector's own buffers beside `out`'s.
+  virtual uint64_t max_batch_segments() const = 0;
+};
+
 // Turns a mesh into per-pixel ray-segment lists (the paper's object-space stage): one segment per
 // covered pixel per cell, in incoming (cell) order within each list, lists grouped by tile.
 class Projector {
@@ -20,6 +38,8 @@ class Projector {
   virtual void recycle(SegmentLists&& lists) { spare_ = std::move(lists); }
   // Module-specific figures for the run record (e.g. threads used).
   virtual nlohmann::json report() const { return nlohmann::json::object(); }
+  // Where the projector can keep its lists on the device; null for a CPU projector.
+  virtual DeviceProjection* on_device() { return nullptr; }
 
  protected:
   SegmentLists spare_;

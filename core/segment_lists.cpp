@@ -35,10 +35,15 @@ void SegmentLists::allocate(const TileLayout& l, const std::vector<uint32_t>& co
 }
 
 void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> counts, SegmentLists&& spare, int threads) {
+  segments = std::move(spare.segments);
+  allocate_offsets(l, counts, std::move(spare), threads);
+  size_segments(*this);
+}
+
+void SegmentLists::allocate_offsets(const TileLayout& l, std::span<const uint32_t> counts, SegmentLists&& spare, int threads) {
   if (counts.size() != l.pixel_count()) throw Error("internal: list counts do not match the image size");
   layout = l;
   offsets = std::move(spare.offsets);
-  segments = std::move(spare.segments);
   size_buffer(offsets, counts.size() + 1, "the per-pixel list offsets of " + frame_name(l.width(), l.height()));
   // Each chunk's total, then each chunk's offsets from the sum of the totals before it. On one thread
   // parallel_for passes the whole range at once: its total lands in chunk 0's slot and the rest stay 0.
@@ -56,12 +61,11 @@ void SegmentLists::allocate(const TileLayout& l, std::span<const uint32_t> count
     for (std::size_t i = b; i < e; ++i) offsets[i] = sum, sum += counts[i];
   });
   offsets.back() = base.back();
-  size_segments(*this);
 }
 
 ListStats list_stats(const SegmentLists& lists) {
   ListStats s;
-  s.segments = lists.segments.size();
+  s.segments = lists.segment_total();
   for (std::size_t i = 0; i < lists.list_count(); ++i) {
     const std::size_t n = lists.list_size(i);
     s.covered_pixels += n > 0;

@@ -25,6 +25,10 @@ struct SegmentLists {
   void allocate(const TileLayout& layout, const std::vector<uint32_t>& counts);
   // The same on `threads` threads (0: all cores), reusing the memory of an earlier frame's lists `spare`.
   void allocate(const TileLayout& layout, std::span<const uint32_t> counts, SegmentLists&& spare, int threads);
+  // The offsets alone (`segments` untouched), for lists whose segments live elsewhere (on the device).
+  void allocate_offsets(const TileLayout& layout, std::span<const uint32_t> counts, SegmentLists&& spare, int threads);
+  // The segments counted, whether or not they are held here.
+  uint64_t segment_total() const { return offsets.empty() ? 0 : offsets.back(); }
 };
 
 struct ListStats {

@@ -6,10 +6,9 @@
 // per list by the segmented sort (core/vulkan/segmented_sort.hpp) and the segments gathered in that order
 // (project_gather.comp), so each list holds what `scalar` emits, in the order `scalar` emits it
 // (DESIGN.md's coverage rule exactly, values in double precision as the CPU projectors compute them).
-// The lists come back to the host here; a whole frame on the device (lists never leaving it) is the
-// image stage's part.
+// project() brings the lists back to the host; through DeviceProjection they stay on the device for a
+// device sorter and compositor (the image stage's whole-device frame).
 #include <algorithm>
-#include <chrono>
 #include <cstring>
 
 #include "core/error.hpp"
@@ -54,7 +53,7 @@ std::vector<ParamSpec> vulkan_params() {
   return p;
 }
 
-class VulkanProjector final : public Projector {
+class VulkanProjector final : public Projector, public DeviceProjection {
  public:
   VulkanProjector(const ModuleParams& p, VulkanContext& ctx)
       : ctx_(ctx),
@@ -64,7 +63,6 @@ class VulkanProjector final : public Projector {
         cells_(ctx, project_cells_spv, 12, sizeof(CellPush), "project_cells"),
         gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
         timer_(ctx, 2),
-        filled_(ctx),
         keys_(ctx),
         out_(ctx),
         sort_(ctx) {
@@ -76,35 +74,54 @@ class VulkanProjector final : public Projector {
   }
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const auto start = std::chrono::steady_clock::now();
-    device_seconds_ = 0.0;
-    upload_mesh(mesh);
-    const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
-    if (!order.empty()) upload_array<uint32_t>(ctx_, order_buffer_, order, "cell visiting order");
-    else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
-    const std::vector<uint32_t> counts = count(mesh, camera, layout, !order.empty());
-
+    const std::vector<uint32_t> counts = count(mesh, camera, layout);
     SegmentLists lists;
     lists.allocate(layout, counts, std::move(spare_), threads_);
-    for (Batch& b : plan_batches(lists, max_segments())) {
-      fill(b, mesh, camera, layout, !order.empty());
+    for (Batch& b : plan_batches(lists, max_batch_segments())) {
+      out_.prepare(b);
+      fill(b, out_);
       out_.download(b);
     }
-    const ListStats ls = list_stats(lists);
-    segments_ = ls.segments, covered_ = ls.covered_pixels, longest_ = ls.longest_list;
-    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return lists;
   }
 
+  DeviceProjection* on_device() override { return this; }
+
+  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+    device_seconds_ = 0.0;
+    upload_mesh(mesh);
+    const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
+    ordered_ = !order.empty();
+    if (ordered_) upload_array<uint32_t>(ctx_, order_buffer_, order, "cell visiting order");
+    else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
+    frame_ = {&mesh, camera, layout};
+    std::vector<uint32_t> counts = count_pass();
+    segments_ = covered_ = longest_ = 0;
+    for (const uint32_t n : counts) segments_ += n, covered_ += n > 0, longest_ = std::max<std::size_t>(longest_, n);
+    return counts;
+  }
+
+  void fill(const Batch& b, DeviceLists& out) override {
+    if (!frame_.mesh) throw Error("internal: vulkan projector filled before it counted");
+    fill_pass(b, out);
+  }
+
+  // A batch's segments three times over on the device: filled, their keys, and in order.
+  uint64_t max_batch_segments() const override { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_) / 3); }
+
   nlohmann::json report() const override {
     return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
-            {"seconds", seconds_}, {"device_seconds", device_seconds_}, {"large_cell_blocks", blocks_listed_},
+            {"device_seconds", device_seconds_}, {"large_cell_blocks", blocks_listed_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
 
  private:
-  // A batch's segments on the device: the filled ones, their keys, and the ordered ones.
-  uint64_t max_segments() const { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_) / 3); }
+  // The frame count() began, for the fills that follow.
+  struct Frame {
+    const Mesh* mesh = nullptr;
+    Camera camera;
+    TileLayout layout;
+  };
 
   // The mesh once, while the same mesh (same arrays) comes back frame after frame.
   void upload_mesh(const Mesh& mesh) {
@@ -134,7 +151,11 @@ class VulkanProjector final : public Projector {
   }
 
   // The vertices on screen and every list's count; the large cells' blocks listed for the fill.
-  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered) {
+  std::vector<uint32_t> count_pass() {
+    const Mesh& mesh = *frame_.mesh;
+    const Camera& camera = frame_.camera;
+    const TileLayout& layout = frame_.layout;
+    const bool ordered = ordered_;
     const std::vector<double> cam = {camera.target.x,    camera.target.y,    camera.target.z, camera.direction.x, camera.direction.y,
                                      camera.direction.z, camera.right.x,     camera.right.y,  camera.right.z,     camera.up.x,
                                      camera.up.y,        camera.up.z,        camera.world_width, camera.world_height,
@@ -186,13 +207,16 @@ class VulkanProjector final : public Projector {
     return counts;
   }
 
-  // The batch's segments, in visiting order, into out_.
-  void fill(const Batch& b, const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered) {
-    filled_.prepare(b);
+  // The batch's segments, in visiting order, into `out` (its offsets there already).
+  void fill_pass(const Batch& b, DeviceLists& out) {
+    const Mesh& mesh = *frame_.mesh;
+    const Camera& camera = frame_.camera;
+    const TileLayout& layout = frame_.layout;
+    const bool ordered = ordered_;
     keys_.prepare(b);
-    out_.prepare(b);
     const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
     const uint64_t bytes = b.segment_count() * sizeof(Segment);
+    ensure_capacity(ctx_, filled_, std::max<uint64_t>(bytes, sizeof(Segment)), "filled segments");
     ensure_capacity(ctx_, cursor_, std::max<std::size_t>(b.list_count(), 1) * sizeof(uint32_t), "fill cursors");
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
@@ -202,11 +226,11 @@ class VulkanProjector final : public Projector {
       compute_barrier(cmd);
       CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
       p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);
-      bind_cells(cmd, p, cells, cursor_, filled_.segments(), keys_.segments(), keys_.offsets(), {uint64_t{cells} * 16 * 5, 2 * bytes});
+      bind_cells(cmd, p, cells, cursor_, filled_, keys_.segments(), keys_.offsets(), {uint64_t{cells} * 16 * 5, 2 * bytes});
       if (blocks_listed_ > 0) {
         CellPush pb = p;
         pb.mode = kFillBlocks, pb.count = blocks_listed_;
-        bind_cells(cmd, pb, blocks_listed_, cursor_, filled_.segments(), keys_.segments(), keys_.offsets(), {uint64_t{blocks_listed_} * 16 * 5, 0});
+        bind_cells(cmd, pb, blocks_listed_, cursor_, filled_, keys_.segments(), keys_.offsets(), {uint64_t{blocks_listed_} * 16 * 5, 0});
       }
       compute_barrier(cmd);
       timer_.write(cmd, 1);
@@ -221,7 +245,7 @@ class VulkanProjector final : public Projector {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       const GatherPush gp{static_cast<uint32_t>(b.segment_count()), static_cast<uint32_t>(b.list_count())};
-      gather_.dispatch(cmd, {&filled_.segments(), &keys_.segments(), &keys_.offsets(), &out_.segments()}, &gp, gp.segment_count,
+      gather_.dispatch(cmd, {&filled_, &keys_.segments(), &keys_.offsets(), &out.segments()}, &gp, gp.segment_count,
                        {2 * bytes, bytes});
       compute_barrier(cmd);
       timer_.write(cmd, 1);
@@ -234,16 +258,18 @@ class VulkanProjector final : public Projector {
   int threads_;
   ComputeKernel vertices_, cells_, gather_;
   TimestampQueries timer_;
-  DeviceLists filled_, keys_, out_;
+  DeviceLists keys_, out_;
   SegmentedSort sort_;
-  Buffer positions_, tets_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
+  Buffer filled_, positions_, tets_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
+  Frame frame_;
+  bool ordered_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
   const float* mesh_scalars_ = nullptr;
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
   uint64_t mesh_uploads_ = 0;
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
-  double seconds_ = 0.0, device_seconds_ = 0.0;
+  double device_seconds_ = 0.0;  // the frame's, from GPU timestamps
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(

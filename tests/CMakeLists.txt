@@ -4,6 +4,7 @@ add_executable(strata_tests
   test_bench.cpp
   test_bitonic.cpp
   test_compositors.cpp
+  test_device_frame.cpp
   test_config.cpp
   test_convert.cpp
   test_cpu_list_sort.cpp

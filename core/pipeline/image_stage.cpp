@@ -6,13 +6,30 @@
 #include "core/memory.hpp"
 #include "core/projector.hpp"
 #include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/list_inversions.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-}
+
+// Each step's wall seconds into its phase, and the device's work (counters before and after) into the
+// phase's work.
+struct PhaseClock {
+  VulkanContext* vulkan;
+  void counted(WorkCounters& phase_work, auto&& step) const {
+    const WorkCounters w0 = vulkan ? vulkan->work() : WorkCounters{};
+    step();
+    if (vulkan) phase_work += vulkan->work() - w0;
+  }
+  void timed(double& phase, WorkCounters& phase_work, auto&& step) const {
+    const auto t0 = Clock::now();
+    counted(phase_work, step);
+    phase += std::chrono::duration<double>(Clock::now() - t0).count();
+  }
+};
+}  // namespace
 
 VulkanContext::Options vulkan_options(const Scene& scene) {
   VulkanContext::Options o;
@@ -52,20 +69,11 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   std::vector<glm::vec4> rgba;
   size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
               glm::vec4(0.0f));
-  // Each step's wall seconds into its phase, and the device's work (counters before and after) into the
-  // phase's work.
   PhaseWork local;
   PhaseWork& pw = work ? *work : local;
-  auto counted = [&](WorkCounters& phase_work, auto&& step) {
-    const WorkCounters w0 = vulkan_ ? vulkan_->work() : WorkCounters{};
-    step();
-    if (vulkan_) phase_work += vulkan_->work() - w0;
-  };
-  auto timed = [&](double& phase, WorkCounters& phase_work, auto&& step) {
-    const auto t0 = Clock::now();
-    counted(phase_work, step);
-    phase += std::chrono::duration<double>(Clock::now() - t0).count();
-  };
+  const PhaseClock clock{vulkan_};
+  auto counted = [&](WorkCounters& w, auto&& step) { clock.counted(w, step); };
+  auto timed = [&](double& phase, WorkCounters& w, auto&& step) { clock.timed(phase, w, step); };
   sorter_->begin_frame();
   compositor_->begin_frame(tf);
   for (Batch& batch : batches) {
@@ -90,6 +98,41 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
     }
     if (composite_on_device && !sort_on_device) timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
     timed(phases.composite, pw.composite, [&] {
+      compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
+    });
+  }
+  return rgba;
+}
+
+bool ImageStage::whole_frame_on_device(Projector& projector) const {
+  return projector.on_device() && sorter_->residence() == Residence::device && compositor_->residence() == Residence::device &&
+         !compositor_->sorts_lists();
+}
+
+std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
+                                                 PhaseTimes& phases, std::size_t& batch_count, PhaseWork& work,
+                                                 uint64_t& inversions) {
+  uint64_t max_segments = std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments());
+  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
+  std::vector<Batch> batches = plan_batches(lists, max_segments);
+  batch_count = batches.size();
+  std::vector<glm::vec4> rgba;
+  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
+              glm::vec4(0.0f));
+  if (!inversions_) inversions_ = std::make_unique<ListInversions>(*vulkan_);
+  const PhaseClock clock{vulkan_};
+  inversions = 0;
+  sorter_->begin_frame();
+  compositor_->begin_frame(tf);
+  for (Batch& batch : batches) {
+    batch.device = device_lists_.get();
+    clock.timed(phases.project, work.project, [&] {
+      device_lists_->prepare(batch);
+      projection.fill(batch, *device_lists_);
+    });
+    clock.timed(phases.sort, work.sort, [&] { sorter_->sort(batch); });
+    clock.counted(work.statistics_copy, [&] { inversions += inversions_->count(*device_lists_); });
+    clock.timed(phases.composite, work.composite, [&] {
       compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
     });
   }

@@ -15,6 +15,9 @@
 namespace strata {
 
 class DeviceLists;
+class DeviceProjection;
+class ListInversions;
+class Projector;
 
 // Wall seconds per phase of one frame (DESIGN.md "Run record"); a phase a configuration lacks is 0.
 // `build`: copying the lists out of an MPI compositor's received shares in a host pass (list_gather.hpp),
@@ -24,10 +27,11 @@ struct PhaseTimes {
   double total() const { return project + upload + sort + composite + assemble + build; }
 };
 
-// The device's work in each phase that has any (DESIGN.md "Run record", `work`), and in the copy back of
-// sorted lists that only the frame's statistics need (outside every phase, as its time is).
+// The device's work in each phase that has any (DESIGN.md "Run record", `work`), and in what only the
+// frame's statistics need (the copy back of sorted lists, or their inversions counted on the device),
+// outside every phase, as its time is.
 struct PhaseWork {
-  WorkCounters upload, sort, composite, statistics_copy;
+  WorkCounters project, upload, sort, composite, statistics_copy;
 };
 
 // Whether any module the scene names needs a Vulkan device.
@@ -49,6 +53,15 @@ class ImageStage {
   std::vector<glm::vec4> run(SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
                              PhaseWork* work = nullptr, const ListGather* gather = nullptr);
 
+  // Whether a frame from `projector` can stay on the device from projection to colours: a projector that
+  // keeps its lists there, a device sorter and a device compositor that does not sort for itself.
+  bool whole_frame_on_device(Projector& projector) const;
+  // That frame: `lists` holds the frame's offsets (from `projection`'s counts) and no segments; each batch
+  // is projected into the device's lists, sorted and composited there. Adds the fills to `phases.project`
+  // (and `work.project`); `inversions` counted on the device.
+  std::vector<glm::vec4> run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
+                                       PhaseTimes& phases, std::size_t& batches, PhaseWork& work, uint64_t& inversions);
+
   const ModuleInstance<Sorter>& sorter() const { return sorter_; }
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }
 
@@ -58,6 +71,7 @@ class ImageStage {
   ModuleInstance<Sorter> sorter_;
   ModuleInstance<Compositor> compositor_;
   std::unique_ptr<DeviceLists> device_lists_;
+  std::unique_ptr<ListInversions> inversions_;
 };
 
 // The image from per-list colours in list order (tile by tile).

@@ -79,12 +79,7 @@ FrameResult Pipeline::render(int warmup) {
   return r;
 }
 
-FrameResult Pipeline::render_frame() {
-  FrameResult r;
-  auto t = Clock::now();
-  SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
-  r.phases.project = seconds_since(t);
-
+void Pipeline::record_lists(const SegmentLists& lists, FrameResult& r) const {
   const ListStats ls = list_stats(lists);
   r.stats.tets = mesh_->tets.size();
   r.stats.segments = ls.segments;
@@ -97,14 +92,43 @@ FrameResult Pipeline::render_frame() {
         r.list_lengths[static_cast<std::size_t>(y) * layout_.width() + x] =
             static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
   }
+}
 
-  const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, r.phases, r.batches, &r.work);
-  r.stats.inversions = count_inversions(lists);
+FrameResult Pipeline::render_frame() {
+  FrameResult r;
+  auto t = Clock::now();
+  std::vector<glm::vec4> rgba;
+  if (stage_->whole_frame_on_device(*projector_.impl)) {
+    // Counts come back to size the lists; segments stay on the device, batch by batch.
+    DeviceProjection& projection = *projector_->on_device();
+    const WorkCounters w0 = vulkan_->work();
+    const std::vector<uint32_t> counts = projection.count(*mesh_, camera_, layout_);
+    SegmentLists lists;
+    lists.allocate_offsets(layout_, counts, std::move(device_spare_), 0);
+    r.work.project += vulkan_->work() - w0;
+    r.phases.project = seconds_since(t);
+    record_lists(lists, r);
+    uint64_t inversions = 0;
+    rgba = stage_->run_on_device(projection, lists, *tf_, r.phases, r.batches, r.work, inversions);
+    r.stats.inversions = inversions;
+    r.lists = "on the device: projected, sorted and composited there, batch by batch";
+    device_spare_ = std::move(lists);
+  } else {
+    SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
+    r.phases.project = seconds_since(t);
+    record_lists(lists, r);
+    rgba = stage_->run(lists, *tf_, r.phases, r.batches, &r.work);
+    r.stats.inversions = count_inversions(lists);
+    if (projector_->on_device())
+      r.lists = std::string("downloaded from the device after projection: the ") +
+                (stage_->sorter()->residence() == Residence::host && !stage_->compositor()->sorts_lists() ? "sorter" : "compositor") +
+                " runs on the host";
+    projector_->recycle(std::move(lists));
+  }
 
   t = Clock::now();
   r.image = assemble_image(layout_, rgba);
   r.phases.assemble = seconds_since(t);
-  projector_->recycle(std::move(lists));
   return r;
 }
 
@@ -127,7 +151,10 @@ nlohmann::json Pipeline::run_record(const FrameResult& f) const {
   run.transfer_function = tf_.get();
   run.tiles_x = layout_.tiles_x(), run.tiles_y = layout_.tiles_y();
   run.vulkan_device = vulkan_ ? vulkan_->describe() : nlohmann::json(nullptr);
-  if (vulkan_) run.work = work_record(*vulkan_, f.work);
+  if (vulkan_) {
+    run.work = work_record(*vulkan_, f.work);
+    if (!f.lists.empty()) run.work["lists"] = f.lists;
+  }
   return strata::run_record(run);
 }
 

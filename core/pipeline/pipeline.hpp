@@ -25,6 +25,8 @@ struct FrameResult {
   double warmup_seconds = 0.0;
   std::size_t batches = 0;
   std::vector<uint32_t> list_lengths;  // per pixel, row-major; only when Pipeline::record_list_lengths is set
+  // Where the lists lived between projection and colours (the run record's `work.lists`).
+  std::string lists;
 };
 
 class VulkanContext;
@@ -62,6 +64,8 @@ class Pipeline {
 
  private:
   FrameResult render_frame();
+  // The frame's statistics and list lengths from its offsets (its segments may be on the device).
+  void record_lists(const SegmentLists& lists, FrameResult& r) const;
   void attach_vulkan();
   void init();
 
@@ -77,6 +81,7 @@ class Pipeline {
   TileLayout layout_;
   ModuleInstance<Projector> projector_;
   std::unique_ptr<ImageStage> stage_;
+  SegmentLists device_spare_;  // the offsets of a whole-device frame, kept for the next
 };
 
 // The transfer function a scene asks for; missing parts take DESIGN.md's defaults: range = the field's

@@ -72,7 +72,8 @@ nlohmann::json run_record(const RunDescription& run) {
 nlohmann::json work_record(const VulkanContext& vulkan, const PhaseWork& w) {
   return {{"memory", to_string(vulkan.memory_mode())},
           {"memory_reason", vulkan.memory_reason()},
-          {"phases", {{"upload", w.upload.to_json()}, {"sort", w.sort.to_json()}, {"composite", w.composite.to_json()}}},
+          {"phases",
+           {{"project", w.project.to_json()}, {"upload", w.upload.to_json()}, {"sort", w.sort.to_json()}, {"composite", w.composite.to_json()}}},
           {"statistics_copy", w.statistics_copy.to_json()}};
 }
 

@@ -214,6 +214,17 @@ void SegmentedSort::measure_now(const Batch* sample) {
   if (subgroup_) lengths.push_back(subgroup_capacity_);
   std::sort(lengths.begin(), lengths.end());
   lengths.erase(std::unique(lengths.begin(), lengths.end()), lengths.end());
+  // The sample's lists as they came. A batch whose segments live on the device alone (a frame projected
+  // there) comes to the host once, for this measurement.
+  std::vector<Segment> fetched;
+  if (sample && sample->device && sample->lists->segments.size() < sample->segment_end) {
+    fetched.resize(sample->segment_count());
+    if (!fetched.empty()) download(ctx_, sample->device->segments(), 0, fetched.data(), fetched.size() * sizeof(Segment));
+  }
+  auto sample_list = [&](std::size_t i) -> std::span<const Segment> {
+    if (fetched.empty()) return sample->lists->list(i);
+    return {fetched.data() + (sample->lists->offsets[i] - sample->segment_begin), sample->lists->list_size(i)};
+  };
   uint32_t below = 1;
   std::size_t real_rungs = 0;
   const uint64_t handed_on = handed_on_;
@@ -232,7 +243,7 @@ void SegmentedSort::measure_now(const Batch* sample) {
       for (uint32_t i : picked) counts.push_back(static_cast<uint32_t>(sample->lists->list_size(i)));
       original.allocate(TileLayout(1, static_cast<int>(counts.size()), 1, 1), counts);
       for (std::size_t k = 0; k < picked.size(); ++k) {
-        const auto from = sample->lists->list(picked[k]);
+        const auto from = sample_list(picked[k]);
         std::copy(from.begin(), from.end(), original.list(k).begin());
       }
       ++real_rungs;

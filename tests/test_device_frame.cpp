@@ -1,0 +1,132 @@
+// The whole frame on the device (ImageStage::run_on_device): with the `vulkan` projector, a device sorter
+// and a device compositor, the image, the statistics and the inversions equal those of the same sorter
+// and compositor fed by the `scalar` projector on the host (lists uploaded), within 1e-5; the run record
+// says the lists stayed on the device, and after the first frame only the offsets and the camera cross
+// to the device and only the counts and the colours come back.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/config.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/vulkan/device_memory.hpp"
+#include "tests/vulkan_fixture.hpp"
+
+namespace strata {
+namespace {
+
+using testing_support::vulkan;
+const std::string kData = STRATA_TEST_DATA_DIR;
+
+struct Rendered {
+  FrameResult frame;
+  nlohmann::json record;
+};
+
+Rendered render(const std::string& text, const std::vector<std::string>& sets, MemoryMode mode = MemoryMode::mapped) {
+  toml::table t = toml::parse(text);
+  for (const auto& s : sets) apply_override(t, s);
+  Pipeline p(parse_scene(std::move(t), "."), &vulkan(mode));
+  FrameResult f = p.render(1);
+  nlohmann::json rec = p.run_record(f);
+  return {std::move(f), std::move(rec)};
+}
+
+double max_difference(const Image& a, const Image& b) {
+  double d = 0.0;
+  for (std::size_t k = 0; k < a.pixels.size(); ++k)
+    for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double(a.pixels[k][c]) - double(b.pixels[k][c])));
+  return d;
+}
+
+const std::string kImage = "[image]\nwidth = 48\nheight = 40\n[render]\ntiles = [2, 2]\n";
+std::vector<std::string> scenes() {
+  return {"[mesh]\ngenerate = \"lattice\"\ncells = 9\nfield = \"marschner_lobb\"\n" + kImage,
+          "[mesh]\npath = \"" + kData + "/elbow.vtk\"\n" + kImage};
+}
+
+class DeviceFrame : public testing_support::VulkanTest {};
+
+TEST_F(DeviceFrame, SameImageAndStatisticsAsTheHostProjectedFrame) {
+  for (const std::string sorter : {"bitonic", "chunked_bitonic", "radix", "bucketed", "kbuffer"})
+    for (const std::string compositor : {"exact", "sampled"})
+      for (const std::string& scene : scenes()) {
+        SCOPED_TRACE(sorter + " + " + compositor + ": " + scene.substr(0, 40));
+        std::vector<std::string> modules = {"render.sorter.name=\"" + sorter + "\"", "render.compositor.name=\"" + compositor + "\""};
+        if (sorter == "bucketed") modules.push_back("render.sorter.placement=\"device\"");
+        auto with = [&](const char* projector) {
+          std::vector<std::string> s = modules;
+          s.push_back(std::string("render.projector.name=\"") + projector + "\"");
+          return s;
+        };
+        const Rendered host = render(scene, with("scalar")), device = render(scene, with("vulkan"));
+        EXPECT_EQ(device.record["work"]["lists"].get<std::string>().rfind("on the device", 0), 0u) << device.record["work"]["lists"];
+        EXPECT_FALSE(host.record["work"].contains("lists"));
+        EXPECT_LE(max_difference(host.frame.image, device.frame.image), 1e-5);
+        EXPECT_EQ(host.frame.stats.segments, device.frame.stats.segments);
+        EXPECT_EQ(host.frame.stats.covered_pixels, device.frame.stats.covered_pixels);
+        EXPECT_EQ(host.frame.stats.longest_list, device.frame.stats.longest_list);
+        // The k-buffer leaves some lists out of order; the device's count of them must be the host's.
+        EXPECT_EQ(host.frame.stats.inversions, device.frame.stats.inversions);
+        EXPECT_GT(host.frame.stats.segments, 0u);
+      }
+}
+
+TEST_F(DeviceFrame, KBufferInversionsAreCountedOnTheDevice) {
+  // k = 1 on a view along a diagonal leaves many lists out of order: the count is not trivially 0.
+  const std::string scene = scenes()[0] + "[camera]\ndirection = [1, 0.7, 0.4]\n";
+  const std::vector<std::string> kbuf = {"render.sorter.name=\"kbuffer\"", "render.sorter.k=1", "render.compositor.name=\"exact\""};
+  auto with = [&](const char* projector) {
+    std::vector<std::string> s = kbuf;
+    s.push_back(std::string("render.projector.name=\"") + projector + "\"");
+    return s;
+  };
+  const Rendered host = render(scene, with("scalar")), device = render(scene, with("vulkan"));
+  EXPECT_GT(host.frame.stats.inversions, 0u);
+  EXPECT_EQ(host.frame.stats.inversions, device.frame.stats.inversions);
+}
+
+TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    SCOPED_TRACE(to_string(mode));
+    const Rendered r = render(scenes()[0], {"render.projector.name=\"vulkan\"", "render.sorter.name=\"bucketed\"",
+                                            "render.sorter.placement=\"device\"", "render.compositor.name=\"exact\""}, mode);
+    const auto& work = r.record["work"]["phases"];
+    const uint64_t pixels = 48 * 40, segments = r.frame.stats.segments;
+    uint64_t to_device = 0, to_host = 0;
+    for (const char* phase : {"project", "upload", "sort", "composite"}) {
+      to_device += work[phase]["host_to_device_bytes"].get<uint64_t>();
+      to_host += work[phase]["device_to_host_bytes"].get<uint64_t>();
+    }
+    EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
+    EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
+    // No segment: per pixel its list's offset (for the lists and for the rank keys), the sort's class
+    // lists (a word a list at most, twice: the rank sort's and the sorter's) to the device; its count,
+    // the classes' hand-on flags and its colour back.
+    EXPECT_LE(to_device, 4 * (pixels + 1) * sizeof(uint32_t) + 4096);
+    EXPECT_LE(to_host, pixels * (3 * sizeof(uint32_t) + sizeof(glm::vec4)) + 4096);
+    EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
+  }
+}
+
+TEST_F(DeviceFrame, BatchesOfAFewTileRowsGiveTheSameImage) {
+  const std::vector<std::string> m = {"render.projector.name=\"vulkan\"", "render.sorter.name=\"bitonic\"",
+                                      "render.compositor.name=\"exact\""};
+  std::vector<std::string> small = m;
+  small.push_back("render.batch_segments=3000");
+  const Rendered whole = render(scenes()[0], m), cut = render(scenes()[0], small);
+  EXPECT_EQ(whole.frame.batches, 1u);
+  EXPECT_GT(cut.frame.batches, 2u);
+  EXPECT_LE(max_difference(whole.frame.image, cut.frame.image), 1e-6);
+}
+
+TEST_F(DeviceFrame, AHostSorterGetsTheListsDownloadedAndTheRecordSaysSo) {
+  const Rendered r = render(scenes()[0], {"render.projector.name=\"vulkan\"", "render.sorter.name=\"cpu\"",
+                                          "render.compositor.name=\"exact\""});
+  EXPECT_EQ(r.record["work"]["lists"].get<std::string>().rfind("downloaded", 0), 0u) << r.record["work"]["lists"];
+  EXPECT_NE(r.record["work"]["lists"].get<std::string>().find("sorter"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace strata
