@@ -62,6 +62,14 @@ case $case in
     same "$work/fused-single.exr" "$work/fused.exr"
     grep -q '"fused": true' "$work/fused.json" || { echo "the MPI run was not fused"; exit 1; }
     echo "ok: fused cpu compositor gathering as it loads, N=2 P=2"
+    # The vulkan projector on the projection ranks (its lists downloaded for the exchange): one process's bits.
+    vk=(--set render.projector.name=vulkan)
+    # shellcheck disable=SC2046
+    "$strata" render $(scene_args elbow) "${common[@]}" "${vk[@]}" -o "$work/vk-single" > /dev/null
+    # shellcheck disable=SC2046
+    run_mpi 3 render $(scene_args elbow) "${common[@]}" "${vk[@]}" --projectors 2 --compositors 1 -o "$work/vk" > /dev/null
+    same "$work/vk-single.exr" "$work/vk.exr"
+    echo "ok: vulkan projector on N=2 projection ranks, P=1"
     # A sequence: every frame of it through the double-buffered exchange, against one process's.
     frames=(--set parallel.frames=4 --set parallel.orbit=9)
     # shellcheck disable=SC2046

@@ -468,8 +468,9 @@ class DistributedRun {
   Camera camera_;
   std::unique_ptr<TransferFunction> tf_;
   TileLayout layout_;
-  ModuleInstance<Projector> projector_;
+  // The context first, so that it outlives every module holding its buffers (a device projector's too).
   std::unique_ptr<VulkanContext> vulkan_;
+  ModuleInstance<Projector> projector_;
   std::unique_ptr<ImageStage> stage_;
   std::unique_ptr<TileExchange> exchange_;
   SegmentLists received_;  // a compositor's lists, kept from frame to frame

@@ -114,7 +114,9 @@ FrameResult Pipeline::render_frame() {
     r.lists = "on the device: projected, sorted and composited there, batch by batch";
     device_spare_ = std::move(lists);
   } else {
+    const WorkCounters w0 = vulkan_ ? vulkan_->work() : WorkCounters{};
     SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
+    if (vulkan_) r.work.project += vulkan_->work() - w0;
     r.phases.project = seconds_since(t);
     record_lists(lists, r);
     rgba = stage_->run(lists, *tf_, r.phases, r.batches, &r.work);
