@@ -1,19 +1,23 @@
 #!/usr/bin/python3
 """The vulkan projector beside the CPU projectors, and the whole frame on the device (issue 22).
 
-Part A, projection: the projector benchmark's scenes at 1024² (the 3 M-cell lattice, as1_assembly, pulley),
+Part A, projection: the projector benchmark's scenes at 1024² (as1_assembly, pulley, the 3 M-cell lattice),
 each projector's `project` phase from `strata render` run records (host sorter and compositor, so the
 vulkan projector's lists come back to the host and its phase includes that download), segments/s, and
 for the vulkan projector the bytes its kernels read and wrote per segment (`work.phases.project`).
-Part B, the whole frame: the lattice at 512² with a device sorter (bucketed, placement = device) and the
+Part B, the whole frame: a scene at 512² with a device sorter (bucketed, placement = device) and the
 exact compositor, projected by `scalar` on the host (lists uploaded) or by `vulkan` (lists never leave the
-device); the frame period over `frames` frames and the bytes that crossed each way per frame.
+device); the timed frame after one warm-up frame (in one process the phases run one after another, so their
+sum is the frame's time; `parallel.frames` would run the distributed pipeline, which projects through the
+host interface) and the bytes that crossed each way in it.
 
 Repetitions are interleaved (every configuration once, then again), the median kept; the load average is
 read before and after. On lavapipe the device is the same two CPU cores: the vulkan projector's figures
 there are a CPU emulation of a GPU kernel, not a GPU's.
 
-usage: bench/device_projection.py BUILD_DIR OUT_DIR [--reps N] [--quick]
+usage: bench/device_projection.py BUILD_DIR OUT_DIR [--reps N] [--scenes a,b] [--frame-scene s]
+(scenes: lattice80, as1_assembly, pulley; default as1_assembly,pulley and the whole frame on pulley, since on
+lavapipe one vulkan-projected frame of the 3 M-cell lattice at 1024² takes minutes)
 """
 import json
 import os
@@ -50,9 +54,8 @@ def projector_runs(cpu_projectors):
     return [(p, [f'render.projector.name="{p}"'] + host) for p in cpu_projectors + ["vulkan"]]
 
 
-def frame_runs(frames):
-    dev = ['render.sorter.name="bucketed"', 'render.sorter.placement="device"', 'render.compositor.name="exact"',
-           f"parallel.frames={frames}"]
+def frame_runs():
+    dev = ['render.sorter.name="bucketed"', 'render.sorter.placement="device"', 'render.compositor.name="exact"']
     return [(p, [f'render.projector.name="{p}"'] + dev) for p in ["scalar", "vulkan"]]
 
 
@@ -74,7 +77,7 @@ def summarise_frame(rec):
     if "error" in rec:
         return {"error": rec["error"]}
     w = rec["work"]["phases"]
-    return {"period_s": rec.get("period"), "phases": rec["phases"], "segments": rec["stats"]["segments"],
+    return {"frame_s": sum(rec["phases"].values()), "phases": rec["phases"], "segments": rec["stats"]["segments"],
             "host_to_device_bytes": sum(w[p]["host_to_device_bytes"] for p in w),
             "device_to_host_bytes": sum(w[p]["device_to_host_bytes"] for p in w),
             "lists": rec["work"].get("lists", "host projection, lists uploaded")}
@@ -86,15 +89,16 @@ def main():
         sys.exit(__doc__)
     build, out_dir = args[0], args[1]
     reps = int(args[args.index("--reps") + 1]) if "--reps" in args else 2
-    quick = "--quick" in args
+    opt = lambda k, d: args[args.index(k) + 1] if k in args else d
     os.makedirs(out_dir, exist_ok=True)
     env_load = lambda: os.getloadavg()
     git = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"], capture_output=True,
                            text=True).stdout.strip() != ""
     devices = subprocess.run([f"{build}/strata", "devices"], capture_output=True, text=True).stdout.strip().splitlines()
-    cpu = [p for p in ["avx2", "halfspace8"]]
-    scenes = ["pulley"] if quick else ["lattice80", "as1_assembly", "pulley"]
+    cpu = ["scalar", "avx2", "halfspace8"]
+    scenes = opt("--scenes", "as1_assembly,pulley").split(",")
+    frame_scene = opt("--frame-scene", "pulley")
     result = {"git": git + ("+dirty" if dirty else ""), "device": devices[:1], "cpu_count": os.cpu_count(),
               "date": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), "load_before": env_load(),
               "repetitions": reps, "projection": {}, "frame": {}}
@@ -105,8 +109,7 @@ def main():
                 print(f"[rep {rep + 1}/{reps}] projection {scene} {name}", flush=True)
                 r = summarise_projection(run(build, scene_text(scene, 1024), sets, f"{tmp}/p"))
                 result["projection"].setdefault(scene, {}).setdefault(name, []).append(r)
-        frame_scene = "pulley" if quick else "lattice80"
-        for name, sets in frame_runs(3):
+        for name, sets in frame_runs():
             print(f"[rep {rep + 1}/{reps}] whole frame {frame_scene} 512² {name}", flush=True)
             r = summarise_frame(run(build, scene_text(frame_scene, 512), sets, f"{tmp}/f"))
             result["frame"].setdefault(frame_scene, {}).setdefault(name, []).append(r)
@@ -144,10 +147,10 @@ def markdown(r):
                 continue
             s, seg = med(rows, "project_s"), med(rows, "segments")
             bps = med(rows, "kernel_bytes_per_segment")
-            L.append(f"| {scene} | {name} | {s:.3f} | {seg:,} | {seg / s / 1e6:.1f} | "
+            L.append(f"| {scene} | {name} | {s:.3f} | {int(seg):,} | {seg / s / 1e6:.1f} | "
                      f"{(base / s if base else float('nan')):.2f} | {'' if bps is None else f'{bps:.0f}'} |")
-    L += ["", "## Whole frame (512², bucketed on the device + exact compositor; `period` over 3 frames)", "",
-          "| scene | projector | lists | period s | project s | sort s | composite s | host→device B/frame | device→host B/frame | segments |",
+    L += ["", "## Whole frame (512², bucketed on the device + exact compositor; one process, the timed frame's phases summed)", "",
+          "| scene | projector | lists | frame s | project s | sort s | composite s | host→device B/frame | device→host B/frame | segments |",
           "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for scene, by in r["frame"].items():
         for name, rows in by.items():
@@ -156,9 +159,9 @@ def markdown(r):
                 L.append(f"| {scene} | {name} | refused: {rows[0]['error']} | | | | | | | |")
                 continue
             ph = lambda k: statistics.median(x["phases"][k] for x in ok)
-            L.append(f"| {scene} | {name} | {ok[0]['lists']} | {med(ok, 'period_s'):.3f} | {ph('project'):.3f} | "
+            L.append(f"| {scene} | {name} | {ok[0]['lists']} | {med(ok, 'frame_s'):.3f} | {ph('project'):.3f} | "
                      f"{ph('sort'):.3f} | {ph('composite'):.3f} | {med(ok, 'host_to_device_bytes'):,.0f} | "
-                     f"{med(ok, 'device_to_host_bytes'):,.0f} | {med(ok, 'segments'):,} |")
+                     f"{med(ok, 'device_to_host_bytes'):,.0f} | {int(med(ok, 'segments')):,} |")
     L += ["", "Bytes per frame are the timed frame's (the mesh went up in the warm-up frame). With `scalar` the "
           "segments go up every frame; with `vulkan` only the offsets (a word a pixel, twice), the sorts' class "
           "lists, the camera and the list map go up, and the counts and the colours come back.", ""]
