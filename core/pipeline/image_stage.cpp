@@ -62,13 +62,9 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   // Gathered segments go where the batch is first read: the device's upload when the device sorts it, a
   // fused compositor that gathers as it loads each list; else a host pass before the sorter.
   const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device);
-  uint64_t max_segments = (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX;
-  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
-  std::vector<Batch> batches = plan_batches(lists, max_segments);
-  batch_count = batches.size();
   std::vector<glm::vec4> rgba;
-  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
-              glm::vec4(0.0f));
+  std::vector<Batch> batches =
+      plan(lists, (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX, batch_count, rgba);
   PhaseWork local;
   PhaseWork& pw = work ? *work : local;
   const PhaseClock clock{vulkan_};
@@ -104,6 +100,16 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   return rgba;
 }
 
+std::vector<Batch> ImageStage::plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count,
+                                    std::vector<glm::vec4>& rgba) const {
+  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
+  std::vector<Batch> batches = plan_batches(lists, max_segments);
+  batch_count = batches.size();
+  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
+              glm::vec4(0.0f));
+  return batches;
+}
+
 bool ImageStage::whole_frame_on_device(Projector& projector) const {
   return projector.on_device() && sorter_->residence() == Residence::device && compositor_->residence() == Residence::device &&
          !compositor_->sorts_lists();
@@ -112,13 +118,9 @@ bool ImageStage::whole_frame_on_device(Projector& projector) const {
 std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
                                                  PhaseTimes& phases, std::size_t& batch_count, PhaseWork& work,
                                                  uint64_t& inversions) {
-  uint64_t max_segments = std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments());
-  if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
-  std::vector<Batch> batches = plan_batches(lists, max_segments);
-  batch_count = batches.size();
   std::vector<glm::vec4> rgba;
-  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
-              glm::vec4(0.0f));
+  std::vector<Batch> batches =
+      plan(lists, std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments()), batch_count, rgba);
   if (!inversions_) inversions_ = std::make_unique<ListInversions>(*vulkan_);
   const PhaseClock clock{vulkan_};
   inversions = 0;

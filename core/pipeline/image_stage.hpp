@@ -66,6 +66,9 @@ class ImageStage {
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }
 
  private:
+  // The frame's batches of at most `max_segments` (or the scene's batch_segments), and room for its colours.
+  std::vector<Batch> plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count, std::vector<glm::vec4>& rgba) const;
+
   const Scene& scene_;
   VulkanContext* vulkan_;
   ModuleInstance<Sorter> sorter_;
