@@ -117,6 +117,8 @@ void register_all() {
                         Case{"pulley", "pulley", "incoming", 15}, Case{"paraview", "paraview", "incoming", 15},
                         Case{"lattice80_centroid", "lattice80", "centroid", 3}})
     for (const auto* e : ProjectorRegistry::instance().entries())
+      // A device projector is measured beside these by bench/device_projection.py, on its device.
+      if (!e->needs_vulkan)
       for (int t : {1, 2})
         benchmark::RegisterBenchmark((std::string("project/") + c.label + "/" + e->name + "/threads:" + std::to_string(t)).c_str(),
                                      [c, name = e->name, t](benchmark::State& s) { run(s, c.scene, name, t, c.order); })
