@@ -88,7 +88,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   DeviceProjection* on_device() override { return this; }
 
   std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    device_seconds_ = 0.0;
+    pass_seconds_ = {};
     upload_mesh(mesh);
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
     ordered_ = !order.empty();
@@ -111,7 +111,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   nlohmann::json report() const override {
     return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
-            {"device_seconds", device_seconds_}, {"large_cell_blocks", blocks_listed_},
+            {"device_seconds", pass_seconds_.count + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
+            {"device_seconds_by_pass",
+             {{"count", pass_seconds_.count}, {"fill", pass_seconds_.fill}, {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
+            {"large_cell_blocks", blocks_listed_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
 
@@ -188,7 +191,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         compute_barrier(cmd);
         timer_.write(cmd, 1);
       });
-      device_seconds_ += timer_.seconds(0, 1);
+      pass_seconds_.count += timer_.seconds(0, 1);
       uint32_t header_back[2];
       download(ctx_, blocks_, 0, header_back, sizeof header_back);
       if (header_back[1] != UINT32_MAX) throw_far_cell(header_back[1]);
@@ -235,12 +238,12 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       compute_barrier(cmd);
       timer_.write(cmd, 1);
     });
-    device_seconds_ += timer_.seconds(0, 1);
+    pass_seconds_.fill += timer_.seconds(0, 1);
     Batch keyed = b;
     keyed.device = &keys_;
     GpuSortStats stats;
     sort_.sort(keyed, stats);
-    device_seconds_ += stats.device_seconds;
+    pass_seconds_.rank_sort += stats.device_seconds;
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
@@ -250,7 +253,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       compute_barrier(cmd);
       timer_.write(cmd, 1);
     });
-    device_seconds_ += timer_.seconds(0, 1);
+    pass_seconds_.gather += timer_.seconds(0, 1);
   }
 
   VulkanContext& ctx_;
@@ -269,7 +272,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
   uint64_t mesh_uploads_ = 0;
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
-  double device_seconds_ = 0.0;  // the frame's, from GPU timestamps
+  // The frame's GPU-timestamp seconds in each pass (the large cells' block count outside the timer).
+  struct PassSeconds {
+    double count = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
+  } pass_seconds_;
 };
 
 [[maybe_unused]] const bool registered = ProjectorRegistry::instance().add(
