@@ -199,12 +199,17 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       if (header_back[0] <= block_capacity_) break;
       block_capacity_ = std::max(header_back[0], 2 * block_capacity_);  // room for every block, then again
     }
-    if (blocks_listed_ > 0)
+    if (blocks_listed_ > 0) {
       ctx_.run([&](VkCommandBuffer cmd) {
+        timer_.reset(cmd);
+        timer_.write(cmd, 0);
         bind_cells(cmd, push(mesh, camera, layout, ordered, kCountBlocks, blocks_listed_), blocks_listed_, counts_, dummy_, dummy_,
                    dummy_, {uint64_t{blocks_listed_} * 16 * 5, 0});
         compute_barrier(cmd);
+        timer_.write(cmd, 1);
       });
+      pass_seconds_.count += timer_.seconds(0, 1);
+    }
     std::vector<uint32_t> counts(pixels);
     download(ctx_, counts_, 0, counts.data(), pixels * sizeof(uint32_t));
     return counts;
@@ -272,7 +277,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
   uint64_t mesh_uploads_ = 0;
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
-  // The frame's GPU-timestamp seconds in each pass (the large cells' block count outside the timer).
+  // The frame's GPU-timestamp seconds in each pass.
   struct PassSeconds {
     double count = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
   } pass_seconds_;
