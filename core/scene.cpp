@@ -156,7 +156,7 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
 
   const toml::table& render = table_of(table, "render");
   check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation", "batch_segments",
-                                   "memory"});
+                                   "memory", "device_budget", "lose_device_after"});
   s.projector = module_choice(render, "projector", RenderDefaults::projector);
   s.sorter = module_choice(render, "sorter", RenderDefaults::sorter);
   s.compositor = module_choice(render, "compositor", RenderDefaults::compositor);
@@ -181,6 +181,16 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     s.memory = text(*n, "render.memory");
     if (s.memory != "auto" && s.memory != "mapped" && s.memory != "staged")
       throw Error("render.memory = \"" + s.memory + "\" is unknown (valid: auto, mapped, staged)");
+  }
+  if (const toml::node* n = render.get("device_budget")) {
+    const int64_t v = integer(*n, "render.device_budget");
+    if (v < 0 || v > (int64_t{1} << 30)) throw Error("render.device_budget must lie in 0..2^30 MiB (0: what the device's heap has)");
+    s.device_budget_mib = static_cast<uint64_t>(v);
+  }
+  if (const toml::node* n = render.get("lose_device_after")) {
+    const int64_t v = integer(*n, "render.lose_device_after");
+    if (v < 0) throw Error("render.lose_device_after must be >= 0 (0: never)");
+    s.lose_device_after = static_cast<uint64_t>(v);
   }
   if (const toml::node* n = render.get("batch_segments")) {
     const int64_t v = integer(*n, "render.batch_segments");

@@ -53,6 +53,8 @@ struct Scene {
   std::string device = "auto";  // Vulkan device: "auto", an index, or part of its name
   uint64_t batch_segments = 0;  // most segments per batch; 0: as many as the device can bind
   std::string memory = "auto";  // how kernels' buffers meet the host: auto | mapped | staged (core/vulkan/device_memory.hpp)
+  uint64_t device_budget_mib = 0;  // most MiB the kernels' device buffers may hold at once; 0: what the heap has
+  uint64_t lose_device_after = 0;  // tests: the Nth Vulkan submission reports a lost device; 0: never
   bool validation = false;      // the Vulkan validation layer (on in debug builds and tests)
   ParallelConfig parallel;
 };

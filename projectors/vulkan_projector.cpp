@@ -77,7 +77,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     const std::vector<uint32_t> counts = count(mesh, camera, layout);
     SegmentLists lists;
     lists.allocate(layout, counts, std::move(spare_), threads_);
-    for (Batch& b : plan_batches(lists, max_batch_segments())) {
+    // As the image stage does: the first frame of a size sets the batches, later ones reuse its buffers.
+    if (host_capacity_.list_count != lists.list_count() || host_capacity_.segments == 0)
+      host_capacity_ = {lists.list_count(), max_batch_segments()};
+    for (Batch& b : plan_batches(lists, host_capacity_.segments)) {
       out_.prepare(b);
       fill(b, out_);
       out_.download(b);
@@ -276,6 +279,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   const float* mesh_scalars_ = nullptr;
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
   uint64_t mesh_uploads_ = 0;
+  struct {
+    std::size_t list_count = 0;
+    uint64_t segments = 0;
+  } host_capacity_;
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
   // The frame's GPU-timestamp seconds in each pass.
   struct PassSeconds {

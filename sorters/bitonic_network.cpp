@@ -39,7 +39,11 @@ BitonicNetwork::BitonicNetwork(const VulkanContext& ctx)
       timer_(ctx, 2) {}
 
 void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
-  const uint64_t capacity = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
+  // A chunk's two sorting buffers within one binding and within what the kernels' heap (or the run's
+  // budget) leaves, counting the buffers this network holds already, which a larger chunk replaces.
+  const uint64_t binding = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
+  const uint64_t heap = (ctx_.kernel_heap_available() + sort_a_.size() + sort_b_.size()) / (2 * sizeof(Segment));
+  const uint64_t capacity = std::min(binding, heap);
   std::size_t next = 0;
   while (next < entries.size()) {
     uint64_t elements = 0;
@@ -47,8 +51,11 @@ void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& 
     while (end < entries.size()) {
       const uint64_t e = uint64_t{entries[end].width} << entries[end].log_size;
       if (e > capacity)
-        throw Error("bitonic: one scanline needs " + std::to_string(e) + " sorting elements, more than a storage " +
-                    "buffer can hold on this device; use more tiles (render.tiles)");
+        throw Error("bitonic: one scanline needs " + std::to_string(e) + " sorting elements, more than " +
+                    (capacity == binding ? std::string("a storage buffer can hold on this device")
+                                         : "the device memory left (" + std::to_string(heap * 2 * sizeof(Segment) >> 10) +
+                                               " KiB, render.device_budget or the heap) holds twice") +
+                    "; use more tiles (render.tiles)");
       if (elements + e > capacity) break;
       elements += e;
       ++end;

@@ -5,6 +5,7 @@ add_executable(strata_tests
   test_bitonic.cpp
   test_compositors.cpp
   test_device_frame.cpp
+  test_device_faults.cpp
   test_config.cpp
   test_convert.cpp
   test_cpu_list_sort.cpp
@@ -69,8 +70,20 @@ add_test(NAME cli.convert_chain COMMAND sh -c "set -e; d=${CMAKE_BINARY_DIR}/tes
   cmp $d/a.txt $d/b.txt && grep -q 'tetrahedra: 63767' $d/b.txt")
 add_test(NAME cli.convert_bad_extension COMMAND ${expect} 1 "^strata: error: .*/x\\.stl: unknown output format '\\.stl'"
          -- $<TARGET_FILE:strata> convert ${CMAKE_CURRENT_SOURCE_DIR}/data/elbow.vtk ${CMAKE_BINARY_DIR}/test-out/x.stl)
+# The device's limits from the command line: a mesh over render.device_budget and a lost device (injected)
+# are one-line errors with status 1.
+add_test(NAME cli.device_budget COMMAND ${expect} 1
+         "^strata: error: the mesh [a-z]+ needs [0-9.]+ MiB, but render\\.device_budget \\(1\\.0 MiB\\) has [0-9.]+ MiB left"
+         -- $<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set render.projector=vulkan
+         --set render.sorter=bitonic --set render.compositor=sampled --set render.device_budget=1
+         --set image.width=64 --set image.height=64 -o ${CMAKE_BINARY_DIR}/test-out/device-budget)
+add_test(NAME cli.device_lost COMMAND ${expect} 1
+         "^strata: error: vkQueueSubmit \\(submission 4, render\\.lose_device_after\\): the Vulkan device was lost"
+         -- $<TARGET_FILE:strata> render ${PROJECT_SOURCE_DIR}/configs/default.toml --set render.sorter=bitonic
+         --set render.compositor=sampled --set render.lose_device_after=4
+         --set image.width=64 --set image.height=64 -o ${CMAKE_BINARY_DIR}/test-out/device-lost)
 set_tests_properties(cli.render_default cli.info_elbow cli.list cli.bad_key cli.bad_key_message cli.missing_mesh
-                     cli.convert_chain cli.convert_bad_extension PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
+                     cli.convert_chain cli.convert_bad_extension cli.device_budget cli.device_lost PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
 # A frame too large for memory, under an address-space limit of 5.7 GiB (ulimit -v): an error naming the
 # buffer, its size and the machine's memory, not std::bad_alloc; the per-pixel buffers are sized before any

@@ -142,7 +142,20 @@ case $case in
         [ "$(echo "$msg" | grep -c "strata: error")" -eq 1 ] || { echo "the error must be printed once ($stage): $msg"; exit 1; }
       fi
       echo "ok: failure at $stage stopped every rank within ${took}s of the first"
-    done ;;
+    done
+    # A compositor's device lost (injected at its second submission): the run ends with the compositor's
+    # word for it, every rank stopped, within the same minute.
+    tag="$work/fault-device-lost-$$"
+    set +e
+    timeout 60 mpirun --oversubscribe --allow-run-as-root -np 3 "$strata" render $(scene_args lattice) "${common[@]}" \
+      --projectors 2 --compositors 1 --set render.sorter=bitonic --set render.compositor=sampled \
+      --set render.lose_device_after=2 -o "$tag" > "$tag.log" 2>&1
+    status=$?
+    set -e
+    msg=$(cat "$tag.log")
+    [ $status -ne 0 ] && [ $status -ne 124 ] || { echo "a lost device must fail the run, within 60 s (status $status): $msg"; exit 1; }
+    [[ $msg =~ rank\ 2.*the\ Vulkan\ device\ was\ lost ]] || { echo "no word of the lost device: $msg"; exit 1; }
+    echo "ok: a compositor's lost device ended the run" ;;
   devices)
     # Ranks that need a Vulkan device take the node's devices by node-local rank, round-robin: here two
     # compositors, and a node whose devices may be fewer (this machine: lavapipe alone), which is said

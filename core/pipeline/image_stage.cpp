@@ -36,6 +36,8 @@ VulkanContext::Options vulkan_options(const Scene& scene) {
   o.device = scene.device;
   o.validation = scene.validation;
   o.memory = scene.memory;
+  o.budget_bytes = scene.device_budget_mib << 20;
+  o.lose_device_after = scene.lose_device_after;
   return o;
 }
 
@@ -64,7 +66,8 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device);
   std::vector<glm::vec4> rgba;
   std::vector<Batch> batches =
-      plan(lists, (sort_on_device || composite_on_device) ? DeviceLists::max_segments(*vulkan_) : UINT64_MAX, batch_count, rgba);
+      plan(lists, (sort_on_device || composite_on_device) ? device_capacity(DeviceLists::max_segments(*vulkan_), lists.list_count(), false) : UINT64_MAX,
+           batch_count, rgba);
   PhaseWork local;
   PhaseWork& pw = work ? *work : local;
   const PhaseClock clock{vulkan_};
@@ -110,6 +113,12 @@ std::vector<Batch> ImageStage::plan(SegmentLists& lists, uint64_t max_segments, 
   return batches;
 }
 
+uint64_t ImageStage::device_capacity(uint64_t now, std::size_t list_count, bool whole_device) {
+  if (capacity_.segments == 0 || capacity_.list_count != list_count || capacity_.whole_device != whole_device)
+    capacity_ = {list_count, whole_device, now};
+  return capacity_.segments;
+}
+
 bool ImageStage::whole_frame_on_device(Projector& projector) const {
   return projector.on_device() && sorter_->residence() == Residence::device && compositor_->residence() == Residence::device &&
          !compositor_->sorts_lists();
@@ -120,7 +129,8 @@ std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, S
                                                  uint64_t& inversions) {
   std::vector<glm::vec4> rgba;
   std::vector<Batch> batches =
-      plan(lists, std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments()), batch_count, rgba);
+      plan(lists, device_capacity(std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments()), lists.list_count(), true),
+           batch_count, rgba);
   if (!inversions_) inversions_ = std::make_unique<ListInversions>(*vulkan_);
   const PhaseClock clock{vulkan_};
   inversions = 0;

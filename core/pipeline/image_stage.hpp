@@ -68,6 +68,10 @@ class ImageStage {
  private:
   // The frame's batches of at most `max_segments` (or the scene's batch_segments), and room for its colours.
   std::vector<Batch> plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count, std::vector<glm::vec4>& rgba) const;
+  // The most segments a device batch may hold: what the device has left when a frame of this size first
+  // comes (`now`), kept for the frames after it, which find the first frame's batch buffers still held
+  // and reuse them; a budgeted run (render.device_budget) would otherwise plan ever smaller batches.
+  uint64_t device_capacity(uint64_t now, std::size_t list_count, bool whole_device);
 
   const Scene& scene_;
   VulkanContext* vulkan_;
@@ -75,6 +79,11 @@ class ImageStage {
   ModuleInstance<Compositor> compositor_;
   std::unique_ptr<DeviceLists> device_lists_;
   std::unique_ptr<ListInversions> inversions_;
+  struct Capacity {
+    std::size_t list_count = 0;
+    bool whole_device = false;
+    uint64_t segments = 0;
+  } capacity_;
 };
 
 // The image from per-list colours in list order (tile by tile).

@@ -10,12 +10,19 @@
 
 namespace strata {
 
-uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
-  // One binding of the segment buffer, one allocation, offsets that fit 32 bits, and the kernels' heap as
-  // it stands: a batch's segments plus the two copies of them a sorter may keep (scratch, ping-pong).
-  constexpr uint64_t kBytesPerSegment = 3 * sizeof(Segment);
+namespace {
+// One binding of the segment buffer, one allocation, offsets that fit 32 bits.
+uint64_t bindable_segments(const VulkanContext& ctx) {
   return std::min({uint64_t(ctx.limits().maxStorageBufferRange) / sizeof(Segment), ctx.max_allocation() / sizeof(Segment),
-                   ctx.kernel_heap_available() / kBytesPerSegment, uint64_t(UINT32_MAX)});
+                   uint64_t(UINT32_MAX)});
+}
+}  // namespace
+
+uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
+  // What one binding holds, within the kernels' heap (or budget) as it stands: a batch's segments plus the
+  // two copies of them a sorter may keep (scratch, ping-pong).
+  constexpr uint64_t kBytesPerSegment = 3 * sizeof(Segment);
+  return std::min(bindable_segments(ctx), ctx.kernel_heap_available() / kBytesPerSegment);
 }
 
 void DeviceLists::upload(const Batch& b) {
@@ -31,7 +38,9 @@ void DeviceLists::upload(const Batch& b) {
 }
 
 void DeviceLists::prepare(const Batch& b) {
-  if (b.segment_count() > max_segments(ctx_)) throw Error("internal: batch larger than the device can bind");
+  // What the heap has left is the allocations' own concern (an error naming the buffer); a batch past a
+  // binding is the planner's mistake.
+  if (b.segment_count() > bindable_segments(ctx_)) throw Error("internal: batch larger than the device can bind");
   list_count_ = static_cast<uint32_t>(b.list_count());
   segment_count_ = static_cast<uint32_t>(b.segment_count());
   ensure_capacity(ctx_, segments_, segment_count_ * sizeof(Segment), "segment buffer");

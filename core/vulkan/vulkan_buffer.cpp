@@ -31,6 +31,10 @@ Buffer::Buffer(const VulkanContext& ctx, std::size_t bytes, const char* what, Bu
     ai.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
     ai.allocationSize = req.size;
     ai.memoryTypeIndex = ctx.memory_type(req.memoryTypeBits, role, name_);
+    if (role == BufferRole::kernel) {
+      ctx.hold_kernel_bytes(req.size, name_);
+      held_by_ = &ctx, held_bytes_ = req.size;
+    }
     const VkResult r = vkAllocateMemory(device_, &ai, nullptr, &memory_);
     if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
       throw Error("cannot allocate " + mib(req.size) + " for the " + name_ + " (" + to_string(ctx.memory_mode()) + " memory, " +
@@ -59,6 +63,8 @@ void Buffer::release() {
   if (!device_) return;
   if (memory_) vkFreeMemory(device_, memory_, nullptr);
   if (buffer_) vkDestroyBuffer(device_, buffer_, nullptr);
+  if (held_by_) held_by_->drop_kernel_bytes(held_bytes_);
+  held_by_ = nullptr, held_bytes_ = 0;
   memory_ = VK_NULL_HANDLE, buffer_ = VK_NULL_HANDLE, mapped_ = nullptr, size_ = 0;
 }
 
@@ -72,6 +78,8 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
     memory_ = std::exchange(o.memory_, VK_NULL_HANDLE);
     mapped_ = std::exchange(o.mapped_, nullptr);
     size_ = std::exchange(o.size_, 0);
+    held_by_ = std::exchange(o.held_by_, nullptr);
+    held_bytes_ = std::exchange(o.held_bytes_, 0);
     name_ = std::move(o.name_);
   }
   return *this;

@@ -39,6 +39,9 @@ class Buffer {
 
  private:
   void release();
+  // A kernel's buffer counts against its context's budget (VulkanContext::hold_kernel_bytes) until freed.
+  const VulkanContext* held_by_ = nullptr;
+  std::size_t held_bytes_ = 0;
   VkDevice device_ = VK_NULL_HANDLE;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;

@@ -115,6 +115,9 @@ std::vector<VkPhysicalDevice> physical_devices(VkInstance instance) {
 
 void vk_check(VkResult result, const char* what) {
   if (result == VK_SUCCESS) return;
+  if (result == VK_ERROR_DEVICE_LOST)
+    throw Error(std::string(what) + ": the Vulkan device was lost (VK_ERROR_DEVICE_LOST: the driver reset it after a fault "
+                                    "or a hang); the run stops, nothing after this point was computed");
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
     throw Error(std::string(what) + ": out of " + (result == VK_ERROR_OUT_OF_DEVICE_MEMORY ? "device" : "host") +
                 " memory");
@@ -140,7 +143,8 @@ std::vector<std::string> VulkanContext::last_messages() const {
   return recent_;
 }
 
-VulkanContext::VulkanContext(const Options& options) : validation_(options.validation) {
+VulkanContext::VulkanContext(const Options& options)
+    : budget_(options.budget_bytes), lose_device_after_(options.lose_device_after), validation_(options.validation) {
   instance_ = make_instance(options.validation, options.instance_extensions, options.sync_validation);
   try {
     if (options.validation) {
@@ -351,15 +355,40 @@ uint64_t VulkanContext::kernel_heap_available() const {
   const int t = pick_memory_type(memory_props_, UINT32_MAX, BufferRole::kernel, memory_.mode);
   if (t < 0) return 0;
   const uint32_t h = memory_props_.memoryTypes[t].heapIndex;
-  if (!memory_budget_) return memory_props_.memoryHeaps[h].size;
-  VkPhysicalDeviceMemoryBudgetPropertiesEXT budget{};
-  budget.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_BUDGET_PROPERTIES_EXT;
-  VkPhysicalDeviceMemoryProperties2 p2{};
-  p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_PROPERTIES_2;
-  p2.pNext = &budget;
-  vkGetPhysicalDeviceMemoryProperties2(physical_, &p2);
-  return budget.heapBudget[h] > budget.heapUsage[h] ? budget.heapBudget[h] - budget.heapUsage[h] : 0;
+  uint64_t heap = memory_props_.memoryHeaps[h].size;
+  if (memory_budget_) {
+    VkPhysicalDeviceMemoryBudgetPropertiesEXT budget{};
+    budget.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_BUDGET_PROPERTIES_EXT;
+    VkPhysicalDeviceMemoryProperties2 p2{};
+    p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MEMORY_PROPERTIES_2;
+    p2.pNext = &budget;
+    vkGetPhysicalDeviceMemoryProperties2(physical_, &p2);
+    heap = budget.heapBudget[h] > budget.heapUsage[h] ? budget.heapBudget[h] - budget.heapUsage[h] : 0;
+  }
+  if (!budget_) return heap;
+  const uint64_t held = kernel_bytes_.load();
+  return std::min(heap, budget_ > held ? budget_ - held : 0);
 }
+
+void VulkanContext::hold_kernel_bytes(uint64_t bytes, const std::string& what) const {
+  const uint64_t held = kernel_bytes_.fetch_add(bytes) + bytes;
+  if (budget_ && held > budget_) {
+    kernel_bytes_.fetch_sub(bytes);
+    auto mib = [](uint64_t b) {
+      char s[32];
+      std::snprintf(s, sizeof s, "%.1f MiB", double(b) / double(1 << 20));
+      return std::string(s);
+    };
+    throw Error("the " + what + " needs " + mib(bytes) + ", but render.device_budget (" + mib(budget_) + ") has " +
+                mib(budget_ - (held - bytes)) + " left beside the " + mib(held - bytes) +
+                " the run's other device buffers hold; raise the budget, or render a smaller image or mesh");
+  }
+  uint64_t peak = kernel_bytes_peak_.load();
+  while (held > peak && !kernel_bytes_peak_.compare_exchange_weak(peak, held)) {
+  }
+}
+
+void VulkanContext::drop_kernel_bytes(uint64_t bytes) const { kernel_bytes_.fetch_sub(bytes); }
 
 void VulkanContext::with_staging(std::size_t bytes, const std::function<void(const Buffer&)>& f) const {
   std::lock_guard lock(staging_mutex_);
@@ -406,9 +435,16 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
   std::lock_guard lock(queue_mutex_);
+  if (lost_) throw Error("the Vulkan device was lost earlier in this run (VK_ERROR_DEVICE_LOST); nothing more can run on it");
+  auto lost_check = [this](VkResult r, const char* what) {
+    if (r == VK_ERROR_DEVICE_LOST) lost_ = true;
+    vk_check(r, what);
+  };
+  if (lose_device_after_ && ++submissions_ == lose_device_after_)
+    lost_check(VK_ERROR_DEVICE_LOST, ("vkQueueSubmit (submission " + std::to_string(lose_device_after_) + ", render.lose_device_after)").c_str());
   vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
-  vk_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
-  vk_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+  lost_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
+  lost_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
 }
 
 nlohmann::json VulkanContext::describe() const {
@@ -432,7 +468,9 @@ nlohmann::json VulkanContext::describe() const {
           {"max_compute_shared_memory", properties_.limits.maxComputeSharedMemorySize},
           {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},
           {"memory", {{"mode", to_string(memory_.mode)}, {"reason", memory_.reason}, {"heaps", heaps},
-                      {"max_allocation_bytes", max_allocation_}, {"max_storage_buffer_range", properties_.limits.maxStorageBufferRange}}}};
+                      {"max_allocation_bytes", max_allocation_}, {"max_storage_buffer_range", properties_.limits.maxStorageBufferRange},
+                      {"budget_bytes", budget_ ? nlohmann::json(budget_) : nlohmann::json(nullptr)},
+                      {"kernel_bytes_peak", kernel_bytes_peak_.load()}}}};
 }
 
 std::vector<std::size_t> VulkanContext::preferred_devices() {

@@ -38,6 +38,12 @@ class VulkanContext {
     std::string memory = "auto";
     // With `validation`: the layer's synchronisation checks too (hazards between copies and kernels).
     bool sync_validation = false;
+    // render.device_budget: the most bytes the kernels' buffers may hold at once (0: what the heap has).
+    // Batches shrink to fit it, and a buffer that cannot fit is an error naming it.
+    uint64_t budget_bytes = 0;
+    // render.lose_device_after, for tests: the Nth submission reports VK_ERROR_DEVICE_LOST instead of
+    // running (0: never), so the way a lost device ends a run can be checked on any driver.
+    uint64_t lose_device_after = 0;
   };
 
   explicit VulkanContext(const Options& options);
@@ -87,6 +93,14 @@ class VulkanContext {
   // (its budget less its usage with VK_EXT_memory_budget, else its size).
   uint64_t max_allocation() const { return max_allocation_; }
   uint64_t kernel_heap_available() const;
+  // The run's budget for the kernels' buffers (0: none) and the bytes they hold now and at most so far.
+  uint64_t budget() const { return budget_; }
+  uint64_t kernel_bytes() const { return kernel_bytes_.load(); }
+  uint64_t kernel_bytes_peak() const { return kernel_bytes_peak_.load(); }
+  // A kernel's buffer of `bytes` comes into being (Error naming `what` when it would pass the budget)
+  // or goes.
+  void hold_kernel_bytes(uint64_t bytes, const std::string& what) const;
+  void drop_kernel_bytes(uint64_t bytes) const;
 
   // The staging buffer the transfers (transfers.hpp) copy through, grown up to kStagingBytes and kept for
   // the context's life; `f` runs with it held, so one thread copies through it at a time.
@@ -97,8 +111,10 @@ class VulkanContext {
   WorkCounters work() const;
   void add_work(const WorkCounters& w) const;
 
-  // Records commands into a fresh command buffer, submits it and waits for it to finish.
+  // Records commands into a fresh command buffer, submits it and waits for it to finish. A lost device
+  // (VK_ERROR_DEVICE_LOST) is an Error saying so, and so is every later run() on this context.
   void run(const std::function<void(VkCommandBuffer)>& record) const;
+  bool lost() const { return lost_.load(); }
 
   // Validation messages seen by this context (tests require zero) and the last few of them (for the
   // failure a test reports).
@@ -134,6 +150,9 @@ class VulkanContext {
   MemoryChoice memory_{MemoryMode::mapped, ""};
   bool memory_budget_ = false;
   uint64_t max_allocation_ = UINT64_MAX;
+  uint64_t budget_ = 0, lose_device_after_ = 0;
+  mutable std::atomic<uint64_t> kernel_bytes_{0}, kernel_bytes_peak_{0}, submissions_{0};
+  mutable std::atomic<bool> lost_{false};
   mutable std::mutex work_mutex_, staging_mutex_;
   mutable std::unique_ptr<Buffer> staging_;
   mutable WorkCounters work_;

@@ -1,0 +1,139 @@
+// What the device cannot give: a budget for the kernels' buffers (render.device_budget) cuts a whole-device
+// frame into more batches, the same image as an unbudgeted frame, and the most the buffers ever held stays
+// under it; a mesh that cannot fit is an error naming the buffer, its size and the budget; a lost device
+// (VK_ERROR_DEVICE_LOST, injected by render.lose_device_after) ends the frame with an error saying so, and
+// the context refuses every later submission instead of waiting on a device that will not answer.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/config.hpp"
+#include "core/error.hpp"
+#include "core/pipeline/pipeline.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
+#include "tests/vulkan_fixture.hpp"
+
+namespace strata {
+namespace {
+
+using testing_support::vulkan;
+
+const std::vector<std::string> kWholeDevice = {"render.projector.name=\"vulkan\"", "render.sorter.name=\"bitonic\"",
+                                               "render.compositor.name=\"exact\""};
+
+Scene scene_of(const std::string& text, std::vector<std::string> sets) {
+  toml::table t = toml::parse(text);
+  for (const auto& s : sets) apply_override(t, s);
+  return parse_scene(std::move(t), ".");
+}
+
+std::unique_ptr<VulkanContext> context(MemoryMode mode, uint64_t budget_bytes, uint64_t lose_after = 0) {
+  VulkanContext::Options o;
+  o.validation = true;
+  o.memory = to_string(mode);
+  o.budget_bytes = budget_bytes;
+  o.lose_device_after = lose_after;
+  return std::make_unique<VulkanContext>(o);
+}
+
+// A 160² frame of about 190 k segments (3 MB of them): room for the mesh and the per-pixel buffers in
+// 2 MiB, not for the frame's segments in one batch.
+const std::string kFrame =
+    "[mesh]\ngenerate = \"lattice\"\ncells = 10\nfield = \"marschner_lobb\"\n[image]\nwidth = 160\nheight = 160\n"
+    "[render]\ntiles = [4, 4]\n";
+
+TEST(DeviceBudget, CutsTheFrameIntoBatchesThatFitAndKeepsTheImage) {
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    SCOPED_TRACE(to_string(mode));
+    const Scene scene = scene_of(kFrame, kWholeDevice);
+    auto free_ctx = context(mode, 0);
+    Pipeline whole(scene, free_ctx.get());
+    const FrameResult a = whole.render(1);
+    const uint64_t unbudgeted_peak = free_ctx->kernel_bytes_peak();
+
+    constexpr uint64_t kBudget = uint64_t{2} << 20;
+    auto ctx = context(mode, kBudget);
+    Pipeline cut(scene, ctx.get());
+    const FrameResult b = cut.render(1);
+    EXPECT_EQ(a.batches, 1u);
+    EXPECT_GT(b.batches, 2u);
+    EXPECT_GT(a.stats.segments * sizeof(Segment), kBudget) << "the frame's segments alone must not fit the budget";
+    EXPECT_GT(unbudgeted_peak, kBudget);
+    EXPECT_LE(ctx->kernel_bytes_peak(), kBudget);
+    EXPECT_GT(ctx->kernel_bytes_peak(), kBudget / 2) << "the batches should use the budget, not a sliver of it";
+    EXPECT_EQ(a.stats.segments, b.stats.segments);
+    double d = 0.0;
+    for (std::size_t k = 0; k < a.image.pixels.size(); ++k)
+      for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double(a.image.pixels[k][c]) - double(b.image.pixels[k][c])));
+    EXPECT_LE(d, 1e-6);
+    const nlohmann::json rec = cut.run_record(b);
+    EXPECT_EQ(rec["provenance"]["vulkan_device"]["memory"]["budget_bytes"].get<uint64_t>(), kBudget);
+    EXPECT_EQ(ctx->validation_messages(), 0u);
+  }
+}
+
+TEST(DeviceBudget, AMeshOverTheBudgetIsAnErrorNamingTheSizes) {
+  // 24³ × 6 cells of 16 bytes: 1.3 MiB of cells alone, against a budget of 1 MiB.
+  const Scene scene = scene_of("[mesh]\ngenerate = \"lattice\"\ncells = 24\n[image]\nwidth = 32\nheight = 32\n", kWholeDevice);
+  auto ctx = context(MemoryMode::staged, uint64_t{1} << 20);
+  Pipeline p(scene, ctx.get());
+  try {
+    p.render(1);
+    FAIL() << "a mesh over the device budget rendered";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("render.device_budget (1.0 MiB)"), std::string::npos) << m;
+    EXPECT_NE(m.find("mesh"), std::string::npos) << m;
+    EXPECT_NE(m.find(" MiB"), std::string::npos) << m;
+  }
+  // What failed was given back: nothing stays counted but what the pipeline still holds.
+  EXPECT_LE(ctx->kernel_bytes(), uint64_t{1} << 20);
+}
+
+TEST(DeviceBudget, ABufferFreedIsNoLongerCounted) {
+  auto ctx = context(MemoryMode::mapped, uint64_t{1} << 20);
+  const uint64_t before = ctx->kernel_bytes();
+  {
+    Buffer a(*ctx, 600 << 10, "first buffer");
+    EXPECT_GE(ctx->kernel_bytes(), before + (600 << 10));
+    EXPECT_THROW(Buffer(*ctx, 600 << 10, "second buffer"), Error);
+    Buffer moved = std::move(a);
+    EXPECT_GE(ctx->kernel_bytes(), before + (600 << 10));
+  }
+  EXPECT_EQ(ctx->kernel_bytes(), before);
+  Buffer again(*ctx, 600 << 10, "second buffer");
+  EXPECT_GE(ctx->kernel_bytes(), before + (600 << 10));
+}
+
+TEST(DeviceLost, EndsTheFrameWithAnErrorAndRefusesLaterWork) {
+  // The first submissions come while the pipeline is built (a sorter's measurements, the first uploads),
+  // the later ones within the frame: the loss is an error wherever it falls.
+  const Scene scene = scene_of(kFrame, kWholeDevice);
+  for (const uint64_t after : {1u, 3u, 6u, 12u}) {
+    SCOPED_TRACE(after);
+    auto ctx = context(MemoryMode::staged, 0, after);
+    std::unique_ptr<Pipeline> p;
+    try {
+      p = std::make_unique<Pipeline>(scene, ctx.get());
+      p->render(1);
+      FAIL() << "a frame rendered on a lost device";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("the Vulkan device was lost (VK_ERROR_DEVICE_LOST"), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(ctx->lost());
+    auto refused = [](auto&& work) {
+      try {
+        work();
+        return std::string("ran");
+      } catch (const Error& e) {
+        return std::string(e.what());
+      }
+    };
+    EXPECT_NE(refused([&] { ctx->run([](VkCommandBuffer) {}); }).find("lost earlier in this run"), std::string::npos);
+    if (p) EXPECT_NE(refused([&] { p->render(1); }).find("lost earlier in this run"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace strata
