@@ -473,8 +473,6 @@ def scaling_chart(rep, scale_dir):
         axes[0].bar(x - 0.4 + w * (2 * g + 0.5), frame_rate, w, label=f"{cells / 1e6:.1f} M cells: whole frame")
         axes[0].bar(x - 0.4 + w * (2 * g + 1.5), project_rate, w, label=f"{cells / 1e6:.1f} M cells: projection only")
         axes[1].plot(x, eff, "o-", label=f"{cells / 1e6:.1f} M cells")
-    for ax in axes[:2]:
-        ax.set_xticks(np.arange(len(all_names)), all_names, fontsize=7)
         best = max(range(len(rs)), key=lambda i: frame_rate[i])
         m = rs[0]["provenance"]
         text.append(f"{cells:,} cells ({rs[0]['stats']['segments']:,} segments, {m['hardware_threads']} hardware threads, "
@@ -483,6 +481,8 @@ def scaling_chart(rep, scale_dir):
                     + (f"{frame_rate[best] / frame_rate[0]:.2f}× the single process ({names[0]}, "
                        f"{frame_seconds(rs[0]):.1f} s); " if base else "")
                     + "efficiency " + ", ".join(f"{n} {e:.0%}" for n, e in zip(names, eff) if not math.isnan(e)) + ".")
+    for ax in axes[:2]:
+        ax.set_xticks(np.arange(len(all_names)), all_names, fontsize=7)
     axes[0].set_ylabel("M tets/s")
     axes[0].legend(fontsize=7)
     axes[1].set_ylabel("efficiency (speedup over 1 process ÷ processes)")
