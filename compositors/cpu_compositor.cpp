@@ -53,7 +53,7 @@ class CpuCompositor final : public Compositor {
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         auto l = lists.list(batch.list_begin + k);
-        if (batch.gather) batch.gather->gather(lists.offsets[batch.list_begin + k], l.size(), l.data());
+        if (batch.gather) batch.gather->gather_list(batch.list_begin + k, l.data());
         if (fused_) sort_list_cpu(l);
         rgba[k] = exact_ ? composite_exact(*exact_table_, l) : fp64_ ? glm::vec4(sampled_list(l, table64_)) : sampled_list(l, table_);
       }

@@ -18,6 +18,9 @@ class ListGather {
   virtual ~ListGather() = default;
   // Segments [first, first + count) of the frame, in list order, to `out`.
   virtual void gather(uint64_t first, uint64_t count, Segment* out) const = 0;
+  // The whole of list `list` (its index in the frame's lists) to `out`: what a module that gathers list by
+  // list calls, with no search for the list a segment range starts in.
+  virtual void gather_list(std::size_t list, Segment* out) const = 0;
 };
 
 }  // namespace strata

@@ -37,6 +37,16 @@ void ListShares::gather(uint64_t first, uint64_t count, Segment* out) const {
   parallel_for(count, threads_, kGrain, [&](std::size_t b, std::size_t e) { gather_serial(first + b, e - b, out + b); });
 }
 
+void ListShares::gather_list(std::size_t list, Segment* out) const {
+  if (list < begin_ || list >= end_) return;  // another compositor's list: empty here
+  const std::size_t k = list - begin_;
+  for (const ListShare& s : shares_) {
+    const uint64_t n = s.offsets[k + 1] - s.offsets[k];
+    std::memcpy(out, s.segments + (s.offsets[k] - s.offsets[0]), n * sizeof(Segment));
+    out += n;
+  }
+}
+
 void ListShares::gather_serial(uint64_t first, uint64_t count, Segment* out) const {
   const uint64_t* offsets = lists_->offsets.data();
   const uint64_t last = first + count;

@@ -27,6 +27,7 @@ class ListShares final : public ListGather {
   void set_threads(int threads) { threads_ = threads; }
 
   void gather(uint64_t first, uint64_t count, Segment* out) const override;
+  void gather_list(std::size_t list, Segment* out) const override;
 
  private:
   void gather_serial(uint64_t first, uint64_t count, Segment* out) const;

@@ -224,7 +224,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     const Camera& camera = frame_.camera;
     const TileLayout& layout = frame_.layout;
     const bool ordered = ordered_;
-    keys_.prepare(b);
+    keys_.reserve(b);
     const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
     const uint64_t bytes = b.segment_count() * sizeof(Segment);
     ensure_capacity(ctx_, filled_, std::max<uint64_t>(bytes, sizeof(Segment)), "filled segments");
@@ -232,8 +232,17 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      const VkBufferCopy region{0, 0, b.list_count() * sizeof(uint32_t)};
-      if (region.size) vkCmdCopyBuffer(cmd, keys_.offsets().handle(), cursor_.handle(), 1, &region);
+      // The keys' lists share the batch's offsets, and each list's fill cursor starts at its offset: both
+      // copied on the device from `out`'s, which the image stage (or project()) has just sent.
+      VkMemoryBarrier written{};
+      written.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+      written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+      written.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
+                           1, &written, 0, nullptr, 0, nullptr);
+      const VkBufferCopy offsets{0, 0, (b.list_count() + 1) * sizeof(uint32_t)}, cursors{0, 0, b.list_count() * sizeof(uint32_t)};
+      vkCmdCopyBuffer(cmd, out.offsets().handle(), keys_.offsets().handle(), 1, &offsets);
+      if (cursors.size) vkCmdCopyBuffer(cmd, out.offsets().handle(), cursor_.handle(), 1, &cursors);
       compute_barrier(cmd);
       CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
       p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);

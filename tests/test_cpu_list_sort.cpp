@@ -109,5 +109,27 @@ TEST(CpuListSort, LongRunOfEqualDepthsIsOrderedByTheOtherKeys) {
   expect_same(l, want, "20000 segments at depth ±0");
 }
 
+// Lists reversed at the top level and ordered within (blocks back to front, each block in order, as a
+// lattice visited in storage order gives from some views) and fully reversed ones, which insertion sort
+// hands on to radix: in order.
+TEST(CpuListSort, ListsArrivingReversedComeOutInOrder) {
+  std::mt19937 rng(17);
+  for (std::size_t n : {3, 7, 32, 33, 90, 235, 1000}) {
+    const std::vector<Segment> sorted = expected(tricky_list(n, rng));
+    std::vector<Segment> reversed(sorted.rbegin(), sorted.rend());
+    std::vector<Segment> blocks;
+    for (std::size_t end = n; end > 0;) {
+      const std::size_t begin = end > 5 ? end - 5 : 0;
+      blocks.insert(blocks.end(), sorted.begin() + begin, sorted.begin() + end);
+      end = begin;
+    }
+    for (auto* input : {&reversed, &blocks}) {
+      auto l = *input;
+      sort_list_cpu(l);
+      expect_same(l, sorted, (input == &reversed ? "reversed, n = " : "reversed blocks, n = ") + std::to_string(n));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace strata

@@ -101,10 +101,10 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
     }
     EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
     EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
-    // No segment: per pixel its list's offset (for the lists and for the rank keys), the sort's class
-    // lists (a word a list at most, twice: the rank sort's and the sorter's) to the device; its count,
-    // the classes' hand-on flags and its colour back.
-    EXPECT_LE(to_device, 4 * (pixels + 1) * sizeof(uint32_t) + 4096);
+    // No segment: per pixel its list's offset (once: the rank keys' lists copy it on the device), the
+    // sort's class lists (a word a list at most, twice: the rank sort's and the sorter's) to the device;
+    // its count, the classes' hand-on flags and its colour back.
+    EXPECT_LE(to_device, 3 * (pixels + 1) * sizeof(uint32_t) + 4096);
     EXPECT_LE(to_host, pixels * (3 * sizeof(uint32_t) + sizeof(glm::vec4)) + 4096);
     EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
   }

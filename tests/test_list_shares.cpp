@@ -88,6 +88,15 @@ TEST(ListShares, GatheredRangesAreTheListsTheSharesWereCutFrom) {
           ASSERT_EQ(out[count].z_back, -7.0f) << "wrote past the range";
         }
       }
+      // List by list, as a gathering compositor asks: each list whole, nothing past it, nothing for a list
+      // outside this compositor's range.
+      for (std::size_t l = 0; l < whole.list_count(); ++l) {
+        const uint64_t n = whole.offsets[l + 1] - whole.offsets[l];
+        std::vector<Segment> out(n + 1, Segment{-7.0f, -7.0f, -7.0f, -7.0f});
+        shares.gather_list(l, out.data());
+        ASSERT_TRUE(same_bits(out.data(), whole.segments.data() + whole.offsets[l], n)) << "list " << l;
+        ASSERT_EQ(out[n].z_back, -7.0f) << "wrote past list " << l;
+      }
     }
 }
 

@@ -37,7 +37,7 @@ void DeviceLists::upload(const Batch& b) {
   }
 }
 
-void DeviceLists::prepare(const Batch& b) {
+void DeviceLists::reserve(const Batch& b) {
   // What the heap has left is the allocations' own concern (an error naming the buffer); a batch past a
   // binding is the planner's mistake.
   if (b.segment_count() > bindable_segments(ctx_)) throw Error("internal: batch larger than the device can bind");
@@ -45,6 +45,10 @@ void DeviceLists::prepare(const Batch& b) {
   segment_count_ = static_cast<uint32_t>(b.segment_count());
   ensure_capacity(ctx_, segments_, segment_count_ * sizeof(Segment), "segment buffer");
   ensure_capacity(ctx_, offsets_, (list_count_ + 1) * sizeof(uint32_t), "list offset buffer");
+}
+
+void DeviceLists::prepare(const Batch& b) {
+  reserve(b);
   offsets_host_.resize(b.list_count() + 1);
   for (std::size_t i = 0; i <= b.list_count(); ++i)
     offsets_host_[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);

@@ -24,6 +24,9 @@ class DeviceLists {
   // The batch's offsets on the device and room for its segments, for a kernel to write them (a device
   // projector): no segment crosses from the host.
   void prepare(const Batch& batch);
+  // Room for the batch's segments and offsets, nothing written: for lists whose offsets a command copies
+  // from another DeviceLists of the same batch.
+  void reserve(const Batch& batch);
 
   const Buffer& segments() const { return segments_; }
   const Buffer& offsets() const { return offsets_; }
