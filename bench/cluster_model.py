@@ -17,7 +17,9 @@ A layout is ranks placed on nodes of C cores; a rank of t threads does per frame
     node on its exchange thread, and at compositor 0 the image (and the other compositors' tiles over the
     network) on its main thread;
 and the pipeline is double-buffered, so in the steady state the period is the largest of
-  - each rank's own time (its thread work over min(t, C), plus its serial part),
+  - each rank's own time (its thread work over min(t, C), plus its serial part), its threads slowed only by
+    other processes' load: its sibling ranks are not always runnable (they wait on the exchange), so where
+    ranks outnumber cores it is the next bound that time-slices them,
   - each node's total core-seconds over C (time-slicing where ranks outnumber cores),
   - each node's bytes in or out over the network bandwidth, plus a latency per message,
   - each compositor's exchange thread (its receive copies and network time).
@@ -27,7 +29,9 @@ layout run here; the cluster prediction has none. `others` comes from the cores 
 average (its ranks' user + system seconds over its wall time, GNU time's figures in its .time file:
 with T threads on C cores, others = C·T / cores had − T), an input measured beside each run rather than
 predicted; the 1-minute load average less the run's threads is the fallback, and a poor one here (it
-counts niced and briefly runnable work). It knows nothing of load imbalance between compositors (it gives each segments / P)
+counts niced and briefly runnable work). The cores a run had also fall short of its threads where they
+wait on the exchange, which this reads as load: on a machine with nothing else running, `--others none`
+takes the background as nothing instead. It knows nothing of load imbalance between compositors (it gives each segments / P)
 or of the CPU a TCP stack spends.
 
 Usage: cluster_model.py SCALE_DIR [--cells CELLS] [--cores-per-node C]
@@ -142,17 +146,18 @@ def predict(cal, n, p, threads, nodes, cores, network=None, rank_cores=None, oth
     own = [0.0] * world  # the rank's main and module threads' time
     xthread = [0.0] * world  # its exchange thread's time
     out_bytes, in_bytes, messages = {}, {}, {}
+    own_rate = thread_rate(cores, threads, others)
     for r in range(n):
         work = cal.c_proj * cal.cells / n
         core_s[r] += work
-        own[r] = work / (min(threads, cores) * rate)
+        own[r] = work / (min(threads, cores) * own_rate)
     share = cal.segments / (n * p) * SEGMENT_BYTES + cal.pixels / p * OFFSET_BYTES  # one projection rank to one compositor
     for j in range(p):
         r = n + j
         segs = cal.segments / p
         work = (cal.c_sc + SEGMENT_BYTES / cal.copy_bw) * segs
         core_s[r] += work
-        own[r] = work / (min(threads, cores) * rate)
+        own[r] = work / (min(threads, cores) * own_rate)
         for q in range(n):
             if nodes[q] == nodes[r]:
                 xthread[r] += share / cal.copy_bw
@@ -168,7 +173,7 @@ def predict(cal, n, p, threads, nodes, cores, network=None, rank_cores=None, oth
     for j in range(1, p):
         tile_bytes = cal.pixels / p * 16
         image += tile_bytes / cal.copy_bw if nodes[n + j] == nodes[c0] else tile_bytes / bw + lat
-    own[c0] += image / rate
+    own[c0] += image / own_rate
     core_s[c0] += image
     bounds = {}
     for r in range(world):
@@ -196,7 +201,11 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--cells", type=int, default=None, help="lattice whose (1, 1) run calibrates the cluster prediction")
     ap.add_argument("--cores-per-node", type=int, default=2)
+    ap.add_argument("--others", choices=["cpu", "none"], default="cpu",
+                    help="other processes' load during the runs: from the cores each run had (cpu), or none (a machine with "
+                         "nothing else running)")
     a = ap.parse_args()
+    quiet = a.others == "none"
     runs = []
     for f in sorted(glob.glob(os.path.join(a.dir, "lattice*.json"))):
         r = json.load(open(f))
@@ -207,12 +216,15 @@ def main():
     for f, r in runs:
         if r["parallel"]["world"] == 1:
             cores = r["provenance"]["hardware_threads"]
-            cals[r["stats"]["tets"]] = Calibration(r, copy_bw, others_from_cpu(f[:-5] + ".time", cores, cores))
+            cals[r["stats"]["tets"]] = Calibration(r, copy_bw, 0.0 if quiet else others_from_cpu(f[:-5] + ".time", cores, cores))
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
     lines.append("Calibrated on each lattice's single-process run alone (its steps' medians; see the script's docstring for the "
                  f"terms) and a memcpy probe ({copy_bw / 1e9:.2f} GB/s on one core, measured as this file was written, load "
-                 f"{os.getloadavg()[0]:.2f}, corrected for it). Each run's other load: its load average less its own threads, "
-                 "sharing the cores fairly with them, from the cores the run had (user + system over wall; see the script). Every layout below ran on this one machine, all ranks on one node of "
+                 f"{os.getloadavg()[0]:.2f}, corrected for it). "
+                 + ("Other processes' load: none (`--others none`: these runs had the machine to themselves). " if quiet else
+                    "Each run's other load: its load average less its own threads, sharing the cores fairly with them, from the "
+                    "cores the run had (user + system over wall; see the script). ")
+                 + "Every layout below ran on this one machine, all ranks on one node of "
                  f"{next(iter(cals.values())).cores} cores, over shared memory; the model's bound that set the period is named. "
                  "Target (issue 24): within 20 % on every layout.")
     lines.append("")
@@ -236,7 +248,7 @@ def main():
         t = threads_of(r)
         pinned = f.endswith("-pinned.json")
         # Pinned: each rank's threads bound to a core of its own.
-        others = others_from_cpu(f[:-5] + ".time", p["world"] * t, cal.cores)
+        others = 0.0 if quiet else others_from_cpu(f[:-5] + ".time", p["world"] * t, cal.cores)
         if others is None:
             others = background(r["provenance"]["load_average"], p["world"] * t)
         model, which = predict(cal, p["projectors"], p["compositors"], t, [0] * p["world"], cal.cores, None, 1 if pinned else None, others)
