@@ -12,6 +12,7 @@ add_library(strata_projectors OBJECT
 strata_shader(strata_projectors project_vertices.comp)
 strata_shader(strata_projectors project_cells.comp)
 strata_shader(strata_projectors project_gather.comp)
+strata_shader(strata_projectors project_offsets.comp)
 
 # The SIMD projectors mark only their lane functions for SSE4.1 / AVX2 / AVX-512 (gnu::target, checked
 # against the CPU at run time), so the folder needs no instruction-set flag. No contraction into FMAs

@@ -27,6 +27,7 @@
 
 #include "project_cells.spv.h"
 #include "project_gather.spv.h"
+#include "project_offsets.spv.h"
 #include "project_vertices.spv.h"
 
 namespace strata {
@@ -43,6 +44,11 @@ struct CellPush {
 struct GatherPush {
   uint32_t segment_count, list_count;
 };
+struct OffsetsPush {
+  uint32_t mode, first, count;
+};
+// project_offsets.comp: a chunk per invocation, and at most kSerialChunks chunk sums scanned by one.
+constexpr uint32_t kOffsetChunk = 64, kSerialChunks = 4096;
 enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3 };
 
 // Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
@@ -62,6 +68,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
         cells_(ctx, project_cells_spv, 12, sizeof(CellPush), "project_cells"),
         gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
+        offsets_(ctx, project_offsets_spv, 3, sizeof(OffsetsPush), "project_offsets"),
         timer_(ctx, 2),
         keys_(ctx),
         out_(ctx),
@@ -81,7 +88,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     if (host_capacity_.list_count != lists.list_count() || host_capacity_.segments == 0)
       host_capacity_ = {lists.list_count(), max_batch_segments()};
     for (Batch& b : plan_batches(lists, host_capacity_.segments)) {
-      out_.prepare(b);
+      out_.reserve(b);
       fill(b, out_);
       out_.download(b);
     }
@@ -114,9 +121,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   nlohmann::json report() const override {
     return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
-            {"device_seconds", pass_seconds_.count + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
+            {"device_seconds", pass_seconds_.count + pass_seconds_.offsets + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
             {"device_seconds_by_pass",
-             {{"count", pass_seconds_.count}, {"fill", pass_seconds_.fill}, {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
+             {{"count", pass_seconds_.count}, {"offsets", pass_seconds_.offsets}, {"fill", pass_seconds_.fill},
+              {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
             {"large_cell_blocks", blocks_listed_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
@@ -218,8 +226,55 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     return counts;
   }
 
-  // The batch's segments, in visiting order, into `out` (its offsets there already).
+  // The batch's offsets into `out`: the exclusive scan of its lists' counts, level by level (a level's
+  // chunk sums scanned by the level above, until one invocation can scan them).
+  void offsets_pass(const Batch& b, DeviceLists& out) {
+    std::vector<uint32_t> sizes;
+    for (uint64_t n = b.list_count();;) {
+      n = (n + kOffsetChunk - 1) / kOffsetChunk;
+      sizes.push_back(static_cast<uint32_t>(n));
+      if (n <= kSerialChunks) break;
+    }
+    if (scan_sums_.size() < sizes.size()) scan_sums_.resize(sizes.size()), scan_prefix_.resize(sizes.size());
+    for (std::size_t l = 0; l < sizes.size(); ++l) {
+      ensure_capacity(ctx_, scan_sums_[l], std::max<std::size_t>(sizes[l], 1) * sizeof(uint32_t), "offset scan sums");
+      ensure_capacity(ctx_, scan_prefix_[l], (sizes[l] + 1) * sizeof(uint32_t), "offset scan prefixes");
+    }
+    const uint64_t lists = b.list_count();
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      scan_level(cmd, counts_, static_cast<uint32_t>(b.list_begin), static_cast<uint32_t>(lists), out.offsets(), sizes, 0);
+      timer_.write(cmd, 1);
+    });
+    pass_seconds_.offsets += timer_.seconds(0, 1);
+  }
+
+  // in[first, first + n) to its exclusive prefix and total in out[0, n].
+  void scan_level(VkCommandBuffer cmd, const Buffer& in, uint32_t first, uint32_t n, const Buffer& out, const std::vector<uint32_t>& sizes,
+                  std::size_t level) {
+    const uint32_t m = sizes[level];
+    const Buffer& sums = scan_sums_[level];
+    const OffsetsPush reduce{0, first, n};
+    offsets_.dispatch(cmd, {&in, &sums, &dummy_}, &reduce, m, {uint64_t{n} * 4, uint64_t{m} * 4});
+    compute_barrier(cmd);
+    const Buffer* base = &sums;
+    if (level + 1 == sizes.size()) {
+      const OffsetsPush scan{1, 0, m};
+      offsets_.dispatch(cmd, {&dummy_, &sums, &dummy_}, &scan, 1, {uint64_t{m} * 4, uint64_t{m} * 4});
+    } else {
+      scan_level(cmd, sums, 0, m, scan_prefix_[level], sizes, level + 1);
+      base = &scan_prefix_[level];
+    }
+    compute_barrier(cmd);
+    const OffsetsPush distribute{2, first, n};
+    offsets_.dispatch(cmd, {&in, base, &out}, &distribute, m, {uint64_t{n} * 4 + uint64_t{m} * 4, (uint64_t{n} + 1) * 4});
+    compute_barrier(cmd);
+  }
+
+  // The batch's segments, in visiting order, into `out` (its offsets first, from the counts).
   void fill_pass(const Batch& b, DeviceLists& out) {
+    offsets_pass(b, out);
     const Mesh& mesh = *frame_.mesh;
     const Camera& camera = frame_.camera;
     const TileLayout& layout = frame_.layout;
@@ -276,10 +331,11 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   VulkanContext& ctx_;
   CellOrder order_;
   int threads_;
-  ComputeKernel vertices_, cells_, gather_;
+  ComputeKernel vertices_, cells_, gather_, offsets_;
   TimestampQueries timer_;
   DeviceLists keys_, out_;
   SegmentedSort sort_;
+  std::vector<Buffer> scan_sums_, scan_prefix_;
   Buffer filled_, positions_, tets_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
   Frame frame_;
   bool ordered_ = false;
@@ -295,7 +351,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
   // The frame's GPU-timestamp seconds in each pass.
   struct PassSeconds {
-    double count = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
+    double count = 0.0, offsets = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
   } pass_seconds_;
 };
 

@@ -1,8 +1,8 @@
 // The whole frame on the device (ImageStage::run_on_device): with the `vulkan` projector, a device sorter
 // and a device compositor, the image, the statistics and the inversions equal those of the same sorter
 // and compositor fed by the `scalar` projector on the host (lists uploaded), within 1e-5; the run record
-// says the lists stayed on the device, and after the first frame only the offsets and the camera cross
-// to the device and only the counts and the colours come back.
+// says the lists stayed on the device, and after the first frame only the sorts' class lists and the
+// camera cross to the device (the offsets are scanned there) and only the counts and the colours come back.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -101,10 +101,10 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
     }
     EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
     EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
-    // No segment: per pixel its list's offset (once: the rank keys' lists copy it on the device), the
-    // sort's class lists (a word a list at most, twice: the rank sort's and the sorter's) to the device;
-    // its count, the classes' hand-on flags and its colour back.
-    EXPECT_LE(to_device, 3 * (pixels + 1) * sizeof(uint32_t) + 4096);
+    // No segment and no offset (the device scans its counts): per pixel only the sorts' class lists (a
+    // word a list at most, twice: the rank sort's and the sorter's) to the device; its count, the classes'
+    // hand-on flags and its colour back.
+    EXPECT_LE(to_device, 2 * (pixels + 1) * sizeof(uint32_t) + 4096);
     EXPECT_LE(to_host, pixels * (3 * sizeof(uint32_t) + sizeof(glm::vec4)) + 4096);
     EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
   }
@@ -119,6 +119,30 @@ TEST_F(DeviceFrame, BatchesOfAFewTileRowsGiveTheSameImage) {
   EXPECT_EQ(whole.frame.batches, 1u);
   EXPECT_GT(cut.frame.batches, 2u);
   EXPECT_LE(max_difference(whole.frame.image, cut.frame.image), 1e-6);
+}
+
+// 640 × 480 = 307,200 lists in one batch: more chunk sums (4,800) than one invocation scans, so the offset
+// scan takes two levels; small batches (render.batch_segments) of the same frame scan in one.
+TEST_F(DeviceFrame, OffsetsOfAQuarterMillionListsAreScannedInTwoLevels) {
+  const std::string scene = "[mesh]\ngenerate = \"lattice\"\ncells = 3\nfield = \"marschner_lobb\"\n"
+                            "[image]\nwidth = 640\nheight = 480\n[render]\ntiles = [2, 2]\n";
+  const std::vector<std::string> m = {"render.sorter.name=\"bitonic\"", "render.compositor.name=\"exact\""};
+  auto with = [&](const char* projector, const char* extra) {
+    std::vector<std::string> s = m;
+    s.push_back(std::string("render.projector.name=\"") + projector + "\"");
+    if (*extra) s.push_back(extra);
+    return s;
+  };
+  const Rendered host = render(scene, with("scalar", "")), whole = render(scene, with("vulkan", "")),
+                 cut = render(scene, with("vulkan", "render.batch_segments=200000"));
+  EXPECT_EQ(whole.frame.batches, 1u);
+  EXPECT_GT(cut.frame.batches, 1u);
+  EXPECT_GT(host.frame.stats.covered_pixels, 100000u);
+  for (const Rendered* r : {&whole, &cut}) {
+    EXPECT_EQ(r->frame.stats.segments, host.frame.stats.segments);
+    EXPECT_EQ(r->frame.stats.longest_list, host.frame.stats.longest_list);
+    EXPECT_LE(max_difference(host.frame.image, r->frame.image), 1e-5);
+  }
 }
 
 TEST_F(DeviceFrame, AHostSorterGetsTheListsDownloadedAndTheRecordSaysSo) {

@@ -139,7 +139,7 @@ std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, S
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
     clock.timed(phases.project, work.project, [&] {
-      device_lists_->prepare(batch);
+      device_lists_->reserve(batch);
       projection.fill(batch, *device_lists_);
     });
     clock.timed(phases.sort, work.sort, [&] { sorter_->sort(batch); });
