@@ -56,6 +56,7 @@ void expect_sorted_like_std(const SegmentLists& got, const SegmentLists& input) 
     std::vector<Segment> want(input.list(i).begin(), input.list(i).end());
     std::sort(want.begin(), want.end(), visibility_before);
     auto l = got.list(i);
+    if (l.empty()) continue;  // memcmp may not be given an empty vector's null data
     ASSERT_EQ(std::memcmp(l.data(), want.data(), l.size_bytes()), 0) << "list " << i << " (length " << l.size() << ")";
   }
 }
