@@ -51,17 +51,15 @@ fuzz: build
 
 # The test suite built with ASan + UBSan (GCC): every test but the viewer (a window under Xvfb), MPI
 # (mpirun's own processes) and memory (an address-space limit, which ASan's shadow memory cannot live
-# under); leaks are checked in strata's code, not in the Vulkan driver's. The validation layer is
-# preloaded: the loader unloads it with each instance, and what its synchronisation checks keep for the
-# process would then be reported from an unnamed module no suppression can match.
+# under); leaks are checked in strata's code, not in the Vulkan driver's (tests/keep_validation_layer.cpp
+# keeps the validation layer mapped, so that its leaks are named and suppressed).
 ASAN_DIR ?= build-asan
 test-asan: setup
 	@cmake -S . -B $(ASAN_DIR) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" > /dev/null
 	@cmake --build $(ASAN_DIR) -j $(JOBS)
 	@mkdir -p $(ASAN_DIR)/xdg-runtime && chmod 700 $(ASAN_DIR)/xdg-runtime
-	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:verify_asan_link_order=0 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
-	  LD_PRELOAD=libVkLayer_khronos_validation.so \
+	cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -E '^(viewer|mpi|memory)\.'
 
 # Benchmarks (not part of the tests): Google Benchmark JSON under bench/results/, summarised in Markdown.

@@ -6,6 +6,7 @@ add_executable(strata_tests
   test_compositors.cpp
   test_device_frame.cpp
   test_device_faults.cpp
+  keep_validation_layer.cpp
   test_config.cpp
   test_convert.cpp
   test_cpu_list_sort.cpp
