@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Turns list_sort_benchmark's JSON into a Markdown table: M segments/s of each way of sorting one list,
-by list length, shuffled and nearly sorted, the fastest of each row in bold."""
+by list length, shuffled, nearly sorted and shuffled in blocks of 8, the fastest of each row in bold."""
 import json
 import sys
 from collections import defaultdict
@@ -20,9 +20,13 @@ def main(path):
         speed[(int(order), int(length))][method] = b["items_per_second"] / 1e6
     print_header("Sorting one pixel's list on the CPU", single_thread_lines(ctx))
     print("- lists of 16-byte segments, depths uniform over a narrow range; M segments sorted per second")
-    print("- `chosen` is sort_list_cpu (insertion sort up to 32, then insertion sort while it shifts at most 4 per segment, else radix);")
-    print("  `chosen_comparison` the same with std::sort in radix's place\n")
-    for order, label in ((0, "shuffled"), (1, "nearly sorted (every fifth pair swapped)")):
+    print("- `window`: each segment ranked among its 16 neighbours either side in vector lanes (the widest this CPU runs),")
+    print("  radix where a segment lies further than that from its place (the shuffled lists past 17)")
+    print("- `chosen` is sort_list_cpu: `window` except for lists up to 32 with at most one in four segments before its")
+    print("  predecessor (insertion sort); where `window` refuses, insertion sort up to 32, then insertion sort while it shifts")
+    print("  at most 4 per segment, else radix; `chosen_comparison` the same with std::sort in radix's place\n")
+    for order, label in ((0, "shuffled"), (1, "nearly sorted (every fifth pair swapped)"),
+                         (2, "blocks of 8 shuffled (as a lattice's storage order gives: each segment within 7 places of its place)")):
         print(f"## {label}\n")
         print("| length | " + " | ".join(methods) + " |")
         print("| ---: | " + " | ".join("---:" for _ in methods) + " |")

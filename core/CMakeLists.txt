@@ -5,6 +5,7 @@ add_library(strata_core STATIC
   batch.cpp
   camera.cpp
   config.cpp
+  cpu_list_sort.cpp
   image.cpp
   list_shares.cpp
   memory.cpp
@@ -15,6 +16,7 @@ add_library(strata_core STATIC
   segment_lists.cpp
   tile_layout.cpp
   transfer_function.cpp)
+set_source_files_properties(cpu_list_sort.cpp PROPERTIES COMPILE_OPTIONS "-Wno-psabi")
 target_include_directories(strata_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(strata_core
   PUBLIC strata_mesh glm::glm tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json Threads::Threads

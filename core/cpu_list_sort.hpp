@@ -80,25 +80,52 @@ inline void radix_sort_segments(std::span<Segment> l) {
   }
 }
 
+// How far from its place window_rank_sort finds a segment: it compares each with this many neighbours on
+// either side, so it sorts every list of up to kRankWindow + 1 segments.
+inline constexpr std::size_t kRankWindow = 16;
+
+// Sorts `l` by ranking each segment among its kRankWindow neighbours on either side, in vector lanes,
+// when that gives every segment its place: always for lists of up to kRankWindow + 1, and for
+// longer ones when no segment is further than that from where it belongs (checked). Returns false,
+// leaving `l` as it was, otherwise. `lanes`: 16 (AVX-512), 8 (AVX2) or 4 (SSE2) keys a step, all giving
+// the same list; 0 the widest this CPU runs (widest_rank_lanes), which is the fastest.
+bool window_rank_sort(std::span<Segment> l, int lanes = 0);
+int widest_rank_lanes();
+
 }  // namespace detail
 
-// How sort_list_cpu chooses, per list: lists up to `insertion_limit` by insertion sort; longer ones by
-// insertion sort while it has shifted at most `shift_budget` elements per segment (nearly ordered lists,
-// as incoming order on lattices and centroid order give), else by radix on the depth, which beats
-// std::sort from about 24 segments up (bench/results/list-sort.md), or by std::sort with
-// `comparison_sort`. The result depends on none of them: the visibility order is total.
+// How sort_list_cpu chooses, per list. With `window_rank`, window_rank_sort takes every list except short
+// ones (up to `insertion_limit`) that are already nearly in order (at most one in four segments before
+// its predecessor), which insertion sort does faster, and longer lists with a segment further than 16
+// places from its place, which it leaves. Those, or all lists without it: up to `insertion_limit` by
+// insertion sort; longer ones by insertion sort while it has shifted at most `shift_budget` elements per
+// segment, else by radix on the depth, which beats std::sort from about 24 segments up, or by std::sort
+// with `comparison_sort` (bench/results/list-sort.md). The result depends on none of them: the
+// visibility order is total.
 struct ListSortChoice {
   std::size_t insertion_limit = 32;
   std::size_t shift_budget = 4;
   bool comparison_sort = false;
+  bool window_rank = true;
 };
 
 inline void sort_list_cpu(std::span<Segment> l, const ListSortChoice& how = {}) {
-  if (l.size() <= how.insertion_limit) {
+  const std::size_t n = l.size();
+  if (n < 2) return;
+  if (how.window_rank) {
+    bool nearly_ordered = false;
+    if (n <= how.insertion_limit) {
+      std::size_t descents = 0;
+      for (std::size_t i = 1; i < n; ++i) descents += l[i].z_back > l[i - 1].z_back;
+      nearly_ordered = 4 * descents <= n;
+    }
+    if (!nearly_ordered && detail::window_rank_sort(l)) return;
+  }
+  if (n <= how.insertion_limit) {
     detail::insertion_sort_segments(l);
     return;
   }
-  if (detail::insertion_sort_bounded(l, how.shift_budget * l.size())) return;
+  if (detail::insertion_sort_bounded(l, how.shift_budget * n)) return;
   if (how.comparison_sort)
     std::sort(l.begin(), l.end(), visibility_before);
   else

@@ -61,6 +61,7 @@ class BucketedSorter final : public Sorter {
       j["host_method"] = "the cpu sorter's list sort, thresholds measured";
       j["insertion_limit"] = how_ ? int64_t(how_->insertion_limit) : -1;
       j["shift_budget"] = how_ ? int64_t(how_->shift_budget) : -1;
+      if (how_) j["window_rank"] = how_->window_rank;
     }
     gpu_.add_to(j);
     return j;
@@ -91,20 +92,21 @@ class BucketedSorter final : public Sorter {
     ListSortChoice best;
     double best_time = INFINITY;
     std::vector<Segment> copy;
-    for (std::size_t limit : {16, 32, 64})
-      for (std::size_t budget : {1, 4, 16}) {
-        const ListSortChoice how{limit, budget, false};
-        // The best of three: one timing of a few milliseconds is at the mercy of a shared machine.
-        double s = INFINITY;
-        for (int rep = 0; rep < 3; ++rep) {
-          copy = sample;
-          const auto t = Clock::now();
-          for (std::size_t k = 0; k + 1 < starts.size(); ++k)
-            sort_list_cpu(std::span<Segment>(copy.data() + starts[k], starts[k + 1] - starts[k]), how);
-          s = std::min(s, since(t));
+    for (bool window : {true, false})
+      for (std::size_t limit : {16, 32, 64})
+        for (std::size_t budget : {1, 4, 16}) {
+          const ListSortChoice how{limit, budget, false, window};
+          // The best of three: one timing of a few milliseconds is at the mercy of a shared machine.
+          double s = INFINITY;
+          for (int rep = 0; rep < 3; ++rep) {
+            copy = sample;
+            const auto t = Clock::now();
+            for (std::size_t k = 0; k + 1 < starts.size(); ++k)
+              sort_list_cpu(std::span<Segment>(copy.data() + starts[k], starts[k + 1] - starts[k]), how);
+            s = std::min(s, since(t));
+          }
+          if (s < best_time) best_time = s, best = how;
         }
-        if (s < best_time) best_time = s, best = how;
-      }
     return best;
   }
 

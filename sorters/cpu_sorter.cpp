@@ -1,5 +1,6 @@
-// The lists sorted natively on the CPU (insertion sort for short or nearly ordered lists, radix on the
-// depth or std::sort beyond), lists spread over threads: the honest baseline for a machine without a GPU.
+// The lists sorted natively on the CPU (each segment ranked among its neighbours in vector lanes where
+// that places it, insertion sort for short nearly ordered lists, radix on the depth or std::sort beyond),
+// lists spread over threads: the honest baseline for a machine without a GPU.
 #include <chrono>
 
 #include "core/cpu_list_sort.hpp"
@@ -14,7 +15,7 @@ class CpuSorter final : public Sorter {
   explicit CpuSorter(const ModuleParams& p)
       : threads_(static_cast<int>(p.integer("threads"))),
         how_{static_cast<std::size_t>(p.integer("insertion_limit")), static_cast<std::size_t>(p.integer("shift_budget")),
-             p.text("long_lists") == "std_sort"} {}
+             p.text("long_lists") == "std_sort", p.flag("window_rank")} {}
 
   Residence residence() const override { return Residence::host; }
   bool exact() const override { return true; }
@@ -32,7 +33,8 @@ class CpuSorter final : public Sorter {
   }
 
   nlohmann::json report() const override {
-    return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}, {"long_lists", how_.comparison_sort ? "std_sort" : "radix"}, {"passes", 1}, {"dispatches", 0},
+    return {{"lists", lists_}, {"seconds", seconds_}, {"threads", threads_}, {"long_lists", how_.comparison_sort ? "std_sort" : "radix"},
+            {"window_rank", how_.window_rank}, {"passes", 1}, {"dispatches", 0},
             {"device_seconds", 0.0}};
   }
 
@@ -45,9 +47,13 @@ class CpuSorter final : public Sorter {
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(
     {"cpu",
-     "the lists sorted on the CPU: insertion sort for short or nearly ordered lists, radix beyond, threaded (exact)",
+     "the lists sorted on the CPU: ranks among 16 neighbours each side in vector lanes, insertion sort for short nearly "
+     "ordered lists, radix beyond, threaded (exact)",
      {{"threads", int64_t{0}, "worker threads; 0 = all cores", {}, 0.0, 1024.0},
-      {"insertion_limit", int64_t{32}, "lists up to this length use insertion sort", {}, 0.0, 4096.0},
+      {"window_rank", true,
+       "rank each segment among its 16 neighbours either side, in vector lanes (no branch to mispredict), where that "
+       "places every segment of the list (checked)", {}},
+      {"insertion_limit", int64_t{32}, "lists up to this length use insertion sort (with window_rank: when nearly ordered)", {}, 0.0, 4096.0},
       {"shift_budget", int64_t{4}, "longer lists stay with insertion sort while it shifts at most this many per segment",
        {}, 0.0, 1e6},
       {"long_lists", std::string("radix"), "longer lists that are not nearly ordered: radix on the depth, or std::sort",

@@ -97,7 +97,7 @@ TEST(Scene, UnknownModuleAndParameterAreClear) {
   EXPECT_THAT(e, HasSubstr("cpu"));
   const Scene t = parse_scene(lattice_scene("[render]\nsorter = { name = \"cpu\", thread = 2 }\n"), ".");
   const std::string f = error_of([&] { Pipeline p(t); });
-  EXPECT_THAT(f, HasSubstr("render.sorter (cpu): unknown parameter 'thread' (valid: threads, insertion_limit, shift_budget, long_lists)"));
+  EXPECT_THAT(f, HasSubstr("render.sorter (cpu): unknown parameter 'thread' (valid: threads, window_rank, insertion_limit, shift_budget, long_lists)"));
   const Scene u = parse_scene(lattice_scene("[render]\nsorter = { name = \"cpu\", threads = \"two\" }\n"), ".");
   EXPECT_THAT(error_of([&] { Pipeline p(u); }), HasSubstr("parameter 'threads' must be a integer"));
 }

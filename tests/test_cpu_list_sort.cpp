@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/cpu_list_sort.hpp"
+#include "core/error.hpp"
 
 namespace strata {
 namespace {
@@ -128,6 +129,99 @@ TEST(CpuListSort, ListsArrivingReversedComeOutInOrder) {
       sort_list_cpu(l);
       expect_same(l, sorted, (input == &reversed ? "reversed, n = " : "reversed blocks, n = ") + std::to_string(n));
     }
+  }
+}
+
+}  // namespace
+}  // namespace strata
+
+namespace strata {
+namespace {
+
+std::vector<int> rank_lane_widths() {
+  std::vector<int> widths;
+  for (int w : {4, 8, 16})
+    if (w <= detail::widest_rank_lanes()) widths.push_back(w);
+  return widths;
+}
+
+// Any order at all, up to kRankWindow + 1 segments: the window sees the whole list, on every lane width;
+// longer shuffled lists are refused (a segment far from its place) and left as they were.
+TEST(CpuListSort, WindowRanksSortEveryShortList) {
+  std::mt19937 rng(21);
+  for (std::size_t n = 0; n <= 3 * detail::kRankWindow; ++n)
+    for (int trial = 0; trial < 6; ++trial) {
+      const std::vector<Segment> input = tricky_list(n, rng);
+      const std::vector<Segment> want = expected(input);
+      for (int lanes : rank_lane_widths()) {
+        const std::string what = "window ranks, n = " + std::to_string(n) + ", " + std::to_string(lanes) + " lanes";
+        auto l = input;
+        const bool sorted = detail::window_rank_sort(l, lanes);
+        if (n <= detail::kRankWindow + 1) {
+          ASSERT_TRUE(sorted) << what;
+        }
+        expect_same(l, sorted ? want : input, what);
+      }
+    }
+}
+
+// Longer lists in which no segment is more than 16 places from its place (blocks of 9 shuffled: at most
+// 8) are sorted; one segment 17 places out (a block of 18 rotated) is refused and the list left as it was.
+TEST(CpuListSort, WindowRanksSortNearbyDisorderAndRefuseFarther) {
+  std::mt19937 rng(23);
+  for (std::size_t n : {18, 19, 33, 34, 64, 100, 257, 1000}) {
+    const std::vector<Segment> sorted = expected(tricky_list(n, rng));
+    std::vector<Segment> near = sorted;
+    for (std::size_t b = 0; b < n; b += 9) std::shuffle(near.begin() + b, near.begin() + std::min(n, b + 9), rng);
+    // Distinct depths, so that the moved segment is out of place by its depth alone.
+    std::vector<Segment> distinct = sorted;
+    for (std::size_t i = 0; i < n; ++i) distinct[i].z_back = float(n - i);
+    std::vector<Segment> far = distinct;
+    const std::size_t at = (n - 18) / 2;
+    std::rotate(far.begin() + at, far.begin() + at + 17, far.begin() + at + 18);  // one segment moved 17 forward
+    for (int lanes : rank_lane_widths()) {
+      const std::string what = "n = " + std::to_string(n) + ", " + std::to_string(lanes) + " lanes";
+      auto l = near;
+      ASSERT_TRUE(detail::window_rank_sort(l, lanes)) << what;
+      expect_same(l, sorted, "blocks of 9 shuffled, " + what);
+      l = far;
+      EXPECT_FALSE(detail::window_rank_sort(l, lanes)) << what;
+      expect_same(l, far, "refused list left as it was, " + what);
+    }
+    auto l = far;
+    sort_list_cpu(l);
+    expect_same(l, distinct, "one segment 17 places out, sorted by the fallback, n = " + std::to_string(n));
+  }
+}
+
+// Equal depths in the window (including −0 beside +0) are ordered by the rest of the visibility order.
+TEST(CpuListSort, WindowRanksBreakDepthTiesByTheOtherKeys) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (std::size_t n : {5, 17, 33, 200}) {
+    std::vector<Segment> l(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float depth = float(i / 6) * 0.5f;  // runs of six equal depths, ordered front to back
+      l[i] = {depth == 0.0f && u(rng) < 0.5f ? -0.0f : depth, u(rng) < 0.3f ? 0.5f : u(rng), u(rng), u(rng)};
+    }
+    std::reverse(l.begin(), l.end());  // depths back to front, each run's other keys in no order
+    const std::vector<Segment> want = expected(l);
+    for (int lanes : rank_lane_widths()) {
+      auto got = l;
+      ASSERT_TRUE(detail::window_rank_sort(got, lanes)) << "n = " << n;
+      expect_same(got, want, "ties, n = " + std::to_string(n) + ", " + std::to_string(lanes) + " lanes");
+    }
+    auto got = l;
+    sort_list_cpu(got);
+    expect_same(got, want, "ties through sort_list_cpu, n = " + std::to_string(n));
+  }
+}
+
+TEST(CpuListSort, WindowRanksOnLanesTheCpuLacksAreAnError) {
+  std::vector<Segment> l(3);
+  EXPECT_THROW(detail::window_rank_sort(l, 5), Error);
+  if (detail::widest_rank_lanes() < 16) {
+    EXPECT_THROW(detail::window_rank_sort(l, 16), Error);
   }
 }
 
