@@ -28,6 +28,9 @@ def main(path):
         if method not in methods:
             methods.append(method)
         ns[(int(tf), int(length))][method] = (b["label"], 1e9 / b["items_per_second"])
+    # Interleaved runs list the kernels in any order; the table keeps one.
+    order = ["reference", "avx512", "avx2", "sse2"]
+    methods.sort(key=lambda m: order.index(m) if m in order else len(order))
     print_header("The CPU compositor's exact list kernel", single_thread_lines(ctx))
     print(f"- git: {ctx.get('git_commit', 'unknown')}")
     print("- ns per segment (lower is better); `reference` integrates every segment by piecewise_segment,")
