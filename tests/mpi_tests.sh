@@ -24,6 +24,31 @@ same() {  # compare two EXRs: every figure zero
   [[ $out == *'"max_abs": 0.0,'* ]] || { echo "images differ: $1 $2"; echo "$out"; exit 1; }
 }
 
+# The run launched in the background as $launcher, writing to $tag: waits for its ranks to end (at most 60 s),
+# setting first and last (when the first and the last rank ended) and status (the launcher's); a launcher
+# that hangs once every rank has gone is killed, and said so.
+watch_ranks() {
+  ranks="^$strata render .*-o $tag"
+  start=$(date +%s.%N) most=0 first="" last=""
+  while :; do
+    alive=$(pgrep -f -- "$ranks" | wc -l)
+    t=$(date +%s.%N)
+    [ "$alive" -gt "$most" ] && most=$alive
+    [ -z "$first" ] && [ "$most" -gt 0 ] && [ "$alive" -lt "$most" ] && first=$t
+    if [ "$alive" -eq 0 ] && { [ "$most" -gt 0 ] || ! kill -0 $launcher 2> /dev/null; }; then last=$t; break; fi
+    awk -v a="$start" -v b="$t" 'BEGIN { exit !(b - a > 60) }' && break
+    sleep 0.02
+  done
+  [ -n "$first" ] || first=$last
+  for _ in $(seq 1 50); do kill -0 $launcher 2> /dev/null || break; sleep 0.1; done
+  if kill -0 $launcher 2> /dev/null; then
+    echo "note: every rank had ended, but mpirun itself hung; killed"
+    pkill -KILL -f -- "mpirun .*-o $tag" 2> /dev/null
+  fi
+  wait $launcher
+  status=$?
+}
+
 case $case in
   equivalence)
     for scene in lattice split elbow; do
@@ -110,25 +135,7 @@ case $case in
         --projectors 2 --compositors 1 --set parallel.part_segments=50 --set parallel.fail_rank=$rank \
         --set parallel.fail_stage=$stage -o "$tag" > "$tag.log" 2>&1 &
       launcher=$!
-      ranks="^$strata render .*-o $tag"
-      start=$(date +%s.%N) most=0 first="" last=""
-      while :; do
-        alive=$(pgrep -f -- "$ranks" | wc -l)
-        t=$(date +%s.%N)
-        [ "$alive" -gt "$most" ] && most=$alive
-        [ -z "$first" ] && [ "$most" -gt 0 ] && [ "$alive" -lt "$most" ] && first=$t
-        if [ "$alive" -eq 0 ] && { [ "$most" -gt 0 ] || ! kill -0 $launcher 2> /dev/null; }; then last=$t; break; fi
-        awk -v a="$start" -v b="$t" 'BEGIN { exit !(b - a > 60) }' && break
-        sleep 0.02
-      done
-      [ -n "$first" ] || first=$last
-      for _ in $(seq 1 50); do kill -0 $launcher 2> /dev/null || break; sleep 0.1; done
-      if kill -0 $launcher 2> /dev/null; then
-        echo "note: every rank had ended, but mpirun itself hung; killed"
-        pkill -KILL -f -- "mpirun .*-o $tag" 2> /dev/null
-      fi
-      wait $launcher
-      status=$?
+      watch_ranks
       set -e
       msg=$(cat "$tag.log")
       [ -n "$last" ] || { echo "ranks still running after 60 s ($stage)"; exit 1; }
@@ -149,9 +156,11 @@ case $case in
     set +e
     timeout 60 mpirun --oversubscribe --allow-run-as-root -np 3 "$strata" render $(scene_args lattice) "${common[@]}" \
       --projectors 2 --compositors 1 --set render.sorter=bitonic --set render.compositor=sampled \
-      --set render.lose_device_after=2 -o "$tag" > "$tag.log" 2>&1
-    status=$?
+      --set render.lose_device_after=2 -o "$tag" > "$tag.log" 2>&1 &
+    launcher=$!
+    watch_ranks
     set -e
+    [ -n "$last" ] || { echo "ranks still running after 60 s (device lost)"; exit 1; }
     msg=$(cat "$tag.log")
     [ $status -ne 0 ] && [ $status -ne 124 ] || { echo "a lost device must fail the run, within 60 s (status $status): $msg"; exit 1; }
     [[ $msg =~ rank\ 2.*the\ Vulkan\ device\ was\ lost ]] || { echo "no word of the lost device: $msg"; exit 1; }

@@ -91,9 +91,10 @@ TEST_P(SegmentedSortTest, EachClassAloneGivesStdSortsBits) {
     const auto per = sort.report()["lists_per_class"];
     EXPECT_GT(per[std::string(f.name) == "small chunks" ? "workgroup" : f.name].get<uint64_t>(), 0u);
     EXPECT_GT(per["global"].get<uint64_t>(), 0u) << "some lists are past every class and must be chunked and merged";
-    if (f.expect == kThreadClass)
+    if (f.expect == kThreadClass) {
       EXPECT_GT(sort.report()["handed_on_by_thread_class"].get<uint64_t>(), 0u)
           << "long random lists exceed the thread class's shift budget and must go on to their length's class";
+    }
   }
 }
 

@@ -101,11 +101,18 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
     }
     EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
     EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
-    // No segment and no offset (the device scans its counts): per pixel only the sorts' class lists (a
-    // word a list at most, twice: the rank sort's and the sorter's) to the device; its count, the classes'
-    // hand-on flags and its colour back.
-    EXPECT_LE(to_device, 2 * (pixels + 1) * sizeof(uint32_t) + 4096);
-    EXPECT_LE(to_host, pixels * (3 * sizeof(uint32_t) + sizeof(glm::vec4)) + 4096);
+    // No segment, no offset (the device scans its counts) and no class table (the sorts build theirs from
+    // the offsets there): to the device only the camera and the list map (a word a row and a column), the
+    // lists the thread class hands back (two words each, the rank sort's and the sorter's), the transfer
+    // function and the compositor's table of lists past its window (a word each at most).
+    const auto& modules = r.record["modules"];
+    const uint64_t handed_on_rank = modules["projector"]["report"]["rank_sort"]["handed_on_by_thread_class"].get<uint64_t>();
+    const uint64_t handed_on_sort = modules["sorter"]["report"]["classes"]["handed_on_by_thread_class"].get<uint64_t>();
+    EXPECT_EQ(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * 2 * sizeof(uint32_t));
+    EXPECT_LE(work["project"]["host_to_device_bytes"].get<uint64_t>(), (48 + 40) * 2 * sizeof(uint32_t) + 1024 + handed_on_rank * 2 * sizeof(uint32_t));
+    EXPECT_LE(work["composite"]["host_to_device_bytes"].get<uint64_t>(), pixels * sizeof(uint32_t) + 1024);
+    // Back: each list's count, the hand-backs and each pixel's colour.
+    EXPECT_LE(to_host, pixels * (sizeof(uint32_t) + sizeof(glm::vec4)) + (handed_on_rank + handed_on_sort) * 2 * sizeof(uint32_t) + 4096);
     EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
   }
 }

@@ -13,9 +13,11 @@ add_library(strata_vulkan STATIC
 target_link_libraries(strata_vulkan PUBLIC strata_core Vulkan::Vulkan)
 
 # The device-side sorts every family may use: runs merged (chunked_merge), and the segmented sort by size
-# class (sort_thread, sort_subgroup at the device's width and emulated ones for tests, sort_workgroup).
+# class (sort_classes builds its tables on the device; sort_thread, sort_subgroup at the device's width and
+# emulated ones for tests, sort_workgroup).
 strata_shader(strata_vulkan chunked_merge.comp)
 strata_shader(strata_vulkan list_inversions.comp)
+strata_shader(strata_vulkan sort_classes.comp)
 strata_shader(strata_vulkan sort_thread.comp)
 strata_shader(strata_vulkan sort_subgroup.comp)
 strata_shader(strata_vulkan sort_subgroup.comp NAME sort_subgroup_w16 DEFINES EMULATE_WIDTH=16u)

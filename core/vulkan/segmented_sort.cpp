@@ -16,6 +16,7 @@
 #include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
+#include "sort_classes.spv.h"
 #include "sort_subgroup.spv.h"
 #include "sort_subgroup_w16.spv.h"
 #include "sort_subgroup_w32.spv.h"
@@ -33,6 +34,9 @@ struct RunsPush {
 struct ThreadPush {
   uint32_t count, loop_budget, shift_factor;
 };
+struct ClassesPush {
+  uint32_t list_count, thread_max, subgroup_max, workgroup_max, chunk;
+};
 // Without a loop limit, the shifts the thread class may spend on a list, per segment, before it hands the
 // list on: what a far-from-ordered list can waste there.
 constexpr uint32_t kShiftFactor = 16;
@@ -44,6 +48,7 @@ constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgro
 SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 3, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
+  classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 5, sizeof(ClassesPush), "sort_classes");
   if (emulate_width) {
     std::span<const uint32_t> spv;
     if (emulate_width == 16) spv = sort_subgroup_w16_spv;
@@ -91,86 +96,124 @@ SortClass SegmentedSort::class_without_thread(std::size_t n) const {
 }
 
 void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
+  // How many entries each class table gets, from the host's counts; the tables themselves are built on the
+  // device from its offsets (sort_classes.comp), so no list crosses from the host.
   const SegmentLists& lists = *batch.lists;
-  std::vector<std::pair<uint32_t, uint32_t>> assigned[kClassCount];  // (first segment, count) a list
+  const uint32_t chunk = chunk_length();
+  ClassLoad load;
+  std::vector<uint32_t> global_counts, global_firsts;
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
     const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
     const SortClass c = class_of(n);
     ++counts_[c];
-    if (n >= 2) assigned[c].emplace_back(static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin), n);
+    if (n < 2) continue;
+    if (c == kGlobalClass) {
+      load.runs[kWorkgroupClass] += (n + chunk - 1) / chunk;
+      load.segments[kWorkgroupClass] += n;
+      global_counts.push_back(n);
+      global_firsts.push_back(static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin));
+    } else {
+      ++load.runs[c];
+      load.segments[c] += n;
+    }
   }
-  // The thread class first, with the other classes' lists in the same submission; the lists it hands
-  // back (too far from ordered for its budget) then go to their length's class.
-  std::vector<uint32_t> failed = submit(assigned, *batch.device, stats);
-  if (failed.empty()) return;
-  std::vector<std::pair<uint32_t, uint32_t>> again[kClassCount];
-  for (uint32_t k : failed) {
-    const auto run = assigned[kThreadClass][k];
-    again[class_without_thread(run.second)].push_back(run);
-  }
-  handed_on_ += failed.size();
-  submit(again, *batch.device, stats);
-}
-
-std::vector<uint32_t> SegmentedSort::submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
-                                        GpuSortStats& stats) {
-  std::vector<glm::uvec2> runs[3];
-  std::vector<uint32_t> counts, firsts;
-  uint64_t segments[3] = {0, 0, 0};
-  for (int c = 0; c < 3; ++c)
-    for (const auto& [first, n] : lists[c]) runs[c].emplace_back(first, n), segments[c] += n;
-  // The global class's lists are cut into chunks the workgroup class sorts, then merged.
-  const uint32_t chunk = bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity;
-  for (const auto& [first, n] : lists[kGlobalClass]) {
-    for (uint32_t k = 0; k < n; k += chunk) runs[kWorkgroupClass].emplace_back(first + k, std::min(chunk, n - k));
-    segments[kWorkgroupClass] += n;
-    counts.push_back(n);
-    firsts.push_back(first);
-  }
-  upload_array<glm::uvec2>(ctx_, thread_runs_, runs[kThreadClass], "thread-class run table");
-  upload_array<glm::uvec2>(ctx_, subgroup_runs_, runs[kSubgroupClass], "subgroup-class run table");
-  upload_array<glm::uvec2>(ctx_, workgroup_runs_, runs[kWorkgroupClass], "workgroup-class run table");
-  ensure_capacity(ctx_, failed_, runs[kThreadClass].size() * sizeof(uint32_t), "thread-class hand-back flags");
-  const uint32_t width = emulated_width_ ? emulated_width_ : ctx_.subgroup_size();
+  const DeviceLists& dev = *batch.device;
+  const uint64_t runs = load.runs[0] + load.runs[1] + load.runs[2];
+  if (runs == 0) return;
+  ensure_capacity(ctx_, thread_runs_, std::max<uint64_t>(1, load.runs[kThreadClass]) * sizeof(glm::uvec2), "thread-class run table");
+  ensure_capacity(ctx_, subgroup_runs_, std::max<uint64_t>(1, load.runs[kSubgroupClass]) * sizeof(glm::uvec2), "subgroup-class run table");
+  ensure_capacity(ctx_, workgroup_runs_, std::max<uint64_t>(1, load.runs[kWorkgroupClass]) * sizeof(glm::uvec2), "workgroup-class run table");
+  ensure_capacity(ctx_, filled_, 4 * sizeof(uint32_t), "class table fill counters");
+  ensure_capacity(ctx_, failed_, 2 * sizeof(uint32_t) + load.runs[kThreadClass] * sizeof(glm::uvec2), "thread-class hand-back list");
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
     timer_.write(cmd, 0);
-    // The classes sort disjoint lists: one barrier after all three.
-    auto traffic = [](uint64_t n) { return Traffic{n * sizeof(Segment), n * sizeof(Segment)}; };
-    if (!runs[kThreadClass].empty()) {
-      const uint64_t budget = ctx_.loop_budget();
-      const ThreadPush p{static_cast<uint32_t>(runs[kThreadClass].size()), budget > UINT32_MAX ? UINT32_MAX : uint32_t(budget), kShiftFactor};
-      thread_->dispatch(cmd, {&dev.segments(), &thread_runs_, &failed_}, &p, p.count, traffic(segments[kThreadClass]));
-      ++stats.dispatches;
-    }
-    if (!runs[kSubgroupClass].empty()) {
-      const RunsPush p{static_cast<uint32_t>(runs[kSubgroupClass].size())};
-      const uint64_t per_group = ComputeKernel::kLocalSize / width;
-      subgroup_->dispatch(cmd, {&dev.segments(), &subgroup_runs_}, &p, (p.count + per_group - 1) / per_group * ComputeKernel::kLocalSize,
-                          traffic(segments[kSubgroupClass]));
-      ++stats.dispatches;
-    }
-    if (!runs[kWorkgroupClass].empty()) {
-      const RunsPush p{static_cast<uint32_t>(runs[kWorkgroupClass].size())};
-      workgroup_->dispatch(cmd, {&dev.segments(), &workgroup_runs_}, &p, uint64_t{p.count} * ComputeKernel::kLocalSize,
-                           traffic(segments[kWorkgroupClass]));
-      ++stats.dispatches;
-    }
+    vkCmdFillBuffer(cmd, filled_.handle(), 0, 4 * sizeof(uint32_t), 0);
+    vkCmdFillBuffer(cmd, failed_.handle(), 0, 2 * sizeof(uint32_t), 0);
     compute_barrier(cmd);
+    const ClassesPush p{dev.list_count(), bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk};
+    classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_}, &p, p.list_count,
+                       Traffic{(uint64_t{p.list_count} + 1) * sizeof(uint32_t), runs * sizeof(glm::uvec2)});
+    ++stats.dispatches;
+    compute_barrier(cmd);
+    record_classes(cmd, load, dev, stats);
     timer_.write(cmd, 1);
   });
+  finish(load, global_counts, global_firsts, chunk, dev, stats);
+  if (load.runs[kThreadClass] == 0) return;
+  // The thread class's hand-backs (lists too far from ordered for its budget) go on to their length's class.
+  uint32_t failed_count = 0;
+  download(ctx_, failed_, 0, &failed_count, sizeof failed_count);
+  if (failed_count == 0) return;
+  std::vector<glm::uvec2> failed(failed_count);
+  download(ctx_, failed_, 2 * sizeof(uint32_t), failed.data(), failed.size() * sizeof(glm::uvec2));
+  handed_on_ += failed_count;
+  submit_again(failed, dev, stats);
+}
+
+uint32_t SegmentedSort::chunk_length() const { return bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity; }
+
+void SegmentedSort::record_classes(VkCommandBuffer cmd, const ClassLoad& load, const DeviceLists& dev, GpuSortStats& stats) {
+  const uint32_t width = emulated_width_ ? emulated_width_ : ctx_.subgroup_size();
+  // The classes sort disjoint lists: one barrier after all three.
+  auto traffic = [](uint64_t n) { return Traffic{n * sizeof(Segment), n * sizeof(Segment)}; };
+  if (load.runs[kThreadClass] > 0) {
+    const uint64_t budget = ctx_.loop_budget();
+    const ThreadPush p{static_cast<uint32_t>(load.runs[kThreadClass]), budget > UINT32_MAX ? UINT32_MAX : uint32_t(budget), kShiftFactor};
+    thread_->dispatch(cmd, {&dev.segments(), &thread_runs_, &failed_}, &p, p.count, traffic(load.segments[kThreadClass]));
+    ++stats.dispatches;
+  }
+  if (load.runs[kSubgroupClass] > 0) {
+    const RunsPush p{static_cast<uint32_t>(load.runs[kSubgroupClass])};
+    const uint64_t per_group = ComputeKernel::kLocalSize / width;
+    subgroup_->dispatch(cmd, {&dev.segments(), &subgroup_runs_}, &p, (p.count + per_group - 1) / per_group * ComputeKernel::kLocalSize,
+                        traffic(load.segments[kSubgroupClass]));
+    ++stats.dispatches;
+  }
+  if (load.runs[kWorkgroupClass] > 0) {
+    const RunsPush p{static_cast<uint32_t>(load.runs[kWorkgroupClass])};
+    workgroup_->dispatch(cmd, {&dev.segments(), &workgroup_runs_}, &p, uint64_t{p.count} * ComputeKernel::kLocalSize,
+                         traffic(load.segments[kWorkgroupClass]));
+    ++stats.dispatches;
+  }
+  compute_barrier(cmd);
+}
+
+void SegmentedSort::finish(const ClassLoad& load, const std::vector<uint32_t>& global_counts, const std::vector<uint32_t>& global_firsts,
+                           uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats) {
   stats.device_seconds += timer_.seconds(0, 1);
   ++stats.passes;
-  stats.elements += segments[0] + segments[1] + segments[2];
-  merger_.merge(counts, firsts, chunk, dev, stats);
-  std::vector<uint32_t> failed;
-  if (!runs[kThreadClass].empty()) {
-    std::vector<uint32_t> flags(runs[kThreadClass].size());
-    download(ctx_, failed_, 0, flags.data(), flags.size() * sizeof(uint32_t));
-    for (uint32_t k = 0; k < flags.size(); ++k)
-      if (flags[k]) failed.push_back(k);
+  stats.elements += load.segments[0] + load.segments[1] + load.segments[2];
+  merger_.merge(global_counts, global_firsts, chunk, dev, stats);
+}
+
+void SegmentedSort::submit_again(const std::vector<glm::uvec2>& handed_back, const DeviceLists& dev, GpuSortStats& stats) {
+  // Few lists, as a rule: their tables go up from the host.
+  const uint32_t chunk = chunk_length();
+  ClassLoad load;
+  std::vector<glm::uvec2> runs[3];
+  std::vector<uint32_t> global_counts, global_firsts;
+  for (const glm::uvec2& r : handed_back) {
+    const SortClass c = class_without_thread(r.y);
+    if (c == kGlobalClass) {
+      for (uint32_t k = 0; k < r.y; k += chunk) runs[kWorkgroupClass].emplace_back(r.x + k, std::min(chunk, r.y - k));
+      global_counts.push_back(r.y);
+      global_firsts.push_back(r.x);
+    } else {
+      runs[c].push_back(r);
+    }
+    load.segments[c == kGlobalClass ? kWorkgroupClass : c] += r.y;
   }
-  return failed;
+  for (int c = 0; c < 3; ++c) load.runs[c] = runs[c].size();
+  upload_array<glm::uvec2>(ctx_, subgroup_runs_, runs[kSubgroupClass], "subgroup-class run table");
+  upload_array<glm::uvec2>(ctx_, workgroup_runs_, runs[kWorkgroupClass], "workgroup-class run table");
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    record_classes(cmd, load, dev, stats);
+    timer_.write(cmd, 1);
+  });
+  finish(load, global_counts, global_firsts, chunk, dev, stats);
 }
 
 void SegmentedSort::measure() {

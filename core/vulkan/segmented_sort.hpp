@@ -17,7 +17,9 @@
 #include <utility>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <nlohmann/json.hpp>
+#include <vulkan/vulkan.h>
 
 #include "core/batch.hpp"
 #include "core/vulkan/compute_kernel.hpp"
@@ -72,17 +74,26 @@ class SegmentedSort {
  private:
   void measure_now(const Batch* sample);
   SortClass class_without_thread(std::size_t n) const;
-  // One submission of the classes' lists (first segment, count); returns the indices of the thread
-  // class's lists it handed back.
-  std::vector<uint32_t> submit(const std::vector<std::pair<uint32_t, uint32_t>> (&lists)[kClassCount], const DeviceLists& dev,
-                               GpuSortStats& stats);
+  // Entries of each class table (thread, subgroup, workgroup: the global class's chunks in the last) and
+  // the segments each sorts.
+  struct ClassLoad {
+    uint64_t runs[3] = {0, 0, 0}, segments[3] = {0, 0, 0};
+  };
+  uint32_t chunk_length() const;  // the global class's chunks, sorted by the workgroup class
+  // The three classes' dispatches over their tables as they stand, then a barrier.
+  void record_classes(VkCommandBuffer cmd, const ClassLoad& load, const DeviceLists& dev, GpuSortStats& stats);
+  // After a submission: its timings and counts, then the global class's chunks merged.
+  void finish(const ClassLoad& load, const std::vector<uint32_t>& global_counts, const std::vector<uint32_t>& global_firsts,
+              uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats);
+  // The lists the thread class handed back (first segment, count), in their length's classes.
+  void submit_again(const std::vector<glm::uvec2>& handed_back, const DeviceLists& dev, GpuSortStats& stats);
 
   const VulkanContext& ctx_;
   uint32_t subgroup_capacity_ = 0, emulated_width_ = 0;
-  std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_;
+  std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_, classes_;
   RunMerger merger_;
   TimestampQueries timer_;
-  Buffer thread_runs_, subgroup_runs_, workgroup_runs_, failed_;
+  Buffer thread_runs_, subgroup_runs_, workgroup_runs_, filled_, failed_;
   uint64_t handed_on_ = 0;
   ClassBounds bounds_;
   nlohmann::json measured_ = nullptr;

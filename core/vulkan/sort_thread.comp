@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // The thread class of the segmented sort (segmented_sort.hpp): one invocation sorts one list by insertion, in
 // place, as long as it shifts at most `shift_budget` segments in all; a list that would take more (far
-// from ordered) is marked in `failed` and left a permutation, for its length's class to sort. No padding
+// from ordered) is appended to `failed_runs` and left a permutation, for its length's class to sort. No padding
 // and no passes: for short lists, and for long ones that come nearly ordered (a deep list seen end-on),
 // nothing does less work.
 #include "core/vulkan/segment.glsl"
@@ -10,7 +10,11 @@
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };
 layout(std430, binding = 1) readonly buffer Runs { uvec2 runs[]; };  // first segment, count
-layout(std430, binding = 2) writeonly buffer Failed { uint failed[]; };
+layout(std430, binding = 2) buffer Failed {
+  uint failed_count;  // zeroed before the dispatch
+  uint failed_pad;
+  uvec2 failed_runs[];
+};
 
 layout(push_constant) uniform Push {
   uint run_count;
@@ -43,5 +47,5 @@ void main() {
       break;
     }
   }
-  failed[r] = result;
+  if (result != 0u) failed_runs[atomicAdd(failed_count, 1u)] = uvec2(first, n);
 }
