@@ -163,8 +163,10 @@ def markdown(r):
                      f"{ph('sort'):.3f} | {ph('composite'):.3f} | {med(ok, 'host_to_device_bytes'):,.0f} | "
                      f"{med(ok, 'device_to_host_bytes'):,.0f} | {int(med(ok, 'segments')):,} |")
     L += ["", "Bytes per frame are the timed frame's (the mesh went up in the warm-up frame). With `scalar` the "
-          "segments go up every frame; with `vulkan` only the offsets (a word a pixel, twice), the sorts' class "
-          "lists, the camera and the list map go up, and the counts and the colours come back.", ""]
+          "segments go up every frame; with `vulkan` no segment, offset or class table crosses (the offsets are "
+          "scanned and the sorts' class tables built on the device): the camera, the list map, the transfer "
+          "function, the compositor's table of lists past its window and the lists the sorts' thread class hands "
+          "back go up, and the counts, those hand-backs and the colours come back.", ""]
     return "\n".join(L)
 
 
