@@ -282,6 +282,18 @@ device() {
   summarize sorters
   cap=$(( budget * 15 / 100 )) step compositor-benchmark "${bx[@]}" "$b/bin/compositor_benchmark" --benchmark_out="$res/compositors-$tag.json" --benchmark_out_format=json
   summarize compositors
+  # Issue 22's target: the 15.7 M-cell lattice at 1024², the whole frame on the device (vulkan projector,
+  # bucketed classes on the device, exact compositor), one timed frame after a warm-up, twice. On a CPU
+  # device (lavapipe) a 16³ lattice at 256² instead, which shows the path runs and is no figure.
+  local wd_sets=(--set mesh.cells=138 --set image.width=1024 --set image.height=1024)
+  grep -q '^0: .*(CPU)' "$res/devices.txt" && wd_sets=(--set mesh.cells=16 --set image.width=256 --set image.height=256)
+  local wd_run
+  for wd_run in 1 2; do
+    cap=$(( budget * 10 / 100 )) step "whole-device-$wd_run" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
+      --set render.projector.name=vulkan --set render.sorter.name=bucketed --set render.sorter.placement=device \
+      --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_run"
+  done
+  whole_device_summary
   cap=$(( $(left) - 15 )) step matrix "${bx[@]}" "$b/bin/strata" bench "$b/configs/bench/gpu-check.toml" -o "$work/matrix"
   if [ -s "$work/matrix/results.json" ]; then
     if "$python" -c 'import matplotlib, numpy' 2> /dev/null; then
@@ -313,6 +325,31 @@ device() {
   echo "  into bench/results/: tar xzf $out/$tag/results.tar.gz -C bench/results/"
   cat "$res/steps.txt"
   rm -rf "$work"
+}
+
+whole_device_summary() {  # the whole-device runs' frame time, frames per second and bytes, from their records
+  ls "$res"/whole-device-*.json > /dev/null 2>&1 || return 0
+  "$python" - "$res" >> "$res/steps.txt" 2>> "$log" << 'EOF'
+import glob, json, statistics, sys
+rows = []
+for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
+    r = json.load(open(path))
+    phases = r["phases"]
+    frame = sum(phases[k] for k in ("project", "upload", "sort", "composite"))
+    work = r["work"]["phases"]
+    up = sum(w["host_to_device_bytes"] for w in work.values())
+    down = sum(w["device_to_host_bytes"] for w in work.values())
+    cells = r["stats"]["tets"]
+    rows.append(frame)
+    print(f"whole device {path.rsplit('/', 1)[-1]}: {cells} cells, {r['stats']['segments']:,} segments, "
+          f"frame {frame:.3f} s (project + upload + sort + composite of the one timed frame), "
+          f"{up:,} B to the device and {down:,} B back")
+if rows:
+    frame = statistics.median(rows)
+    fps = 1.0 / frame if frame > 0 else float("inf")
+    verdict = "met" if fps >= 10 and cells and cells > 15_000_000 else "missed" if cells and cells > 15_000_000 else "not this scene"
+    print(f"whole device: median frame {frame:.3f} s = {fps:.1f} frames/s (target >= 10 on the 15.7 M-cell lattice: {verdict})")
+EOF
 }
 
 summarize() {  # summarize sorters|compositors: the benchmark's Markdown, its JSON first closed if cut off
