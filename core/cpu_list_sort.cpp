@@ -24,11 +24,13 @@ struct KeyLanes {
   }
 };
 
+// From `from` into `to`; in place (the same span) through a scratch copy.
 template <int W>
-[[gnu::always_inline]] inline bool window_rank_lanes(std::span<Segment> l) {
+[[gnu::always_inline]] inline bool window_rank_lanes(std::span<const Segment> from, std::span<Segment> to) {
   using I = typename KeyLanes<W>::I;
   constexpr auto load = KeyLanes<W>::load;
-  const std::size_t n = l.size();
+  const std::size_t n = from.size();
+  const bool in_place = from.data() == to.data();
   const std::size_t reach = std::min(kRankWindow, n - 1);
   // Every segment sees the whole list.
   const bool covered = n <= reach + 1;
@@ -39,10 +41,11 @@ template <int W>
   keys.resize(n + 2 * reach + W);
   ranks.resize(n + W);
   placed.resize(n);
-  if (scratch.size() < n) scratch.resize(n);
+  if (in_place && scratch.size() < n) scratch.resize(n);
+  Segment* out = in_place ? scratch.data() : to.data();
   std::int32_t* k = keys.data() + reach;
   std::fill(keys.data(), k, INT32_MIN);
-  for (std::size_t i = 0; i < n; ++i) k[i] = static_cast<std::int32_t>(back_to_front_key(l[i].z_back) ^ 0x80000000u);
+  for (std::size_t i = 0; i < n; ++i) k[i] = static_cast<std::int32_t>(back_to_front_key(from[i].z_back) ^ 0x80000000u);
   std::fill(k + n, keys.data() + keys.size(), INT32_MAX);
   I lane{};
   for (int j = 0; j < W; ++j) lane[j] = j;
@@ -61,7 +64,7 @@ template <int W>
   if (!covered) std::fill(placed.begin(), placed.end(), INT32_MIN);
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t r = ranks[i];
-    scratch[r] = l[i];
+    out[r] = from[i];
     placed[r] = k[i];
   }
   // One pass, W places at a time: are the ranks a permutation in order (every place filled, depths not
@@ -79,23 +82,25 @@ template <int W>
   for (int lane = 0; lane < W; ++lane) ordered &= bad[lane] == 0, ties |= tie[lane] != 0;
   for (; j < n; ++j) ordered &= (placed[j] != INT32_MIN) & (placed[j - 1] <= placed[j]), ties |= placed[j - 1] == placed[j];
   if (!covered && !ordered) return false;
-  std::memcpy(l.data(), scratch.data(), n * sizeof(Segment));
+  if (in_place) std::memcpy(to.data(), scratch.data(), n * sizeof(Segment));
   // Equal depths were ranked in list order; the rest of the visibility order decides between them.
   if (ties)
     for (std::size_t i = 0; i < n;) {
       std::size_t e = i + 1;
       while (e < n && placed[e] == placed[i]) ++e;
-      if (e - i > 1) insertion_sort_segments(l.subspan(i, e - i));
+      if (e - i > 1) insertion_sort_segments(to.subspan(i, e - i));
       i = e;
     }
   return true;
 }
 
-[[gnu::target("avx512f,avx512vl,avx512bw,avx512dq")]] bool window_rank_avx512(std::span<Segment> l) {
-  return window_rank_lanes<16>(l);
+[[gnu::target("avx512f,avx512vl,avx512bw,avx512dq")]] bool window_rank_avx512(std::span<const Segment> from, std::span<Segment> to) {
+  return window_rank_lanes<16>(from, to);
 }
-[[gnu::target("avx2")]] bool window_rank_avx2(std::span<Segment> l) { return window_rank_lanes<8>(l); }
-bool window_rank_portable(std::span<Segment> l) { return window_rank_lanes<4>(l); }
+[[gnu::target("avx2")]] bool window_rank_avx2(std::span<const Segment> from, std::span<Segment> to) {
+  return window_rank_lanes<8>(from, to);
+}
+bool window_rank_portable(std::span<const Segment> from, std::span<Segment> to) { return window_rank_lanes<4>(from, to); }
 
 }  // namespace
 
@@ -108,14 +113,20 @@ int widest_rank_lanes() {
   return widest;
 }
 
-bool window_rank_sort(std::span<Segment> l, int lanes) {
-  if (l.size() < 2) return true;
+bool window_rank_sort(std::span<Segment> l, int lanes) { return window_rank_sort(std::span<const Segment>(l), l, lanes); }
+
+bool window_rank_sort(std::span<const Segment> from, std::span<Segment> to, int lanes) {
+  if (from.size() != to.size()) throw Error("internal: window_rank_sort from " + std::to_string(from.size()) + " segments into " + std::to_string(to.size()));
+  if (from.size() < 2) {
+    if (from.size() == 1 && from.data() != to.data()) to[0] = from[0];
+    return true;
+  }
   if (lanes == 0) lanes = widest_rank_lanes();
   if (lanes != 4 && lanes != 8 && lanes != 16) throw Error("window_rank_sort: " + std::to_string(lanes) + " lanes (4, 8 or 16)");
   if (lanes > widest_rank_lanes())
     throw Error("window_rank_sort: " + std::to_string(lanes) + " lanes need " + (lanes == 16 ? "AVX-512" : "AVX2") +
                 ", which this CPU lacks");
-  return lanes == 16 ? window_rank_avx512(l) : lanes == 8 ? window_rank_avx2(l) : window_rank_portable(l);
+  return lanes == 16 ? window_rank_avx512(from, to) : lanes == 8 ? window_rank_avx2(from, to) : window_rank_portable(from, to);
 }
 
 }  // namespace strata::detail

@@ -90,6 +90,9 @@ inline constexpr std::size_t kRankWindow = 16;
 // leaving `l` as it was, otherwise. `lanes`: 16 (AVX-512), 8 (AVX2) or 4 (SSE2) keys a step, all giving
 // the same list; 0 the widest this CPU runs (widest_rank_lanes), which is the fastest.
 bool window_rank_sort(std::span<Segment> l, int lanes = 0);
+// The same from `from` into `to` (as long, not overlapping): the ranks place each segment straight at its
+// place in `to`, with no copy back. On false `to` holds no particular order of no particular segments.
+bool window_rank_sort(std::span<const Segment> from, std::span<Segment> to, int lanes = 0);
 int widest_rank_lanes();
 
 }  // namespace detail
@@ -109,27 +112,57 @@ struct ListSortChoice {
   bool window_rank = true;
 };
 
-inline void sort_list_cpu(std::span<Segment> l, const ListSortChoice& how = {}) {
+namespace detail {
+
+// Whether sort_list_cpu tries the window ranks on `l` (not a short list already nearly in order).
+inline bool tries_window(std::span<const Segment> l, const ListSortChoice& how) {
   const std::size_t n = l.size();
-  if (n < 2) return;
-  if (how.window_rank) {
-    bool nearly_ordered = false;
-    if (n <= how.insertion_limit) {
-      std::size_t descents = 0;
-      for (std::size_t i = 1; i < n; ++i) descents += l[i].z_back > l[i - 1].z_back;
-      nearly_ordered = 4 * descents <= n;
-    }
-    if (!nearly_ordered && detail::window_rank_sort(l)) return;
-  }
+  if (!how.window_rank || n < 2) return false;
+  if (n > how.insertion_limit) return true;
+  std::size_t descents = 0;
+  for (std::size_t i = 1; i < n; ++i) descents += l[i].z_back > l[i - 1].z_back;
+  return 4 * descents > n;
+}
+
+// sort_list_cpu after the window ranks: insertion sort, then radix or std::sort.
+inline void sort_list_without_window(std::span<Segment> l, const ListSortChoice& how) {
+  const std::size_t n = l.size();
   if (n <= how.insertion_limit) {
-    detail::insertion_sort_segments(l);
+    insertion_sort_segments(l);
     return;
   }
-  if (detail::insertion_sort_bounded(l, how.shift_budget * n)) return;
+  if (insertion_sort_bounded(l, how.shift_budget * n)) return;
   if (how.comparison_sort)
     std::sort(l.begin(), l.end(), visibility_before);
   else
-    detail::radix_sort_segments(l);
+    radix_sort_segments(l);
+}
+
+}  // namespace detail
+
+inline void sort_list_cpu(std::span<Segment> l, const ListSortChoice& how = {}) {
+  if (l.size() < 2) return;
+  if (detail::tries_window(l, how) && detail::window_rank_sort(l)) return;
+  detail::sort_list_without_window(l, how);
+}
+
+// The same for a list whose segments `load(out)` writes (an MPI compositor's gather from its received
+// shares): loaded into a buffer that stays in cache, then ranked straight into `l`; only where the window
+// ranks leave the list is it copied into `l` and sorted there.
+template <class Load>
+void sort_list_cpu_gathered(std::span<Segment> l, Load&& load, const ListSortChoice& how = {}) {
+  thread_local std::vector<Segment> in;
+  const std::size_t n = l.size();
+  if (n < 2) {
+    if (n == 1) load(l.data());
+    return;
+  }
+  if (in.size() < n) in.resize(n);
+  load(in.data());
+  const std::span<const Segment> loaded(in.data(), n);
+  if (detail::tries_window(loaded, how) && detail::window_rank_sort(loaded, l)) return;
+  std::memcpy(l.data(), in.data(), n * sizeof(Segment));
+  detail::sort_list_without_window(l, how);
 }
 
 }  // namespace strata

@@ -21,6 +21,9 @@ class Sorter {
   virtual std::size_t max_list() const { return SIZE_MAX; }
   // Called once per frame before the first batch; clears the per-frame report.
   virtual void begin_frame() {}
+  // A host sorter that copies each list in from the received shares itself (batch.gather, an MPI
+  // compositor's), as the first read of its sort, so that no pass over the frame gathers them first.
+  virtual bool gathers_lists() const { return false; }
   virtual void sort(Batch& batch) = 0;
   // What it did this frame: passes, dispatches, device time, lists it could not handle...
   virtual nlohmann::json report() const { return nlohmann::json::object(); }

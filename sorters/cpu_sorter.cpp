@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "core/cpu_list_sort.hpp"
+#include "core/list_gather.hpp"
 #include "core/parallel_for.hpp"
 #include "core/sorter.hpp"
 
@@ -19,6 +20,9 @@ class CpuSorter final : public Sorter {
 
   Residence residence() const override { return Residence::host; }
   bool exact() const override { return true; }
+  // From an MPI compositor's received shares each list is ranked straight into place: the gather is the
+  // sort's first read, and no pass over the frame copies the lists in before it.
+  bool gathers_lists() const override { return true; }
   void begin_frame() override { seconds_ = 0.0, lists_ = 0; }
 
   void sort(Batch& batch) override {
@@ -26,7 +30,12 @@ class CpuSorter final : public Sorter {
     SegmentLists& lists = *batch.lists;
     // Grains of lists rather than single lists: most lists are short, and per-task overhead would dominate.
     parallel_for(batch.list_count(), threads_, 256, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) sort_list_cpu(lists.list(i), how_);
+      for (std::size_t i = batch.list_begin + b; i < batch.list_begin + e; ++i) {
+        if (batch.gather)
+          sort_list_cpu_gathered(lists.list(i), [&](Segment* out) { batch.gather->gather_list(i, out); }, how_);
+        else
+          sort_list_cpu(lists.list(i), how_);
+      }
     });
     lists_ += batch.list_count();
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -227,3 +227,36 @@ TEST(CpuListSort, WindowRanksOnLanesTheCpuLacksAreAnError) {
 
 }  // namespace
 }  // namespace strata
+
+namespace strata {
+namespace {
+
+// Lists loaded from elsewhere (an MPI compositor's shares) and ranked straight into place: the visibility
+// order, on every path (window ranks, and the fallback for lists they refuse); and the two-span ranks.
+TEST(CpuListSort, GatheredListsComeOutInOrder) {
+  std::mt19937 rng(31);
+  for (std::size_t n : {0, 1, 2, 5, 17, 18, 40, 257}) {
+    const std::vector<Segment> input = tricky_list(n, rng);
+    const std::vector<Segment> want = expected(input);
+    std::vector<Segment> near = want;
+    for (std::size_t b = 0; b < n; b += 9) std::shuffle(near.begin() + b, near.begin() + std::min(n, b + 9), rng);
+    for (const std::vector<Segment>* source : {&input, const_cast<const std::vector<Segment>*>(&near)}) {
+      std::vector<Segment> l(n, Segment{-1.0f, -1.0f, -1.0f, -1.0f});
+      std::size_t loads = 0;
+      sort_list_cpu_gathered(l, [&](Segment* out) { std::copy(source->begin(), source->end(), out), ++loads; });
+      EXPECT_EQ(loads, n > 0 ? 1u : 0u);
+      expect_same(l, want, "gathered, n = " + std::to_string(n));
+    }
+    for (int lanes : rank_lane_widths()) {
+      std::vector<Segment> to(n);
+      if (detail::window_rank_sort(std::span<const Segment>(near), to, lanes)) {
+        expect_same(to, want, "ranked from one span into another, n = " + std::to_string(n));
+      } else {
+        EXPECT_GT(n, detail::kRankWindow + 1);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace strata

@@ -131,7 +131,9 @@ TEST(DeviceLost, EndsTheFrameWithAnErrorAndRefusesLaterWork) {
       }
     };
     EXPECT_NE(refused([&] { ctx->run([](VkCommandBuffer) {}); }).find("lost earlier in this run"), std::string::npos);
-    if (p) EXPECT_NE(refused([&] { p->render(1); }).find("lost earlier in this run"), std::string::npos);
+    if (p) {
+      EXPECT_NE(refused([&] { p->render(1); }).find("lost earlier in this run"), std::string::npos);
+    }
   }
 }
 

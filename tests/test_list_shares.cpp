@@ -131,10 +131,12 @@ Scene scene_with(std::vector<std::string> sets) {
   return load_scene(kSource / "configs/default.toml", sets);
 }
 
-// Unfused, the host gathers each batch before the sorter; fused, the CPU compositor gathers each list as
-// it loads it.
+// The cpu sorter gathers each list as it ranks it into place; a host sorter that does not gather (bucketed
+// on the host) gets each batch gathered before it; fused, the CPU compositor gathers each list as it loads it.
 TEST(ListShares, HostImageStageFromSharesIsTheSame) {
-  expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=cpu"}), nullptr, true);
+  expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=cpu"}), nullptr, false);
+  expect_gather_changes_nothing(scene_with({"render.sorter.name=bucketed", "render.sorter.placement=host", "render.compositor=cpu"}),
+                                nullptr, true);
   expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor.name=cpu", "render.compositor.fused=true"}),
                                 nullptr, false);
 }
@@ -142,7 +144,7 @@ TEST(ListShares, HostImageStageFromSharesIsTheSame) {
 class DeviceListShares : public testing_support::VulkanTest {};
 
 // Sorted on the device, the batch is gathered as it is uploaded (mapped in place, or through staging);
-// sorted on the host, gathered there and uploaded for the device's compositor.
+// sorted on the host, gathered by the cpu sorter and uploaded for the device's compositor.
 TEST_F(DeviceListShares, DeviceImageStageFromSharesIsTheSame) {
   for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
     SCOPED_TRACE(mode == MemoryMode::mapped ? "mapped" : "staged");
@@ -150,7 +152,7 @@ TEST_F(DeviceListShares, DeviceImageStageFromSharesIsTheSame) {
                                   false);
     expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor.name=cpu"}), &testing_support::vulkan(mode),
                                   false);
-    expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=exact"}), &testing_support::vulkan(mode), true);
+    expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=exact"}), &testing_support::vulkan(mode), false);
   }
 }
 

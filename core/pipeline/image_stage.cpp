@@ -62,8 +62,8 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   // A compositor that sorts its own lists (fused) leaves the sorter idle.
   const bool fused = compositor_->sorts_lists();
   // Gathered segments go where the batch is first read: the device's upload when the device sorts it, a
-  // fused compositor that gathers as it loads each list; else a host pass before the sorter.
-  const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device);
+  // fused compositor or a host sorter that gathers as it loads each list; else a host pass before the sorter.
+  const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device || sorter_->gathers_lists());
   std::vector<glm::vec4> rgba;
   std::vector<Batch> batches =
       plan(lists, (sort_on_device || composite_on_device) ? device_capacity(DeviceLists::max_segments(*vulkan_), lists.list_count(), false) : UINT64_MAX,
@@ -94,6 +94,7 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
       batch.gather = nullptr;  // the host lists hold the batch now, sorted
     } else if (!fused) {
       timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
+      batch.gather = nullptr;  // a sorter that gathers has put the batch in the host lists
     }
     if (composite_on_device && !sort_on_device) timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
     timed(phases.composite, pw.composite, [&] {
