@@ -35,7 +35,7 @@ struct ThreadPush {
   uint32_t count, loop_budget, shift_factor;
 };
 struct ClassesPush {
-  uint32_t list_count, thread_max, subgroup_max, workgroup_max, chunk;
+  uint32_t list_count, thread_max, subgroup_max, workgroup_max, chunk, capacity[3];
 };
 // Without a loop limit, the shifts the thread class may spend on a list, per segment, before it hands the
 // list on: what a far-from-ordered list can waste there.
@@ -46,7 +46,7 @@ constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgro
 }  // namespace
 
 SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
-  thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 3, sizeof(ThreadPush), "sort_thread");
+  thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 4, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
   classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 5, sizeof(ClassesPush), "sort_classes");
   if (emulate_width) {
@@ -124,14 +124,14 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   ensure_capacity(ctx_, subgroup_runs_, std::max<uint64_t>(1, load.runs[kSubgroupClass]) * sizeof(glm::uvec2), "subgroup-class run table");
   ensure_capacity(ctx_, workgroup_runs_, std::max<uint64_t>(1, load.runs[kWorkgroupClass]) * sizeof(glm::uvec2), "workgroup-class run table");
   ensure_capacity(ctx_, filled_, 4 * sizeof(uint32_t), "class table fill counters");
-  ensure_capacity(ctx_, failed_, 2 * sizeof(uint32_t) + load.runs[kThreadClass] * sizeof(glm::uvec2), "thread-class hand-back list");
+  ensure_capacity(ctx_, failed_, std::max<uint64_t>(1, load.runs[kThreadClass]) * sizeof(glm::uvec2), "thread-class hand-back list");
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
     timer_.write(cmd, 0);
     vkCmdFillBuffer(cmd, filled_.handle(), 0, 4 * sizeof(uint32_t), 0);
-    vkCmdFillBuffer(cmd, failed_.handle(), 0, 2 * sizeof(uint32_t), 0);
     compute_barrier(cmd);
-    const ClassesPush p{dev.list_count(), bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk};
+    const ClassesPush p{dev.list_count(), bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk,
+                        {static_cast<uint32_t>(load.runs[0]), static_cast<uint32_t>(load.runs[1]), static_cast<uint32_t>(load.runs[2])}};
     classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_}, &p, p.list_count,
                        Traffic{(uint64_t{p.list_count} + 1) * sizeof(uint32_t), runs * sizeof(glm::uvec2)});
     ++stats.dispatches;
@@ -139,14 +139,20 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     record_classes(cmd, load, dev, stats);
     timer_.write(cmd, 1);
   });
+  // What the device put in each table must be what the host counted (a table's writes past that were
+  // dropped); then the thread class's hand-backs (lists too far from ordered for its budget) go on to their
+  // length's class.
+  uint32_t filled[4] = {0, 0, 0, 0};
+  download(ctx_, filled_, 0, filled, sizeof filled);
+  for (int c = 0; c < 3; ++c)
+    if (filled[c] != load.runs[c])
+      throw Error(std::string("internal: the device's ") + kClassNames[c] + "-class table got " + std::to_string(filled[c]) +
+                  " lists where the host counted " + std::to_string(load.runs[c]));
   finish(load, global_counts, global_firsts, chunk, dev, stats);
-  if (load.runs[kThreadClass] == 0) return;
-  // The thread class's hand-backs (lists too far from ordered for its budget) go on to their length's class.
-  uint32_t failed_count = 0;
-  download(ctx_, failed_, 0, &failed_count, sizeof failed_count);
+  const uint32_t failed_count = filled[3];
   if (failed_count == 0) return;
   std::vector<glm::uvec2> failed(failed_count);
-  download(ctx_, failed_, 2 * sizeof(uint32_t), failed.data(), failed.size() * sizeof(glm::uvec2));
+  download(ctx_, failed_, 0, failed.data(), failed.size() * sizeof(glm::uvec2));
   handed_on_ += failed_count;
   submit_again(failed, dev, stats);
 }
@@ -160,7 +166,7 @@ void SegmentedSort::record_classes(VkCommandBuffer cmd, const ClassLoad& load, c
   if (load.runs[kThreadClass] > 0) {
     const uint64_t budget = ctx_.loop_budget();
     const ThreadPush p{static_cast<uint32_t>(load.runs[kThreadClass]), budget > UINT32_MAX ? UINT32_MAX : uint32_t(budget), kShiftFactor};
-    thread_->dispatch(cmd, {&dev.segments(), &thread_runs_, &failed_}, &p, p.count, traffic(load.segments[kThreadClass]));
+    thread_->dispatch(cmd, {&dev.segments(), &thread_runs_, &failed_, &filled_}, &p, p.count, traffic(load.segments[kThreadClass]));
     ++stats.dispatches;
   }
   if (load.runs[kSubgroupClass] > 0) {

@@ -12,13 +12,25 @@ layout(std430, binding = 0) readonly buffer Offsets { uint offsets[]; };  // lis
 layout(std430, binding = 1) writeonly buffer ThreadRuns { uvec2 thread_runs[]; };
 layout(std430, binding = 2) writeonly buffer SubgroupRuns { uvec2 subgroup_runs[]; };
 layout(std430, binding = 3) writeonly buffer WorkgroupRuns { uvec2 workgroup_runs[]; };
-layout(std430, binding = 4) buffer Filled { uint filled[3]; };  // entries written so far: thread, subgroup, workgroup
+// Entries claimed so far (thread, subgroup, workgroup), and the thread class's hand-backs (sort_thread.comp).
+layout(std430, binding = 4) buffer Filled { uint filled[4]; };
 
 layout(push_constant) uniform Push {
   uint list_count;
   uint thread_max, subgroup_max, workgroup_max;  // a class's longest list (0: the class is off)
   uint chunk;                                    // the global class's chunk length
+  uint capacity[3];                              // the entries each table has room for: what the host counted
 };
+
+// A table's entry, written only where the host made room for it: were the device's lengths ever to differ
+// from the host's counts, the host sees the claims pass its counts (filled) and stops, and no write lands
+// outside a table.
+void put(uint table, uint at, uvec2 run) {
+  if (at >= capacity[table]) return;
+  if (table == 0u) thread_runs[at] = run;
+  else if (table == 1u) subgroup_runs[at] = run;
+  else workgroup_runs[at] = run;
+}
 
 void main() {
   const uint i = invocation_index();
@@ -26,14 +38,14 @@ void main() {
   const uint first = offsets[i], n = offsets[i + 1u] - first;
   if (n < 2u) return;
   if (n <= thread_max) {
-    thread_runs[atomicAdd(filled[0], 1u)] = uvec2(first, n);
+    put(0u, atomicAdd(filled[0], 1u), uvec2(first, n));
   } else if (n <= subgroup_max) {
-    subgroup_runs[atomicAdd(filled[1], 1u)] = uvec2(first, n);
+    put(1u, atomicAdd(filled[1], 1u), uvec2(first, n));
   } else if (n <= workgroup_max) {
-    workgroup_runs[atomicAdd(filled[2], 1u)] = uvec2(first, n);
+    put(2u, atomicAdd(filled[2], 1u), uvec2(first, n));
   } else {
     const uint pieces = (n + chunk - 1u) / chunk;
     const uint at = atomicAdd(filled[2], pieces);
-    for (uint k = 0u; k < pieces; ++k) workgroup_runs[at + k] = uvec2(first + k * chunk, min(chunk, n - k * chunk));
+    for (uint k = 0u; k < pieces; ++k) put(2u, at + k, uvec2(first + k * chunk, min(chunk, n - k * chunk)));
   }
 }

@@ -10,11 +10,9 @@
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) buffer Segments { vec4 segments[]; };
 layout(std430, binding = 1) readonly buffer Runs { uvec2 runs[]; };  // first segment, count
-layout(std430, binding = 2) buffer Failed {
-  uint failed_count;  // zeroed before the dispatch
-  uint failed_pad;
-  uvec2 failed_runs[];
-};
+layout(std430, binding = 2) writeonly buffer Failed { uvec2 failed_runs[]; };
+// The class tables' claims (sort_classes.comp) and, last, the hand-backs so far (zeroed before the dispatch).
+layout(std430, binding = 3) buffer Filled { uint filled[4]; };
 
 layout(push_constant) uniform Push {
   uint run_count;
@@ -47,5 +45,5 @@ void main() {
       break;
     }
   }
-  if (result != 0u) failed_runs[atomicAdd(failed_count, 1u)] = uvec2(first, n);
+  if (result != 0u) failed_runs[atomicAdd(filled[3], 1u)] = uvec2(first, n);
 }
