@@ -2,18 +2,23 @@
 """A model of the MPI pipeline's period (issue 24), calibrated on the single-process run alone, checked
 against every other layout bench/scale_run.sh ran here, then used to predict a cluster.
 
-Calibration, from the (1, 1) run record of one lattice (one process, every core, the steps one after
-another; medians over its timed frames):
-  - projection: core-seconds per cell, c_proj = project × cores / cells;
-  - sorting + compositing: core-seconds per segment, c_sc = (sort + composite) × cores / segments;
+Calibration, from the single process's run records of one lattice (the steps one after another; medians
+over its timed frames): one on every core and, where bench/scale_run.sh ran it (`-1thread`), one on a
+single thread. Each step is split as Amdahl does, t(T) = serial + parallel / T, from its times on 1 and on
+T threads: a single process's second thread buys far less than a second process does here (1.16× on the
+projection of 15.7 M cells at 9fbdfef, where two one-thread ranks each kept a core's pace), so core-seconds
+read off the all-core run alone would overstate every rank's work. Without the one-thread run the serial
+part is taken as nothing (every step perfectly parallel):
+  - projection: seconds per cell, serial s_proj and parallel p_proj (core-seconds);
+  - sorting + compositing: seconds per segment, s_sc and p_sc;
   - the image: assemble + write at compositor 0, serial seconds per frame;
   - bytes per segment 16 (sizeof Segment) and 8 per list offset, and the host's copy rate (a memcpy probe of
     256 MiB here, one core, the one number not in the record): a compositor's gather copies each segment
     once (on its module threads), and a transfer between ranks of one node is one copy by the receiver
     (OpenMPI's vader BTL with CMA, this machine's default), on its exchange thread.
 A layout is ranks placed on nodes of C cores; a rank of t threads does per frame
-  projection rank: c_proj × cells / N on its t threads;
-  compositing rank: (c_sc + copy) × segments / P on its t threads, the receive copy of shares from its own
+  projection rank: (s_proj + p_proj / min(t, C)) × cells / N, (s_proj + p_proj) × cells / N core-seconds;
+  compositing rank: (s_sc + p_sc / min(t, C) + copy) × segments / P, the receive copy of shares from its own
     node on its exchange thread, and at compositor 0 the image (and the other compositors' tiles over the
     network) on its main thread;
 and the pipeline is double-buffered, so in the steady state the period is the largest of
@@ -100,22 +105,43 @@ def steps(rank):
     return {k: statistics.median(fr.get(k, 0.0) for fr in frames) for k in frames[0] if not k.endswith("_end") and k != "frame"}
 
 
-class Calibration:
-    """Per-core rates of an unloaded core, from a single-process run under its load (every core's
-    threads slowed by the others' runnable threads)."""
+def amdahl(t1, tn, n):
+    """(serial, parallel) seconds of a step that took t1 on one thread and tn on n: t(T) = serial + parallel / T.
+    A step that scaled better than linearly (cache) is taken as all parallel, one that slowed down as all serial."""
+    if n <= 1:
+        return 0.0, t1
+    parallel = min(max((t1 - tn) / (1 - 1 / n), 0.0), t1)
+    return t1 - parallel, parallel
 
-    def __init__(self, rec, copy_bw, others=None):
+
+class Calibration:
+    """Rates of an unloaded core, serial and parallel, from the single process's runs under their load (every
+    thread slowed by the others' runnable threads). rec: the run on every core; one: the one-thread run or
+    None; others, others_one: each run's other runnable threads."""
+
+    def __init__(self, rec, copy_bw, others=0.0, one=None, others_one=0.0):
         s = steps(rec["ranks"][0])
         self.cores = rec["provenance"]["hardware_threads"]
+        self.threads = threads_of(rec)
         self.cells = rec["stats"]["tets"]
         self.segments = rec["stats"]["segments"]
         self.pixels = rec["scene"]["image"]["width"] * rec["scene"]["image"]["height"]
-        if others is None:
-            others = background(rec["provenance"]["load_average"], self.cores)
         self.background = others
-        got = self.cores * thread_rate(self.cores, self.cores, others)  # the cores its threads had
-        self.c_proj = s["project"] * got / self.cells
-        self.c_sc = (s["sort"] + s["composite"]) * got / self.segments
+        rate = thread_rate(self.cores, self.threads, others)
+        proj, sc = s["project"] * rate, (s["sort"] + s["composite"]) * rate
+        self.one_thread = one is not None
+        if one is not None:
+            s1 = steps(one["ranks"][0])
+            rate1 = thread_rate(self.cores, 1, others_one)
+            self.s_proj, self.p_proj = amdahl(s1["project"] * rate1, proj, self.threads)
+            self.s_sc, self.p_sc = amdahl((s1["sort"] + s1["composite"]) * rate1, sc, self.threads)
+            self.period_one = one["period"]
+        else:
+            self.s_proj, self.p_proj = 0.0, proj * self.threads
+            self.s_sc, self.p_sc = 0.0, sc * self.threads
+            self.period_one = None
+        self.s_proj, self.p_proj = self.s_proj / self.cells, self.p_proj / self.cells
+        self.s_sc, self.p_sc = self.s_sc / self.segments, self.p_sc / self.segments
         self.image = (s["assemble"] + s["write"]) * thread_rate(self.cores, 1, others)
         self.copy_bw = copy_bw
         self.period = rec["period"]
@@ -148,16 +174,16 @@ def predict(cal, n, p, threads, nodes, cores, network=None, rank_cores=None, oth
     out_bytes, in_bytes, messages = {}, {}, {}
     own_rate = thread_rate(cores, threads, others)
     for r in range(n):
-        work = cal.c_proj * cal.cells / n
-        core_s[r] += work
-        own[r] = work / (min(threads, cores) * own_rate)
+        cells = cal.cells / n
+        core_s[r] += (cal.s_proj + cal.p_proj) * cells
+        own[r] = (cal.s_proj + cal.p_proj / min(threads, cores)) * cells / own_rate
     share = cal.segments / (n * p) * SEGMENT_BYTES + cal.pixels / p * OFFSET_BYTES  # one projection rank to one compositor
     for j in range(p):
         r = n + j
         segs = cal.segments / p
-        work = (cal.c_sc + SEGMENT_BYTES / cal.copy_bw) * segs
-        core_s[r] += work
-        own[r] = work / (min(threads, cores) * own_rate)
+        copy = SEGMENT_BYTES / cal.copy_bw * segs
+        core_s[r] += (cal.s_sc + cal.p_sc) * segs + copy
+        own[r] = ((cal.s_sc + cal.p_sc / min(threads, cores)) * segs + copy / min(threads, cores)) / own_rate
         for q in range(n):
             if nodes[q] == nodes[r]:
                 xthread[r] += share / cal.copy_bw
@@ -212,11 +238,23 @@ def main():
         if "ranks" in r and "period" in r:
             runs.append((f, r))
     copy_bw = copy_rate()
-    cals = {}
+    def others_of(f, r, threads):
+        if quiet:
+            return 0.0
+        o = others_from_cpu(f[:-5] + ".time", threads, r["provenance"]["hardware_threads"])
+        return background(r["provenance"]["load_average"], threads) if o is None else o
+
+    singles = {}
     for f, r in runs:
         if r["parallel"]["world"] == 1:
-            cores = r["provenance"]["hardware_threads"]
-            cals[r["stats"]["tets"]] = Calibration(r, copy_bw, 0.0 if quiet else others_from_cpu(f[:-5] + ".time", cores, cores))
+            singles.setdefault(r["stats"]["tets"], {})["one" if f.endswith("-1thread.json") else "all"] = (f, r)
+    cals = {}
+    for cells, got in singles.items():
+        if "all" not in got:
+            continue
+        f, r = got["all"]
+        f1, r1 = got.get("one", (None, None))
+        cals[cells] = Calibration(r, copy_bw, others_of(f, r, threads_of(r)), r1, others_of(f1, r1, 1) if r1 else 0.0)
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
     lines.append("Calibrated on each lattice's single-process run alone (its steps' medians; see the script's docstring for the "
                  f"terms) and a memcpy probe ({copy_bw / 1e9:.2f} GB/s on one core, measured as this file was written, load "
@@ -228,12 +266,13 @@ def main():
                  f"{next(iter(cals.values())).cores} cores, over shared memory; the model's bound that set the period is named. "
                  "Target (issue 24): within 20 % on every layout.")
     lines.append("")
-    lines.append("| cells | calibration: c_proj ns/cell·core | c_sc ns/segment·core | image s | single-process period s | load "
-                 "| others' threads |")
+    lines.append("| cells | projection ns/cell: serial + parallel (core) | sort + composite ns/segment: serial + parallel (core) "
+                 "| image s | single-process period s: all cores (1 thread) | load | others' threads |")
     lines.append("| ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for cells, c in sorted(cals.items()):
-        lines.append(f"| {cells:,} | {c.c_proj * 1e9:.1f} | {c.c_sc * 1e9:.2f} | {c.image:.3f} | {c.period:.3f} | {c.load:.2f} "
-                     f"| {c.background:.1f} |")
+        one = f" ({c.period_one:.3f})" if c.one_thread else " (no one-thread run: all parallel)"
+        lines.append(f"| {cells:,} | {c.s_proj * 1e9:.1f} + {c.p_proj * 1e9:.1f} | {c.s_sc * 1e9:.2f} + {c.p_sc * 1e9:.2f} "
+                     f"| {c.image:.3f} | {c.period:.3f}{one} | {c.load:.2f} | {c.background:.1f} |")
     lines.append("")
     lines.append("| cells | N | P | ranks × threads | measured period s | slowest rank's pace s | model s | model / period | "
                  "model / pace | within 20 % of either | bound | load |")

@@ -33,9 +33,11 @@ def slowest_pace(r):
 
 
 def layout(r, path):
+    """N, P, processes, and how: "pinned" (ranks bound to a core each, one thread), "1thread" (one process on
+    one thread, the cluster model's calibration) or ""."""
     p = r["parallel"]
-    pinned = path.endswith("-pinned.json")
-    return p["projectors"], p["compositors"], p["world"], pinned
+    how = next((h for h in ("pinned", "1thread") if path.endswith(f"-{h}.json")), "")
+    return p["projectors"], p["compositors"], p["world"], how
 
 
 def main():
@@ -64,7 +66,8 @@ def main():
         f"{first['scene']['image']['width']}×{first['scene']['image']['height']}, "
         f"{first['scene']['render']['tiles'][0]}×{first['scene']['render']['tiles'][1]} tiles. "
         "Every rank shares this machine's cores (other developers' builds too: see the load), so a split can only show "
-        "overheads here; `pinned` is two ranks each bound to its own core with one thread. Commit "
+        "overheads here; `pinned` is two ranks each bound to its own core with one thread, `1 thread` the single process on one "
+        "thread (the cluster model's calibration). Commit "
         f"{prov['git_commit'][:12]}, {prov['cpu']}. pack + build: their share of the period, the slowest rank's of each.")
     lines.append("")
     lines.append("| cells | N | P | ranks | period s | slowest rank's pace s | M tets/s (period) | period / (1, 1) | pack + build | "
@@ -72,16 +75,16 @@ def main():
     lines.append("| ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: |")
     base = {}
     for f, r, rss, wall, check in runs:
-        n, p, world, pinned = layout(r, f)
-        if world == 1:
+        n, p, world, how = layout(r, f)
+        if world == 1 and not how:
             base[r["stats"]["tets"]] = r["period"]
     for f, r, rss, wall, check in runs:
-        n, p, world, pinned = layout(r, f)
+        n, p, world, how = layout(r, f)
         tets = r["stats"]["tets"]
         pack = max(median_step(rk, "pack") for rk in r["ranks"])
         build = max(median_step(rk, "build") for rk in r["ranks"])
         ratio = f"{r['period'] / base[tets]:.2f}×" if tets in base else "–"
-        ranks = "1 process" if world == 1 else f"{world}" + (" pinned" if pinned else "")
+        ranks = ("1 process" + (", 1 thread" if how else "")) if world == 1 else f"{world}" + (" pinned" if how else "")
         lines.append(f"| {tets:,} | {n} | {p} | {ranks} | {r['period']:.2f} | {slowest_pace(r):.2f} | {tets / r['period'] / 1e6:.2f} | {ratio} | "
                      f"{(pack + build) / r['period']:.1%} | {r['stats']['segments']:,} | "
                      f"{rss:.0f} | {wall} | {check} | {r['provenance']['load_average']:.2f} |")
@@ -95,9 +98,9 @@ def main():
     lines.append("| cells | N | P | rank | role | " + " | ".join(STEPS) + " |")
     lines.append("| ---: | ---: | ---: | ---: | --- | " + " | ".join("---:" for _ in STEPS) + " |")
     for f, r, rss, wall, check in runs:
-        n, p, world, pinned = layout(r, f)
+        n, p, world, how = layout(r, f)
         for rk in r["ranks"]:
-            lines.append(f"| {r['stats']['tets']:,} | {n} | {p}{' pinned' if pinned else ''} | {rk['rank']} | {rk['role']} | " +
+            lines.append(f"| {r['stats']['tets']:,} | {n} | {p}{' ' + how if how else ''} | {rk['rank']} | {rk['role']} | " +
                          " | ".join(f"{median_step(rk, s):.3f}" for s in STEPS) + " |")
     text = "\n".join(lines) + "\n"
     open(os.path.join(out, "scale.md"), "w").write(text)

@@ -156,7 +156,7 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
 
   const toml::table& render = table_of(table, "render");
   check_keys(render, "[render]", {"projector", "sorter", "compositor", "tiles", "warmup", "seed", "device", "validation", "batch_segments",
-                                   "memory", "device_budget", "lose_device_after"});
+                                   "memory", "device_budget", "lose_device_after", "overlap_uploads"});
   s.projector = module_choice(render, "projector", RenderDefaults::projector);
   s.sorter = module_choice(render, "sorter", RenderDefaults::sorter);
   s.compositor = module_choice(render, "compositor", RenderDefaults::compositor);
@@ -196,6 +196,11 @@ Scene parse_scene(toml::table table, const std::filesystem::path& base) {
     const int64_t v = integer(*n, "render.batch_segments");
     if (v < 0) throw Error("render.batch_segments must be >= 0 (0: as many as the device can bind)");
     s.batch_segments = static_cast<uint64_t>(v);
+  }
+  if (const toml::node* n = render.get("overlap_uploads")) {
+    auto b = n->value_exact<bool>();
+    if (!b) throw Error("render.overlap_uploads must be true or false");
+    s.overlap_uploads = *b;
   }
 #ifndef NDEBUG
   s.validation = true;

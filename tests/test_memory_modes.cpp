@@ -73,7 +73,67 @@ TEST(MemoryMode, AutoMapsUnifiedMemoryAndStagesADiscreteGpusHeap) {
   EXPECT_THROW(choose_memory_mode(unified, "pinned"), Error);
 }
 
+TEST(TransferQueue, ADedicatedCopyFamilyElseASecondComputeQueueElseTheComputeQueue) {
+  auto family = [](VkQueueFlags flags, uint32_t count) {
+    VkQueueFamilyProperties f{};
+    f.queueFlags = flags, f.queueCount = count, f.timestampValidBits = 64;
+    return f;
+  };
+  const VkQueueFlags all = VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT | VK_QUEUE_TRANSFER_BIT;
+  // An NVIDIA-like device: a universal family, a copy-engine family, a compute-only family.
+  const std::vector<VkQueueFamilyProperties> nvidia = {family(all, 16), family(VK_QUEUE_TRANSFER_BIT, 2),
+                                                       family(VK_QUEUE_COMPUTE_BIT | VK_QUEUE_TRANSFER_BIT, 8)};
+  TransferQueueChoice c = choose_transfer_queue(nvidia, 0);
+  EXPECT_EQ(c.family, 1u);
+  EXPECT_EQ(c.index, 0u);
+  EXPECT_TRUE(c.separate_family() && c.own_queue()) << c.kind;
+  // No copy-only family: a second queue of the compute family, where it has two.
+  const std::vector<VkQueueFamilyProperties> two = {family(all, 1), family(VK_QUEUE_COMPUTE_BIT | VK_QUEUE_TRANSFER_BIT, 4)};
+  c = choose_transfer_queue(two, 1);
+  EXPECT_EQ(c.family, 1u);
+  EXPECT_EQ(c.index, 1u);
+  EXPECT_TRUE(c.own_queue() && !c.separate_family()) << c.kind;
+  // A copy-only family with no queues is no choice; lavapipe's one family of one queue shares it.
+  const std::vector<VkQueueFamilyProperties> one = {family(all, 1), family(VK_QUEUE_TRANSFER_BIT, 0)};
+  c = choose_transfer_queue(one, 0);
+  EXPECT_EQ(c.family, 0u);
+  EXPECT_EQ(c.index, 0u);
+  EXPECT_FALSE(c.own_queue()) << c.kind;
+  EXPECT_FALSE(choose_transfer_queue({family(all, 1)}, 0).own_queue());
+}
+
 class EveryDeviceSorter : public testing_support::VulkanTest, public testing::WithParamInterface<std::string> {};
+
+// A frame of many batches uploads each next batch on another thread (and, staged, on the transfer queue
+// with a timeline semaphore) while the device sorts and composites the one before: the images are the
+// cpu sorter's bits for an exact sorter, the same bits with the overlap off for any, the same bytes cross,
+// and the staged context's synchronisation checks stay silent.
+TEST_P(EveryDeviceSorter, OverlappedUploadsGiveTheSameBits) {
+  const bool exact = GetParam() != "kbuffer";
+  for (const std::string& scene : scenes()) {
+    std::vector<std::string> sets = {"render.sorter.name=" + GetParam(), "render.compositor=sampled", "render.batch_segments=1200"};
+    if (GetParam() == "bucketed") sets.push_back("render.sorter.placement=\"device\"");
+    std::vector<std::string> off = sets;
+    off.push_back("render.overlap_uploads=false");
+    const Rendered reference = render(scene, {"render.sorter=cpu", "render.compositor=sampled"}, MemoryMode::mapped);
+    for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+      const Rendered on = render(scene, sets, mode), plain = render(scene, off, mode);
+      ASSERT_GT(on.record["tiles"]["batches"].get<int>(), 2) << scene;
+      EXPECT_EQ(on.record["work"]["uploads"]["overlapped_batches"].get<uint64_t>() + 1, on.record["tiles"]["batches"].get<uint64_t>());
+      EXPECT_EQ(plain.record["work"]["uploads"]["overlapped_batches"].get<uint64_t>(), 0u);
+      // lavapipe runs its one queue in order and the layer here checks no hazard across submissions, so
+      // the kernels' wait on each overlapped batch's copies is counted: staged, one wait a batch.
+      EXPECT_EQ(on.record["work"]["uploads"]["semaphore_waits"].get<uint64_t>(),
+                mode == MemoryMode::staged ? on.record["work"]["uploads"]["overlapped_batches"].get<uint64_t>() : 0u);
+      EXPECT_TRUE(same_bits(on.image, plain.image)) << scene << " " << to_string(mode);
+      if (exact) {
+        EXPECT_TRUE(same_bits(on.image, reference.image)) << scene << " " << to_string(mode);
+      }
+      EXPECT_EQ(on.record["stats"], plain.record["stats"]);
+      EXPECT_EQ(on.record["work"]["phases"]["upload"]["host_to_device_bytes"], plain.record["work"]["phases"]["upload"]["host_to_device_bytes"]);
+    }
+  }
+}
 
 TEST_P(EveryDeviceSorter, StagedGivesMappedsBits) {
   for (const std::string& scene : scenes()) {

@@ -7,6 +7,7 @@
 #include "core/projector.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/list_inversions.hpp"
+#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 
 namespace strata {
@@ -65,18 +66,36 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   // fused compositor or a host sorter that gathers as it loads each list; else a host pass before the sorter.
   const bool gather_in_module = gather && (fused ? compositor_->gathers_lists() : sort_on_device || sorter_->gathers_lists());
   std::vector<glm::vec4> rgba;
-  std::vector<Batch> batches =
-      plan(lists, (sort_on_device || composite_on_device) ? device_capacity(DeviceLists::max_segments(*vulkan_), lists.list_count(), false) : UINT64_MAX,
-           batch_count, rgba);
+  const uint64_t capacity = (sort_on_device || composite_on_device)
+                                ? device_capacity(DeviceLists::max_segments(*vulkan_), lists.list_count(), false)
+                                : UINT64_MAX;
+  std::vector<Batch> batches = plan(lists, capacity, batch_count, rgba);
+  // A frame of several batches uploads the next while the device sorts and composites this one, each in
+  // a set of lists of its own, so each batch gets half of what the device could hold.
+  const bool overlap = scene_.overlap_uploads && !fused && sort_on_device && batches.size() > 1 &&
+                       (vulkan_->memory_mode() == MemoryMode::mapped || vulkan_->timeline_semaphores());
+  if (overlap && std::any_of(batches.begin(), batches.end(), [&](const Batch& b) { return b.segment_count() > capacity / 2; }))
+    batches = plan(lists, std::max<uint64_t>(1, capacity / 2), batch_count, rgba);
+  if (overlap && !next_lists_) next_lists_ = std::make_unique<DeviceLists>(*vulkan_);
+  if (overlap && !uploader_) uploader_ = std::make_unique<AsyncUpload>(*vulkan_);
+  // An upload still running when the frame ends in an error must not outlive the batches it reads.
+  struct Abandon {
+    AsyncUpload* upload;
+    ~Abandon() {
+      if (upload) upload->abandon();
+    }
+  } abandon_on_exit{overlap ? uploader_.get() : nullptr};
+  for (std::size_t i = 0; i < batches.size(); ++i) batches[i].device = overlap && i % 2 ? next_lists_.get() : device_lists_.get();
   PhaseWork local;
   PhaseWork& pw = work ? *work : local;
   const PhaseClock clock{vulkan_};
   auto counted = [&](WorkCounters& w, auto&& step) { clock.counted(w, step); };
   auto timed = [&](double& phase, WorkCounters& w, auto&& step) { clock.timed(phase, w, step); };
+  const uint64_t waits_before = vulkan_ ? vulkan_->semaphore_waits() : 0;
   sorter_->begin_frame();
   compositor_->begin_frame(tf);
-  for (Batch& batch : batches) {
-    batch.device = device_lists_.get();
+  for (std::size_t i = 0; i < batches.size(); ++i) {
+    Batch& batch = batches[i];
     if (gather_in_module) {
       batch.gather = gather;
     } else if (gather) {
@@ -85,22 +104,31 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
       phases.build += std::chrono::duration<double>(Clock::now() - t0).count();
     }
     if (!fused && sort_on_device) {
-      timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
+      // With overlap, `upload` is the time the frame waited on an upload: the first batch's, and what is
+      // left of each later one's when the device is done with the batch before it.
+      timed(phases.upload, pw.upload, [&] { i > 0 && overlap ? uploader_->finish() : batch.device->upload(batch); });
+      if (overlap && i + 1 < batches.size()) {
+        Batch& next = batches[i + 1];
+        if (gather_in_module) next.gather = gather;
+        uploader_->start(*next.device, next);
+        ++pw.overlapped_uploads;
+      }
       timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
       // The host lists get the sorted order back: a host compositor needs it, and inversions are
       // counted there (that copy, for the statistics alone, is left out of the phases).
-      if (composite_on_device) counted(pw.statistics_copy, [&] { device_lists_->download(batch); });
-      else timed(phases.upload, pw.upload, [&] { device_lists_->download(batch); });
+      if (composite_on_device) counted(pw.statistics_copy, [&] { batch.device->download(batch); });
+      else timed(phases.upload, pw.upload, [&] { batch.device->download(batch); });
       batch.gather = nullptr;  // the host lists hold the batch now, sorted
     } else if (!fused) {
       timed(phases.sort, pw.sort, [&] { sorter_->sort(batch); });
       batch.gather = nullptr;  // a sorter that gathers has put the batch in the host lists
     }
-    if (composite_on_device && !sort_on_device) timed(phases.upload, pw.upload, [&] { device_lists_->upload(batch); });
+    if (composite_on_device && !sort_on_device) timed(phases.upload, pw.upload, [&] { batch.device->upload(batch); });
     timed(phases.composite, pw.composite, [&] {
       compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
     });
   }
+  if (vulkan_) pw.upload_waits += vulkan_->semaphore_waits() - waits_before;
   return rgba;
 }
 

@@ -14,6 +14,7 @@
 
 namespace strata {
 
+class AsyncUpload;
 class DeviceLists;
 class DeviceProjection;
 class ListInversions;
@@ -32,6 +33,10 @@ struct PhaseTimes {
 // outside every phase, as its time is.
 struct PhaseWork {
   WorkCounters project, upload, sort, composite, statistics_copy;
+  // Batches whose upload ran beside the device's work on the batch before (render.overlap_uploads).
+  uint64_t overlapped_uploads = 0;
+  // The device's submissions that waited on those uploads' copies (a timeline semaphore, staged mode).
+  uint64_t upload_waits = 0;
 };
 
 // Whether any module the scene names needs a Vulkan device.
@@ -78,6 +83,10 @@ class ImageStage {
   ModuleInstance<Sorter> sorter_;
   ModuleInstance<Compositor> compositor_;
   std::unique_ptr<DeviceLists> device_lists_;
+  // The second set of lists and the upload that fills it while the device works on the first
+  // (render.overlap_uploads), made when a frame first needs several batches.
+  std::unique_ptr<DeviceLists> next_lists_;
+  std::unique_ptr<AsyncUpload> uploader_;
   std::unique_ptr<ListInversions> inversions_;
   struct Capacity {
     std::size_t list_count = 0;

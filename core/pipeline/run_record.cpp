@@ -74,7 +74,9 @@ nlohmann::json work_record(const VulkanContext& vulkan, const PhaseWork& w) {
           {"memory_reason", vulkan.memory_reason()},
           {"phases",
            {{"project", w.project.to_json()}, {"upload", w.upload.to_json()}, {"sort", w.sort.to_json()}, {"composite", w.composite.to_json()}}},
-          {"statistics_copy", w.statistics_copy.to_json()}};
+          {"statistics_copy", w.statistics_copy.to_json()},
+          {"uploads",
+           {{"overlapped_batches", w.overlapped_uploads}, {"semaphore_waits", w.upload_waits}, {"transfer_queue", vulkan.transfer().kind}}}};
 }
 
 void write_run_outputs(const std::filesystem::path& prefix, const Image& image, const glm::dvec3& background,

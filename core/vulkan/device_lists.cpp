@@ -1,6 +1,7 @@
 #include "core/vulkan/device_lists.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include "core/error.hpp"
@@ -26,14 +27,22 @@ uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
 }
 
 void DeviceLists::upload(const Batch& b) {
-  prepare(b);
+  upload(b, [this](const Buffer& dst, std::size_t bytes, std::size_t unit, const Fill& fill) { strata::upload(ctx_, dst, 0, bytes, unit, fill); });
+}
+
+void DeviceLists::upload(const Batch& b, const Copy& copy) {
+  reserve(b);
+  write_offsets(b, copy);
   // An empty batch (nothing covered) has no segment storage to copy from.
-  if (segment_count_ > 0 && b.gather) {
-    strata::upload(ctx_, segments_, 0, segment_count_ * sizeof(Segment), sizeof(Segment), [&](void* out, std::size_t at, std::size_t n) {
+  if (segment_count_ == 0) return;
+  if (b.gather) {
+    copy(segments_, segment_count_ * sizeof(Segment), sizeof(Segment), [&](void* out, std::size_t at, std::size_t n) {
       b.gather->gather(b.segment_begin + at / sizeof(Segment), n / sizeof(Segment), static_cast<Segment*>(out));
     });
-  } else if (segment_count_ > 0) {
-    strata::upload(ctx_, segments_, 0, b.lists->segments.data() + b.segment_begin, segment_count_ * sizeof(Segment));
+  } else {
+    const Segment* from = b.lists->segments.data() + b.segment_begin;
+    copy(segments_, segment_count_ * sizeof(Segment), 1,
+         [from](void* out, std::size_t at, std::size_t n) { std::memcpy(out, reinterpret_cast<const char*>(from) + at, n); });
   }
 }
 
@@ -49,10 +58,16 @@ void DeviceLists::reserve(const Batch& b) {
 
 void DeviceLists::prepare(const Batch& b) {
   reserve(b);
+  write_offsets(b, [this](const Buffer& dst, std::size_t bytes, std::size_t unit, const Fill& fill) { strata::upload(ctx_, dst, 0, bytes, unit, fill); });
+}
+
+void DeviceLists::write_offsets(const Batch& b, const Copy& copy) {
   offsets_host_.resize(b.list_count() + 1);
   for (std::size_t i = 0; i <= b.list_count(); ++i)
     offsets_host_[i] = static_cast<uint32_t>(b.lists->offsets[b.list_begin + i] - b.segment_begin);
-  strata::upload(ctx_, offsets_, 0, offsets_host_.data(), offsets_host_.size() * sizeof(uint32_t));
+  copy(offsets_, offsets_host_.size() * sizeof(uint32_t), 1, [this](void* out, std::size_t at, std::size_t n) {
+    std::memcpy(out, reinterpret_cast<const char*>(offsets_host_.data()) + at, n);
+  });
 }
 
 void DeviceLists::download(const Batch& b) const {

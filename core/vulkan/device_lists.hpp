@@ -1,5 +1,7 @@
 #pragma once
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "core/batch.hpp"
@@ -19,6 +21,11 @@ class DeviceLists {
   // Host → device, in place or through staging as the memory mode asks (transfers.hpp); a batch with a
   // gather is copied from it, not from its host lists.
   void upload(const Batch& batch);
+  // The same through `copy`, which writes `bytes` into the start of `dst` from what `fill(out, at, n)`
+  // puts at `out` (bytes [at, at + n), whole `unit`s): an upload on another queue (AsyncUpload).
+  using Fill = std::function<void(void* out, std::size_t at, std::size_t n)>;
+  using Copy = std::function<void(const Buffer& dst, std::size_t bytes, std::size_t unit, const Fill& fill)>;
+  void upload(const Batch& batch, const Copy& copy);
   // Device → host: the batch's segments back into its host lists (after a device sort).
   void download(const Batch& batch) const;
   // The batch's offsets on the device and room for its segments, for a kernel to write them (a device
@@ -39,6 +46,7 @@ class DeviceLists {
  private:
   const VulkanContext& ctx_;
   Buffer segments_, offsets_;
+  void write_offsets(const Batch& batch, const Copy& copy);
   std::vector<uint32_t> offsets_host_;
   uint32_t list_count_ = 0, segment_count_ = 0;
 };

@@ -86,4 +86,14 @@ nlohmann::json describe_heaps(const VkPhysicalDeviceMemoryProperties& memory, co
   return heaps;
 }
 
+TransferQueueChoice choose_transfer_queue(const std::vector<VkQueueFamilyProperties>& families, uint32_t compute_family) {
+  for (uint32_t i = 0; i < families.size(); ++i) {
+    const VkQueueFlags f = families[i].queueFlags;
+    if (i != compute_family && (f & VK_QUEUE_TRANSFER_BIT) && !(f & (VK_QUEUE_COMPUTE_BIT | VK_QUEUE_GRAPHICS_BIT)) && families[i].queueCount > 0)
+      return {i, 0, "dedicated transfer family"};
+  }
+  if (compute_family < families.size() && families[compute_family].queueCount >= 2) return {compute_family, 1, "second queue of the compute family"};
+  return {compute_family, 0, "the compute queue"};
+}
+
 }  // namespace strata

@@ -1,6 +1,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 #include <vulkan/vulkan.h>
@@ -34,5 +35,19 @@ int pick_memory_type(const VkPhysicalDeviceMemoryProperties& memory, uint32_t al
 // The heaps, for run records and error messages: size, flags, and budget and usage where the device
 // reports them (VK_EXT_memory_budget).
 nlohmann::json describe_heaps(const VkPhysicalDeviceMemoryProperties& memory, const VkPhysicalDeviceMemoryBudgetPropertiesEXT* budget);
+
+// The queue the overlapped uploads copy on (transfers.hpp, AsyncUpload), from the device's queue families
+// and the compute queue's family: a family of its own that transfers and neither computes nor draws (a
+// discrete GPU's copy engines, which run beside the compute units), else a second queue of the compute
+// family, else the compute queue itself (lavapipe: one family, one queue), where the copies still run in
+// submission order with the kernels and only the host's filling of the staging buffer overlaps them.
+struct TransferQueueChoice {
+  uint32_t family = 0, index = 0;
+  // "dedicated transfer family", "second queue of the compute family" or "the compute queue".
+  std::string kind;
+  bool separate_family() const { return kind == "dedicated transfer family"; }
+  bool own_queue() const { return kind != "the compute queue"; }
+};
+TransferQueueChoice choose_transfer_queue(const std::vector<VkQueueFamilyProperties>& families, uint32_t compute_family);
 
 }  // namespace strata

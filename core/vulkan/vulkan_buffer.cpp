@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <utility>
+#include <vector>
 
 #include "core/error.hpp"
 #include "core/vulkan/vulkan_context.hpp"
@@ -22,7 +23,11 @@ Buffer::Buffer(const VulkanContext& ctx, std::size_t bytes, const char* what, Bu
   bi.usage = role == BufferRole::staging ? VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT
                                          : VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                                VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-  bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  // Shared by the compute and transfer families where they differ, so no ownership moves between them.
+  const std::vector<uint32_t>& families = ctx.sharing_families();
+  bi.sharingMode = families.empty() ? VK_SHARING_MODE_EXCLUSIVE : VK_SHARING_MODE_CONCURRENT;
+  bi.queueFamilyIndexCount = static_cast<uint32_t>(families.size());
+  bi.pQueueFamilyIndices = families.data();
   try {
     vk_check(vkCreateBuffer(device_, &bi, nullptr, &buffer_), ("creating the " + name_).c_str());
     VkMemoryRequirements req;

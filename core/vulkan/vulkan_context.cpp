@@ -243,6 +243,8 @@ VulkanContext::VulkanContext(const Options& options)
       }
     }
     if (!found) throw Error("Vulkan device '" + name_of(physical_) + "' has no compute queue with timestamps");
+    transfer_ = choose_transfer_queue(families, queue_family_);
+    if (transfer_.separate_family()) sharing_families_ = {queue_family_, transfer_.family};
 
     VkPhysicalDeviceVulkan12Features f12{};
 
@@ -255,6 +257,7 @@ VulkanContext::VulkanContext(const Options& options)
     f2.pNext = &f12;
     vkGetPhysicalDeviceFeatures2(physical_, &f2);
     float16_ = f12.shaderFloat16 && f11.storageBuffer16BitAccess;
+    timeline_semaphores_ = f12.timelineSemaphore;
     int64_ = f2.features.shaderInt64, float64_ = f2.features.shaderFloat64;
 
     VkPhysicalDeviceVulkan12Features want12{};
@@ -263,6 +266,7 @@ VulkanContext::VulkanContext(const Options& options)
     VkPhysicalDeviceVulkan11Features want11{};
     want11.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES;
     want12.shaderFloat16 = float16_;
+    want12.timelineSemaphore = timeline_semaphores_;
     want11.storageBuffer16BitAccess = float16_;
     want12.pNext = &want11;
     VkPhysicalDeviceFeatures2 want{};
@@ -270,24 +274,28 @@ VulkanContext::VulkanContext(const Options& options)
     want.features.shaderInt64 = int64_;
     want.features.shaderFloat64 = float64_;
     want.pNext = &want12;
-    const float priority = 1.0f;
-    VkDeviceQueueCreateInfo qi{};
-    qi.sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
-    qi.queueFamilyIndex = queue_family_;
-    qi.queueCount = 1;
-    qi.pQueuePriorities = &priority;
+    const float priorities[2] = {1.0f, 1.0f};
+    VkDeviceQueueCreateInfo qi[2]{};
+    qi[0].sType = VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO;
+    qi[0].queueFamilyIndex = queue_family_;
+    qi[0].queueCount = transfer_.own_queue() && !transfer_.separate_family() ? 2 : 1;
+    qi[0].pQueuePriorities = priorities;
+    qi[1] = qi[0];
+    qi[1].queueFamilyIndex = transfer_.family;
+    qi[1].queueCount = 1;
     std::vector<const char*> ext = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
     if (surface_) ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
     if (memory_budget_) ext.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
     VkDeviceCreateInfo di{};
     di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
     di.pNext = &want;
-    di.queueCreateInfoCount = 1;
-    di.pQueueCreateInfos = &qi;
+    di.queueCreateInfoCount = transfer_.separate_family() ? 2 : 1;
+    di.pQueueCreateInfos = qi;
     di.enabledExtensionCount = static_cast<uint32_t>(ext.size());
     di.ppEnabledExtensionNames = ext.data();
     vk_check(vkCreateDevice(physical_, &di, nullptr, &device_), "vkCreateDevice");
     vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+    vkGetDeviceQueue(device_, transfer_.family, transfer_.index, &transfer_queue_);
     push_descriptor_set_ =
         reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
 
@@ -411,6 +419,7 @@ void VulkanContext::add_work(const WorkCounters& w) const {
 }
 
 void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) const {
+  std::lock_guard run_lock(run_mutex_);
   VkCommandBufferAllocateInfo ai{};
   ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   ai.commandPool = pool_;
@@ -434,17 +443,51 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
-  std::lock_guard lock(queue_mutex_);
-  if (lost_) throw Error("the Vulkan device was lost earlier in this run (VK_ERROR_DEVICE_LOST); nothing more can run on it");
-  auto lost_check = [this](VkResult r, const char* what) {
-    if (r == VK_ERROR_DEVICE_LOST) lost_ = true;
-    vk_check(r, what);
-  };
-  if (lose_device_after_ && ++submissions_ == lose_device_after_)
-    lost_check(VK_ERROR_DEVICE_LOST, ("vkQueueSubmit (submission " + std::to_string(lose_device_after_) + ", render.lose_device_after)").c_str());
+  std::vector<VkSemaphore> semaphores;
+  std::vector<uint64_t> values;
+  {
+    std::lock_guard lock(queue_mutex_);
+    for (const auto& [sem, value] : next_run_waits_) semaphores.push_back(sem), values.push_back(value);
+    next_run_waits_.clear();
+  }
+  const std::vector<VkPipelineStageFlags> stages(semaphores.size(), VK_PIPELINE_STAGE_ALL_COMMANDS_BIT);
+  VkTimelineSemaphoreSubmitInfo ti{};
+  ti.sType = VK_STRUCTURE_TYPE_TIMELINE_SEMAPHORE_SUBMIT_INFO;
+  ti.waitSemaphoreValueCount = static_cast<uint32_t>(values.size());
+  ti.pWaitSemaphoreValues = values.data();
+  if (!semaphores.empty()) {
+    si.pNext = &ti;
+    si.waitSemaphoreCount = static_cast<uint32_t>(semaphores.size());
+    si.pWaitSemaphores = semaphores.data();
+    si.pWaitDstStageMask = stages.data();
+  }
   vk_check(vkResetFences(device_, 1, &fence_), "vkResetFences");
-  lost_check(vkQueueSubmit(queue_, 1, &si, fence_), "vkQueueSubmit");
-  lost_check(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+  submit(queue_, si, fence_, "vkQueueSubmit");
+  if (!semaphores.empty()) ++semaphore_waits_;
+  wait(fence_, "vkWaitForFences");
+}
+
+void VulkanContext::submit(VkQueue queue, const VkSubmitInfo& si, VkFence fence, const char* what) const {
+  std::lock_guard lock(queue == queue_ ? queue_mutex_ : transfer_mutex_);
+  if (lost_) throw Error("the Vulkan device was lost earlier in this run (VK_ERROR_DEVICE_LOST); nothing more can run on it");
+  if (lose_device_after_ && ++submissions_ == lose_device_after_) {
+    lost_ = true;
+    vk_check(VK_ERROR_DEVICE_LOST, ("vkQueueSubmit (submission " + std::to_string(lose_device_after_) + ", render.lose_device_after)").c_str());
+  }
+  const VkResult r = vkQueueSubmit(queue, 1, &si, fence);
+  if (r == VK_ERROR_DEVICE_LOST) lost_ = true;
+  vk_check(r, what);
+}
+
+void VulkanContext::wait(VkFence fence, const char* what) const {
+  const VkResult r = vkWaitForFences(device_, 1, &fence, VK_TRUE, UINT64_MAX);
+  if (r == VK_ERROR_DEVICE_LOST) lost_ = true;
+  vk_check(r, what);
+}
+
+void VulkanContext::wait_in_next_run(VkSemaphore semaphore, uint64_t value) const {
+  std::lock_guard lock(queue_mutex_);
+  next_run_waits_.emplace_back(semaphore, value);
 }
 
 nlohmann::json VulkanContext::describe() const {
@@ -464,6 +507,8 @@ nlohmann::json VulkanContext::describe() const {
           {"api_version", std::to_string(VK_API_VERSION_MAJOR(v)) + "." + std::to_string(VK_API_VERSION_MINOR(v)) + "." +
                               std::to_string(VK_API_VERSION_PATCH(v))},
           {"validation", validation_},
+          {"transfer_queue", {{"family", transfer_.family}, {"index", transfer_.index}, {"kind", transfer_.kind},
+                              {"timeline_semaphores", timeline_semaphores_}}},
           {"subgroup", {{"size", subgroup_size_}, {"min_size", min_subgroup_size_}, {"shuffle", subgroup_shuffle_}}},
           {"max_compute_shared_memory", properties_.limits.maxComputeSharedMemorySize},
           {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},

@@ -5,6 +5,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -58,8 +59,26 @@ class VulkanContext {
   VkInstance instance() const { return instance_; }
   // The window's surface (owned here, destroyed before the instance), or null.
   VkSurfaceKHR surface() const { return surface_; }
-  // Every submission to the one queue holds this: a viewer presents from one thread while another renders.
+  // Every submission to the compute queue holds this: a viewer presents from one thread while another renders.
   std::mutex& queue_mutex() const { return queue_mutex_; }
+  // The queue overlapped uploads copy on (device_memory.hpp, choose_transfer_queue), and its family.
+  VkQueue transfer_queue() const { return transfer_queue_; }
+  const TransferQueueChoice& transfer() const { return transfer_; }
+  // Where the transfer queue is of another family, every kernel's and staging buffer is shared by both
+  // (VK_SHARING_MODE_CONCURRENT), so no ownership moves between the queues: these families; else empty.
+  const std::vector<uint32_t>& sharing_families() const { return sharing_families_; }
+  // Timeline semaphores (Vulkan 1.2): how a kernel waits on the transfer queue's copies.
+  bool timeline_semaphores() const { return timeline_semaphores_; }
+  // Submits to `queue` (this context's compute or transfer queue) under that queue's lock, counting the
+  // submission for render.lose_device_after; a lost device is an Error, as in run().
+  void submit(VkQueue queue, const VkSubmitInfo& submit, VkFence fence, const char* what) const;
+  // Waits for `fence`; a lost device is an Error.
+  void wait(VkFence fence, const char* what) const;
+  // The next run() waits for `semaphore` to reach `value` before any of its commands (compute or copy)
+  // start: a batch's kernels wait on its copies on the transfer queue.
+  void wait_in_next_run(VkSemaphore semaphore, uint64_t value) const;
+  // The submissions of run() that waited on such a semaphore, so far.
+  uint64_t semaphore_waits() const { return semaphore_waits_.load(); }
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
@@ -141,8 +160,16 @@ class VulkanContext {
   mutable std::mutex queue_mutex_;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;
-  VkQueue queue_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE, transfer_queue_ = VK_NULL_HANDLE;
   uint32_t queue_family_ = 0;
+  TransferQueueChoice transfer_;
+  std::vector<uint32_t> sharing_families_;
+  bool timeline_semaphores_ = false;
+  // run() is one thread's at a time (its pool and fence); queue_mutex_ guards only the submission, so that
+  // an upload thread may submit copies while a kernel runs. transfer_mutex_ guards a transfer queue of
+  // its own.
+  mutable std::mutex run_mutex_, transfer_mutex_;
+  mutable std::vector<std::pair<VkSemaphore, uint64_t>> next_run_waits_;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
@@ -151,7 +178,7 @@ class VulkanContext {
   bool memory_budget_ = false;
   uint64_t max_allocation_ = UINT64_MAX;
   uint64_t budget_ = 0, lose_device_after_ = 0;
-  mutable std::atomic<uint64_t> kernel_bytes_{0}, kernel_bytes_peak_{0}, submissions_{0};
+  mutable std::atomic<uint64_t> kernel_bytes_{0}, kernel_bytes_peak_{0}, submissions_{0}, semaphore_waits_{0};
   mutable std::atomic<bool> lost_{false};
   mutable std::mutex work_mutex_, staging_mutex_;
   mutable std::unique_ptr<Buffer> staging_;
