@@ -256,7 +256,8 @@ def main():
         f1, r1 = got.get("one", (None, None))
         cals[cells] = Calibration(r, copy_bw, others_of(f, r, threads_of(r)), r1, others_of(f1, r1, 1) if r1 else 0.0)
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
-    lines.append("Calibrated on each lattice's single-process run alone (its steps' medians; see the script's docstring for the "
+    lines.append("Calibrated on each lattice's single-process runs alone, on every core and on one thread where both ran (its "
+                 "steps' medians, each split into a serial and a parallel part; see the script's docstring for the "
                  f"terms) and a memcpy probe ({copy_bw / 1e9:.2f} GB/s on one core, measured as this file was written, load "
                  f"{os.getloadavg()[0]:.2f}, corrected for it). "
                  + ("Other processes' load: none (`--others none`: these runs had the machine to themselves). " if quiet else
