@@ -107,7 +107,7 @@ set_tests_properties(memory.frame_too_large memory.mesh_too_large PROPERTIES TIM
                      ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
 # The MPI pipeline under mpirun --oversubscribe (as root: --allow-run-as-root).
-foreach(case equivalence fault devices pipelining)
+foreach(case equivalence fault devices pipelining device_frames)
   add_test(NAME mpi.${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_tests.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}
            ${CMAKE_BINARY_DIR}/test-out/mpi ${case})
   set_tests_properties(mpi.${case} PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime" TIMEOUT 600)

@@ -229,4 +229,31 @@ for k in ("project", "pack", "exchange", "build", "upload", "sort", "composite",
 print("ok: period", rec["period"], "= the median gap between frames written")
 PY
     ;;
+  device_frames)
+    # One process, several frames (parallel.frames), the vulkan projector with a device sorter and
+    # compositor: every frame stays on the device, as a single frame's run does, and each frame's image is
+    # the CPU projector's (scalar, the same device sort and compositing) within 1e-5.
+    dev=(--set image.width=40 --set image.height=36 --set "render.tiles=[2, 2]" --set render.sorter=radix
+         --set render.compositor=sampled --set render.warmup=1 --set parallel.frames=3 --set parallel.orbit=9)
+    "$strata" render $(scene_args lattice) "${dev[@]}" --set render.projector.name=vulkan -o "$work/dev" > /dev/null
+    "$strata" render $(scene_args lattice) "${dev[@]}" --set render.projector.name=scalar -o "$work/host" > /dev/null
+    for f in 0 1 2; do
+      "$strata" compare "$work/dev_$f.exr" "$work/host_$f.exr" | /usr/bin/python3 -c '
+import json, sys
+a = json.load(sys.stdin)
+assert a["max_abs"] <= 1e-5, a
+print("ok: frame", sys.argv[1], "max error", a["max_abs"])' "$f"
+    done
+    /usr/bin/python3 - "$work/dev.json" "$work/host.json" <<'PY'
+import json, sys
+dev, host = (json.load(open(p)) for p in sys.argv[1:])
+assert dev["work"]["lists"].startswith("on the device"), dev["work"].get("lists")
+assert dev["stats"]["segments"] == host["stats"]["segments"] and dev["stats"]["covered_pixels"] == host["stats"]["covered_pixels"]
+# The last frame's traffic: nothing of the lists goes up (the mesh went with the first frame), the colours come back.
+up = sum(p["host_to_device_bytes"] for p in dev["work"]["phases"].values())
+assert up < dev["stats"]["segments"] * 16 / 10, (up, dev["stats"]["segments"])
+assert host["work"]["phases"]["upload"]["host_to_device_bytes"] >= host["stats"]["segments"] * 16
+print("ok: whole-device frames: last frame", up, "bytes up for", dev["stats"]["segments"], "segments; period", dev["period"])
+PY
+    ;;
 esac

@@ -259,6 +259,7 @@ class DistributedRun {
   void frame(int f) {
     FrameTimes& ft = times_[f];
     const int view = std::max(0, f - scene_.warmup);
+    if (roles_.alone() && stage_->whole_frame_on_device(*projector_.impl)) return device_frame(f, view);
     std::optional<SegmentLists> own;
     if (roles_.projector) {
       try {
@@ -306,6 +307,31 @@ class DistributedRun {
       counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, count_inversions(lists)};
       batches_ = batches;
       if (own) projector_->recycle(std::move(lists));
+      assemble(f, view, rgba);
+    } catch (const std::exception& e) {
+      abort_run(roles_.rank, roles_.name(), e.what());
+    }
+  }
+
+  // One process whose projector, sorter and compositor all work on the device: the whole frame stays there
+  // (ImageStage::render_on_device), as in a single frame's run; only its colours come back.
+  void device_frame(int f, int view) {
+    FrameTimes& ft = times_[f];
+    try {
+      injected("project");
+      injected("composite");
+      PhaseTimes ph;
+      std::size_t batches = 0;
+      uint64_t inversions = 0;
+      work_ = PhaseWork{};
+      const std::vector<glm::vec4> rgba = stage_->render_on_device(*projector_->on_device(), part_, orbit(camera_, view * cfg_.orbit),
+                                                                   layout_, device_lists_, *tf_, ph, batches, work_, inversions);
+      const double end = now();
+      ft.set(Project, ph.project, end), ft.set(Sort, ph.sort, end), ft.set(Composite, ph.composite, end);
+      const ListStats ls = list_stats(device_lists_);
+      counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, inversions};
+      batches_ = batches;
+      whole_device_ = true;
       assemble(f, view, rgba);
     } catch (const std::exception& e) {
       abort_run(roles_.rank, roles_.name(), e.what());
@@ -431,6 +457,7 @@ class DistributedRun {
     run.vulkan_device = vulkan_ ? vulkan_->describe() : json(nullptr);
     // Compositor 0's device work in the last frame (the other compositors' is not gathered).
     if (vulkan_) run.work = work_record(*vulkan_, work_), run.work["rank"] = root;
+    if (vulkan_ && whole_device_) run.work["lists"] = "on the device: projected, sorted and composited there, batch by batch";
     json rec = run_record(run);
     // The frame time of a sequence: the median wall time between successive timed frames' completion (their
     // image written) at this rank.
@@ -463,6 +490,8 @@ class DistributedRun {
   std::filesystem::path prefix_;
   Roles roles_;
   Mesh part_;
+  SegmentLists device_lists_;  // a whole-device frame's offsets (one process), their memory kept for the next
+  bool whole_device_ = false;
   MeshFileInfo mesh_info_;
   MeshStats global_;
   Camera camera_;

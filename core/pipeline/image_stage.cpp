@@ -180,6 +180,20 @@ std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, S
   return rgba;
 }
 
+std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection, const Mesh& mesh, const Camera& camera,
+                                                    const TileLayout& layout, SegmentLists& lists, const TransferFunction& tf,
+                                                    PhaseTimes& phases, std::size_t& batches, PhaseWork& work, uint64_t& inversions) {
+  // Counts come back to size the lists; segments stay on the device, batch by batch.
+  const PhaseClock clock{vulkan_};
+  clock.timed(phases.project, work.project, [&] {
+    const std::vector<uint32_t> counts = projection.count(mesh, camera, layout);
+    SegmentLists fresh;
+    fresh.allocate_offsets(layout, counts, std::move(lists), 0);
+    lists = std::move(fresh);
+  });
+  return run_on_device(projection, lists, tf, phases, batches, work, inversions);
+}
+
 Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba) {
   Image image(layout.width(), layout.height());
   for (int tile = 0; tile < layout.tile_count(); ++tile) {

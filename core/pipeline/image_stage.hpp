@@ -66,6 +66,12 @@ class ImageStage {
   // (and `work.project`); `inversions` counted on the device.
   std::vector<glm::vec4> run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
                                        PhaseTimes& phases, std::size_t& batches, PhaseWork& work, uint64_t& inversions);
+  // The whole frame of `mesh` seen by `camera`: the projection's counts size `lists` (the frame's offsets,
+  // in the memory of the frame before), then run_on_device. The count is part of `phases.project` and
+  // `work.project`; the lists end holding the frame's offsets.
+  std::vector<glm::vec4> render_on_device(DeviceProjection& projection, const Mesh& mesh, const Camera& camera, const TileLayout& layout,
+                                          SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
+                                          PhaseWork& work, uint64_t& inversions);
 
   const ModuleInstance<Sorter>& sorter() const { return sorter_; }
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }

@@ -99,20 +99,12 @@ FrameResult Pipeline::render_frame() {
   auto t = Clock::now();
   std::vector<glm::vec4> rgba;
   if (stage_->whole_frame_on_device(*projector_.impl)) {
-    // Counts come back to size the lists; segments stay on the device, batch by batch.
-    DeviceProjection& projection = *projector_->on_device();
-    const WorkCounters w0 = vulkan_->work();
-    const std::vector<uint32_t> counts = projection.count(*mesh_, camera_, layout_);
-    SegmentLists lists;
-    lists.allocate_offsets(layout_, counts, std::move(device_spare_), 0);
-    r.work.project += vulkan_->work() - w0;
-    r.phases.project = seconds_since(t);
-    record_lists(lists, r);
     uint64_t inversions = 0;
-    rgba = stage_->run_on_device(projection, lists, *tf_, r.phases, r.batches, r.work, inversions);
+    rgba = stage_->render_on_device(*projector_->on_device(), *mesh_, camera_, layout_, device_lists_, *tf_, r.phases, r.batches, r.work,
+                                    inversions);
+    record_lists(device_lists_, r);
     r.stats.inversions = inversions;
     r.lists = "on the device: projected, sorted and composited there, batch by batch";
-    device_spare_ = std::move(lists);
   } else {
     const WorkCounters w0 = vulkan_ ? vulkan_->work() : WorkCounters{};
     SegmentLists lists = projector_->project(*mesh_, camera_, layout_);

@@ -81,7 +81,7 @@ class Pipeline {
   TileLayout layout_;
   ModuleInstance<Projector> projector_;
   std::unique_ptr<ImageStage> stage_;
-  SegmentLists device_spare_;  // the offsets of a whole-device frame, kept for the next
+  SegmentLists device_lists_;  // a whole-device frame's offsets, their memory kept for the next
 };
 
 // The transfer function a scene asks for; missing parts take DESIGN.md's defaults: range = the field's
