@@ -283,8 +283,10 @@ device() {
   cap=$(( budget * 15 / 100 )) step compositor-benchmark "${bx[@]}" "$b/bin/compositor_benchmark" --benchmark_out="$res/compositors-$tag.json" --benchmark_out_format=json
   summarize compositors
   # Issue 22's target: the 15.7 M-cell lattice at 1024², the whole frame on the device (vulkan projector,
-  # bucketed classes on the device, exact compositor), one timed frame after a warm-up, twice. On a CPU
-  # device (lavapipe) a 16³ lattice at 256² instead, which shows the path runs and is no figure.
+  # bucketed classes on the device, exact compositor), one timed frame after a warm-up, twice: one process,
+  # so the frame's time is the sum of its phases (DESIGN.md). Not parallel.frames, which would start MPI,
+  # whose plugins the bundle does not carry. On a CPU device (lavapipe) a 16³ lattice at 256² instead,
+  # which shows the path runs and is no figure.
   local wd_sets=(--set mesh.cells=138 --set image.width=1024 --set image.height=1024)
   grep -q '^0: .*(CPU)' "$res/devices.txt" && wd_sets=(--set mesh.cells=16 --set image.width=256 --set image.height=256)
   local wd_run
@@ -292,8 +294,21 @@ device() {
     cap=$(( budget * 10 / 100 )) step "whole-device-$wd_run" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
       --set render.projector.name=vulkan --set render.sorter.name=bucketed --set render.sorter.placement=device \
       --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_run"
+    rm -f "$res/whole-device-$wd_run.exr"
   done
   whole_device_summary
+  # Overlapped uploads (render.overlap_uploads) on and off: the same lattice projected on the CPU, sorted by
+  # radix on the device in staged memory, in 8 batches or so, one timed frame each; the frames compared.
+  local ov_sets=(--set mesh.cells=138 --set image.width=1024 --set image.height=1024 --set render.batch_segments=24000000)
+  grep -q '^0: .*(CPU)' "$res/devices.txt" && ov_sets=(--set mesh.cells=16 --set image.width=256 --set image.height=256 --set render.batch_segments=40000)
+  local ov
+  for ov in true false; do
+    cap=$(( budget * 6 / 100 )) step "overlap-uploads-$ov" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${ov_sets[@]}" \
+      --set render.sorter.name=radix --set render.compositor.name=exact --set render.memory=\"staged\" --set render.overlap_uploads=$ov \
+      --set render.warmup=1 -o "$res/overlap-uploads-$ov"
+    rm -f "$res/overlap-uploads-$ov.exr" "$res/overlap-uploads-$ov.png"
+  done
+  overlap_summary
   cap=$(( $(left) - 15 )) step matrix "${bx[@]}" "$b/bin/strata" bench "$b/configs/bench/gpu-check.toml" -o "$work/matrix"
   if [ -s "$work/matrix/results.json" ]; then
     if "$python" -c 'import matplotlib, numpy' 2> /dev/null; then
@@ -334,21 +349,37 @@ import glob, json, statistics, sys
 rows = []
 for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     r = json.load(open(path))
-    phases = r["phases"]
-    frame = sum(phases[k] for k in ("project", "upload", "sort", "composite"))
+    frame = sum(r["phases"].values())
     work = r["work"]["phases"]
     up = sum(w["host_to_device_bytes"] for w in work.values())
     down = sum(w["device_to_host_bytes"] for w in work.values())
     cells = r["stats"]["tets"]
     rows.append(frame)
     print(f"whole device {path.rsplit('/', 1)[-1]}: {cells} cells, {r['stats']['segments']:,} segments, "
-          f"frame {frame:.3f} s (project + upload + sort + composite of the one timed frame), "
-          f"{up:,} B to the device and {down:,} B back")
+          f"frame {frame:.3f} s (the one timed frame's phases, which one process runs one after another), "
+          f"{up:,} B to the device and {down:,} B back; {r['work'].get('lists', '')}")
 if rows:
     frame = statistics.median(rows)
     fps = 1.0 / frame if frame > 0 else float("inf")
     verdict = "met" if fps >= 10 and cells and cells > 15_000_000 else "missed" if cells and cells > 15_000_000 else "not this scene"
     print(f"whole device: median frame {frame:.3f} s = {fps:.1f} frames/s (target >= 10 on the 15.7 M-cell lattice: {verdict})")
+EOF
+}
+
+overlap_summary() {  # overlapped uploads on and off: periods and the time frames waited on uploads
+  ls "$res"/overlap-uploads-*.json > /dev/null 2>&1 || return 0
+  "$python" - "$res" >> "$res/steps.txt" 2>> "$log" << 'EOF'
+import json, os, sys
+got = {}
+for ov in ("true", "false"):
+    path = os.path.join(sys.argv[1], f"overlap-uploads-{ov}.json")
+    if os.path.exists(path):
+        r = json.load(open(path))
+        got[ov] = (sum(r["phases"].values()), r["phases"]["upload"], r["tiles"]["batches"], r["work"]["uploads"])
+for ov, (frame, upload, batches, uploads) in got.items():
+    print(f"overlap uploads {ov}: frame {frame:.3f} s (its phases), upload {upload:.3f} s of it, {batches} batches, {uploads}")
+if len(got) == 2:
+    print(f"overlap uploads: frame on / off = {got['true'][0] / got['false'][0]:.3f} (one frame each: a single measurement)")
 EOF
 }
 

@@ -55,7 +55,9 @@ struct Scene {
   std::string memory = "auto";  // how kernels' buffers meet the host: auto | mapped | staged (core/vulkan/device_memory.hpp)
   uint64_t device_budget_mib = 0;  // most MiB the kernels' device buffers may hold at once; 0: what the heap has
   uint64_t lose_device_after = 0;  // tests: the Nth Vulkan submission reports a lost device; 0: never
-  bool overlap_uploads = true;  // a device sort's next batch uploads while this one is sorted and composited
+  // A device sort's next batch uploads while this one is sorted and composited; unset: on, but for a CPU
+  // device (lavapipe), whose own threads the upload's would compete with for the same cores.
+  std::optional<bool> overlap_uploads;
   bool validation = false;      // the Vulkan validation layer (on in debug builds and tests)
   ParallelConfig parallel;
 };

@@ -143,13 +143,17 @@ TEST(ListShares, HostImageStageFromSharesIsTheSame) {
 
 class DeviceListShares : public testing_support::VulkanTest {};
 
-// Sorted on the device, the batch is gathered as it is uploaded (mapped in place, or through staging);
+// Sorted on the device, the batch is gathered as it is uploaded (mapped in place, or through staging, on
+// the main thread or, overlapped, on the upload thread);
 // sorted on the host, gathered by the cpu sorter and uploaded for the device's compositor.
 TEST_F(DeviceListShares, DeviceImageStageFromSharesIsTheSame) {
   for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
     SCOPED_TRACE(mode == MemoryMode::mapped ? "mapped" : "staged");
     expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor=exact"}), &testing_support::vulkan(mode),
                                   false);
+    // Each next batch gathered by the upload thread while the device sorts the one before.
+    expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor=exact", "render.overlap_uploads=true"}),
+                                  &testing_support::vulkan(mode), false);
     expect_gather_changes_nothing(scene_with({"render.sorter=radix", "render.compositor.name=cpu"}), &testing_support::vulkan(mode),
                                   false);
     expect_gather_changes_nothing(scene_with({"render.sorter=cpu", "render.compositor=exact"}), &testing_support::vulkan(mode), false);

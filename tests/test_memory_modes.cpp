@@ -115,12 +115,19 @@ TEST_P(EveryDeviceSorter, OverlappedUploadsGiveTheSameBits) {
     if (GetParam() == "bucketed") sets.push_back("render.sorter.placement=\"device\"");
     std::vector<std::string> off = sets;
     off.push_back("render.overlap_uploads=false");
+    // Unset, lavapipe (a CPU device) would leave it off.
+    sets.push_back("render.overlap_uploads=true");
     const Rendered reference = render(scene, {"render.sorter=cpu", "render.compositor=sampled"}, MemoryMode::mapped);
     for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
       const Rendered on = render(scene, sets, mode), plain = render(scene, off, mode);
       ASSERT_GT(on.record["tiles"]["batches"].get<int>(), 2) << scene;
       EXPECT_EQ(on.record["work"]["uploads"]["overlapped_batches"].get<uint64_t>() + 1, on.record["tiles"]["batches"].get<uint64_t>());
       EXPECT_EQ(plain.record["work"]["uploads"]["overlapped_batches"].get<uint64_t>(), 0u);
+      std::vector<std::string> unset = sets;
+      unset.pop_back();
+      const bool cpu_device = vulkan(mode).properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+      EXPECT_EQ(render(scene, unset, mode).record["work"]["uploads"]["overlapped_batches"].get<uint64_t>() > 0, !cpu_device)
+          << "unset, the overlap is on but for a CPU device";
       // lavapipe runs its one queue in order and the layer here checks no hazard across submissions, so
       // the kernels' wait on each overlapped batch's copies is counted: staged, one wait a batch.
       EXPECT_EQ(on.record["work"]["uploads"]["semaphore_waits"].get<uint64_t>(),

@@ -72,7 +72,8 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
   std::vector<Batch> batches = plan(lists, capacity, batch_count, rgba);
   // A frame of several batches uploads the next while the device sorts and composites this one, each in
   // a set of lists of its own, so each batch gets half of what the device could hold.
-  const bool overlap = scene_.overlap_uploads && !fused && sort_on_device && batches.size() > 1 &&
+  const bool overlap = scene_.overlap_uploads.value_or(vulkan_ && vulkan_->properties().deviceType != VK_PHYSICAL_DEVICE_TYPE_CPU) &&
+                       !fused && sort_on_device && batches.size() > 1 &&
                        (vulkan_->memory_mode() == MemoryMode::mapped || vulkan_->timeline_semaphores());
   if (overlap && std::any_of(batches.begin(), batches.end(), [&](const Batch& b) { return b.segment_count() > capacity / 2; }))
     batches = plan(lists, std::max<uint64_t>(1, capacity / 2), batch_count, rgba);
