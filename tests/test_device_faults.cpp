@@ -137,5 +137,35 @@ TEST(DeviceLost, EndsTheFrameWithAnErrorAndRefusesLaterWork) {
   }
 }
 
+TEST(DeviceLost, DuringOverlappedUploadsEndsTheFrameWithAnError) {
+  // Host projection, a device sort in batches whose uploads run on their own thread and, staged, on the
+  // transfer queue: a loss on either thread's submission ends the frame with the error, never a hang on a
+  // copy that was never submitted.
+  const Scene scene = scene_of(kFrame, {"render.projector.name=\"scalar\"", "render.sorter.name=\"radix\"",
+                                        "render.compositor.name=\"exact\"", "render.batch_segments=20000", "render.overlap_uploads=true"});
+  for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    uint64_t total = 0;
+    {
+      auto ctx = context(mode, 0);
+      Pipeline p(scene, ctx.get());
+      const FrameResult f = p.render(0);
+      ASSERT_GT(f.batches, 4u);
+      total = ctx->submissions();
+    }
+    for (uint64_t after = 1; after <= total; after += std::max<uint64_t>(1, total / 12)) {
+      SCOPED_TRACE(std::string(to_string(mode)) + ", submission " + std::to_string(after));
+      auto ctx = context(mode, 0, after);
+      try {
+        Pipeline p(scene, ctx.get());
+        p.render(0);
+        FAIL() << "a frame rendered on a lost device";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("VK_ERROR_DEVICE_LOST"), std::string::npos) << e.what();
+      }
+      EXPECT_TRUE(ctx->lost());
+    }
+  }
+}
+
 }  // namespace
 }  // namespace strata

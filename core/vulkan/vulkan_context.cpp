@@ -470,7 +470,7 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
 void VulkanContext::submit(VkQueue queue, const VkSubmitInfo& si, VkFence fence, const char* what) const {
   std::lock_guard lock(queue == queue_ ? queue_mutex_ : transfer_mutex_);
   if (lost_) throw Error("the Vulkan device was lost earlier in this run (VK_ERROR_DEVICE_LOST); nothing more can run on it");
-  if (lose_device_after_ && ++submissions_ == lose_device_after_) {
+  if (++submissions_ == lose_device_after_) {
     lost_ = true;
     vk_check(VK_ERROR_DEVICE_LOST, ("vkQueueSubmit (submission " + std::to_string(lose_device_after_) + ", render.lose_device_after)").c_str());
   }

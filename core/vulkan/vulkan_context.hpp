@@ -77,6 +77,8 @@ class VulkanContext {
   // The next run() waits for `semaphore` to reach `value` before any of its commands (compute or copy)
   // start: a batch's kernels wait on its copies on the transfer queue.
   void wait_in_next_run(VkSemaphore semaphore, uint64_t value) const;
+  // Submissions to either queue so far (what render.lose_device_after counts).
+  uint64_t submissions() const { return submissions_.load(); }
   // The submissions of run() that waited on such a semaphore, so far.
   uint64_t semaphore_waits() const { return semaphore_waits_.load(); }
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
