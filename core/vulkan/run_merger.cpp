@@ -14,11 +14,14 @@ namespace strata {
 namespace {
 
 struct LongList {
-  uint32_t elem_base, first, count;
+  uint32_t elem_base, first, count, span_base;
 };
 struct MergePush {
-  uint32_t total, list_count, run_length, from_scratch, key_bits;
+  uint32_t spans, list_count, run_length, from_scratch, key_bits, span;
 };
+// Outputs an invocation merges (chunked_merge.comp): a power of two dividing the first run, so a span never
+// crosses a pair of runs in any pass, at most this.
+constexpr uint32_t kMaxSpan = 16;
 
 }  // namespace
 
@@ -28,11 +31,13 @@ RunMerger::RunMerger(const VulkanContext& ctx)
 void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
                       const DeviceLists& dev, GpuSortStats& stats, uint32_t key_bits) {
   if (counts.empty()) return;
+  const uint32_t span = std::max(1u, std::min(kMaxSpan, run & (~run + 1)));
   std::vector<LongList> table;
-  uint32_t elements = 0, longest = 0;
+  uint32_t elements = 0, longest = 0, spans = 0;
   for (std::size_t i = 0; i < counts.size(); ++i) {
-    table.push_back({elements, firsts[i], counts[i]});
+    table.push_back({elements, firsts[i], counts[i], spans});
     elements += counts[i];
+    spans += (counts[i] + span - 1) / span;
     longest = std::max(longest, counts[i]);
   }
   upload_array<LongList>(ctx_, table_, table, "long-list table");
@@ -43,8 +48,8 @@ void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uin
     timer_.write(cmd, 0);
     uint32_t from_scratch = 0;
     auto pass = [&](uint32_t run_length) {
-      const MergePush push{elements, n, run_length, from_scratch, key_bits};
-      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, elements,
+      const MergePush push{spans, n, run_length, from_scratch, key_bits, span};
+      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, spans,
                       {uint64_t{elements} * sizeof(Segment), uint64_t{elements} * sizeof(Segment)});
       compute_barrier(cmd);
       from_scratch ^= 1u;

@@ -13,8 +13,8 @@ class DeviceLists;
 class VulkanContext;
 
 // Merges, on the device, lists made of sorted runs of `run` elements (the last one shorter) into single
-// sorted runs: ⌈log2(n/run)⌉ passes, each element placed by binary search in its partner run
-// (chunked_merge.comp), ping-ponging through a scratch buffer that holds only these lists.
+// sorted runs: ⌈log2(n/run)⌉ passes, each a merge path (chunked_merge.comp: an invocation merges up to 16
+// consecutive outputs after one search), ping-ponging through a scratch buffer that holds only these lists.
 class RunMerger {
  public:
   explicit RunMerger(const VulkanContext& ctx);
