@@ -1,6 +1,7 @@
 #include "core/vulkan/run_merger.hpp"
 
 #include <algorithm>
+#include <bit>
 
 #include "core/segment.hpp"
 #include "core/vulkan/device_lists.hpp"
@@ -57,9 +58,9 @@ void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uin
       stats.elements += elements;
     };
     for (uint64_t r = run; r < longest; r *= 2) pass(static_cast<uint32_t>(r));
-    // An odd number of merges leaves the lists in scratch: a pass with runs longer than any list is a
-    // plain copy back.
-    if (from_scratch) pass(UINT32_MAX / 2 + 1);
+    // An odd number of merges leaves the lists in scratch: a pass with runs at least as long as any list
+    // is a plain copy back (a power of two, so the span divides it, and twice it still fits 32 bits).
+    if (from_scratch) pass(std::bit_ceil(std::max(longest, kMaxSpan)));
     timer_.write(cmd, 1);
   });
   stats.device_seconds += timer_.seconds(0, 1);
