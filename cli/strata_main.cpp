@@ -148,7 +148,10 @@ int cmd_list() {
       "  auto (default) — mapped where the device-local heap is host-visible in full (lavapipe, integrated GPUs,\n"
       "      resizable BAR), staged otherwise (a discrete GPU); the run record's work.memory_reason says which and why\n"
       "  mapped — buffers in host-visible memory, written and read in place\n"
-      "  staged — buffers in device-local memory, never mapped; every copy through a staging buffer and a copy command\n");
+      "  staged — buffers in device-local memory, never mapped; every copy through a staging buffer and a copy command\n"
+      "overlapped uploads (render.overlap_uploads) — with a device sorter, a frame of several batches uploads the next\n"
+      "  while the device sorts and composites this one (staged: on the device's transfer queue, a copy-only family where\n"
+      "  it has one); unset: on, but for a CPU device such as lavapipe; true / false force it\n");
   std::printf(
       "\nchoose one in a scene as  [render] sorter = { name = \"cpu\", threads = 2 }\n"
       "or on the command line as  --set render.sorter.name=cpu --set render.sorter.threads=2\n");
