@@ -41,8 +41,10 @@ void upload_array(const VulkanContext& ctx, Buffer& buffer, std::span<const T> d
 // (render.overlap_uploads): in mapped mode the thread writes the lists in place; in staged mode it fills
 // two staging buffers in turn and copies from them on the context's transfer queue (a discrete GPU's copy
 // engine where it has one: VulkanContext::transfer), and the batch's first kernel waits on the copies
-// with a timeline semaphore. Nothing the thread does touches the context's compute queue, its staging
-// buffer or its work counters, so the batch being computed meanwhile is undisturbed.
+// with a timeline semaphore. The thread uses neither the context's run() (its command pool and fence), nor
+// its staging buffer, nor its work counters, so the batch being computed meanwhile is undisturbed; where
+// the transfer queue is the compute queue (lavapipe), its submissions take the queue's lock between the
+// kernels'.
 class AsyncUpload {
  public:
   explicit AsyncUpload(const VulkanContext& ctx);
