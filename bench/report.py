@@ -447,24 +447,31 @@ def scaling_chart(rep, scale_dir):
         by_cells.setdefault(r["stats"]["tets"], []).append(r)
     w = 0.8 / (2 * len(by_cells))
 
-    def name_of(p):
+    def one_thread(r):
+        # bench/scale_run.sh's one process on one thread, the cluster model's calibration beside the one process.
+        return r["parallel"]["world"] == 1 and r["modules"]["projector"]["params"].get("threads", 0) == 1
+
+    def name_of(r):
         # N = P = 1 in two ranks (bench/scale_run.sh's pinned run) beside the one process.
+        p = r["parallel"]
         split = p["world"] > 1 and p["projectors"] + p["compositors"] == 2
-        return f"N{p['projectors']} P{p['compositors']}" + (" (2 ranks)" if split else "")
+        return f"N{p['projectors']} P{p['compositors']}" + (" (2 ranks)" if split else " (1 thread)" if one_thread(r) else "")
+
+    def key_of(r):
+        p = r["parallel"]
+        return p["projectors"] + p["compositors"], p["projectors"], p["world"], one_thread(r)
 
     # One position per layout over every lattice, so lattices run on different layouts share the axis.
-    order = sorted({(r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"], r["parallel"]["world"]):
-                    name_of(r["parallel"]) for r in records}.items())
+    order = sorted({key_of(r): name_of(r) for r in records}.items())
     all_names = [n for _, n in order]
     for g, (cells, rs) in enumerate(sorted(by_cells.items())):
-        rs.sort(key=lambda r: (r["parallel"]["projectors"] + r["parallel"]["compositors"], r["parallel"]["projectors"],
-                               r["parallel"]["world"]))
-        base = next((r for r in rs if r["parallel"]["world"] == 1), None)
+        rs.sort(key=key_of)
+        base = next((r for r in rs if r["parallel"]["world"] == 1 and not one_thread(r)), None)
         names, frame_rate, project_rate, eff = [], [], [], []
         for r in rs:
             p = r["parallel"]
             frame = frame_seconds(r)
-            names.append(name_of(p))
+            names.append(name_of(r))
             frame_rate.append(cells / frame / 1e6)
             project_rate.append(cells / r["phases"]["project"] / 1e6)
             processes = p["projectors"] + p["compositors"] if p["world"] > 1 else 1
@@ -496,7 +503,7 @@ def scaling_chart(rep, scale_dir):
         import cluster_model
         cluster_model.plot(axes[2], model)
         text.append("Right: bench/cluster_model.py's prediction for 2–16 nodes (a projection and a compositing rank a node, "
-                    "as the paper ran) on three networks, calibrated on the single-process run here; the paper's Table 1 "
+                    "as the paper ran) on three networks, calibrated on the single-process runs here (all cores and one thread); the paper's Table 1 "
                     "beside it; the layouts measured on this one machine with the model's value for each "
                     f"(`{os.path.relpath(os.path.join(scale_dir, 'model.md'))}` has the check).")
     fig.suptitle("MPI pipeline: throughput and efficiency against ranks (the paper's Table 1)")
