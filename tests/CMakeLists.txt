@@ -106,6 +106,9 @@ add_test(NAME memory.mesh_too_large COMMAND ${expect} 1
 set_tests_properties(memory.frame_too_large memory.mesh_too_large PROPERTIES TIMEOUT 60
                      ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
+# bench/cluster_model.py's arithmetic against closed forms (Debian's python3, as the benchmarks use).
+add_test(NAME bench.cluster_model COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster_model_test.py ${PROJECT_SOURCE_DIR}/bench)
+
 # The MPI pipeline under mpirun --oversubscribe (as root: --allow-run-as-root).
 foreach(case equivalence fault devices pipelining device_frames)
   add_test(NAME mpi.${case} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_tests.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}
