@@ -121,9 +121,12 @@ AsyncUpload::~AsyncUpload() {
 
 void AsyncUpload::release() noexcept {
   const VkDevice dev = ctx_.device();
-  // Copies still in flight read the staging buffers and signal the fences.
+  // Copies still in flight read the staging buffers and signal the fences and the semaphore. A fence can
+  // be signalled before the driver is done signalling the semaphore of the same submission (lavapipe's
+  // queue thread touched a destroyed one, 1 run in 10 of the lost-device test), so the queue must be idle.
   for (int k = 0; k < 2; ++k)
     if (in_flight_[k]) vkWaitForFences(dev, 1, &fence_[k], VK_TRUE, UINT64_MAX);
+  if (submitted_) ctx_.wait_idle(ctx_.transfer_queue());
   if (timeline_) vkDestroySemaphore(dev, timeline_, nullptr);
   for (VkFence& f : fence_)
     if (f) vkDestroyFence(dev, f, nullptr), f = VK_NULL_HANDLE;
@@ -208,6 +211,7 @@ void AsyncUpload::copy(const Buffer& dst, std::size_t bytes, std::size_t unit, c
     si.pSignalSemaphores = &timeline_;
     ctx_.submit(ctx_.transfer_queue(), si, fence_[k], "vkQueueSubmit (transfer queue)");
     in_flight_[k] = true;
+    submitted_ = true;
   }
 }
 

@@ -73,7 +73,7 @@ class AsyncUpload {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkCommandBuffer cmd_[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
   VkFence fence_[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
-  bool in_flight_[2] = {false, false};
+  bool in_flight_[2] = {false, false}, submitted_ = false;
   Buffer staging_[2];
   VkSemaphore timeline_ = VK_NULL_HANDLE;
   uint64_t signalled_ = 0;

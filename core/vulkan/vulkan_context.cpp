@@ -485,6 +485,11 @@ void VulkanContext::wait(VkFence fence, const char* what) const {
   vk_check(r, what);
 }
 
+void VulkanContext::wait_idle(VkQueue queue) const {
+  std::lock_guard lock(queue == queue_ ? queue_mutex_ : transfer_mutex_);
+  vkQueueWaitIdle(queue);
+}
+
 void VulkanContext::wait_in_next_run(VkSemaphore semaphore, uint64_t value) const {
   std::lock_guard lock(queue_mutex_);
   next_run_waits_.emplace_back(semaphore, value);

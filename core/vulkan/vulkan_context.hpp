@@ -74,6 +74,8 @@ class VulkanContext {
   void submit(VkQueue queue, const VkSubmitInfo& submit, VkFence fence, const char* what) const;
   // Waits for `fence`; a lost device is an Error.
   void wait(VkFence fence, const char* what) const;
+  // Waits, under that queue's lock, until `queue` (the compute or transfer queue) has nothing left to do.
+  void wait_idle(VkQueue queue) const;
   // The next run() waits for `semaphore` to reach `value` before any of its commands (compute or copy)
   // start: a batch's kernels wait on its copies on the transfer queue.
   void wait_in_next_run(VkSemaphore semaphore, uint64_t value) const;
