@@ -127,7 +127,10 @@ void AsyncUpload::release() noexcept {
   for (int k = 0; k < 2; ++k)
     if (in_flight_[k]) vkWaitForFences(dev, 1, &fence_[k], VK_TRUE, UINT64_MAX);
   if (submitted_) ctx_.wait_idle(ctx_.transfer_queue());
-  if (timeline_) vkDestroySemaphore(dev, timeline_, nullptr);
+  if (timeline_) {
+    ctx_.forget_waits(timeline_);
+    vkDestroySemaphore(dev, timeline_, nullptr);
+  }
   for (VkFence& f : fence_)
     if (f) vkDestroyFence(dev, f, nullptr), f = VK_NULL_HANDLE;
   if (pool_) vkDestroyCommandPool(dev, pool_, nullptr);

@@ -490,6 +490,11 @@ void VulkanContext::wait_idle(VkQueue queue) const {
   vkQueueWaitIdle(queue);
 }
 
+void VulkanContext::forget_waits(VkSemaphore semaphore) const {
+  std::lock_guard lock(queue_mutex_);
+  std::erase_if(next_run_waits_, [semaphore](const auto& w) { return w.first == semaphore; });
+}
+
 void VulkanContext::wait_in_next_run(VkSemaphore semaphore, uint64_t value) const {
   std::lock_guard lock(queue_mutex_);
   next_run_waits_.emplace_back(semaphore, value);

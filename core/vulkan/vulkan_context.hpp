@@ -79,6 +79,8 @@ class VulkanContext {
   // The next run() waits for `semaphore` to reach `value` before any of its commands (compute or copy)
   // start: a batch's kernels wait on its copies on the transfer queue.
   void wait_in_next_run(VkSemaphore semaphore, uint64_t value) const;
+  // Drops the waits on `semaphore` no run() has taken yet (a frame that ended in an error), before it goes.
+  void forget_waits(VkSemaphore semaphore) const;
   // Submissions to either queue so far (what render.lose_device_after counts).
   uint64_t submissions() const { return submissions_.load(); }
   // The submissions of run() that waited on such a semaphore, so far.
