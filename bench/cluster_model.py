@@ -12,10 +12,12 @@ part is taken as nothing (every step perfectly parallel):
   - projection: seconds per cell, serial s_proj and parallel p_proj (core-seconds);
   - sorting + compositing: seconds per segment, s_sc and p_sc;
   - the image: assemble + write at compositor 0, serial seconds per frame;
-  - bytes per segment 16 (sizeof Segment) and 8 per list offset, and the host's copy rate (a memcpy probe of
-    256 MiB here, one core, the one number not in the record): a compositor's gather copies each segment
-    once (on its module threads), and a transfer between ranks of one node is one copy by the receiver
-    (OpenMPI's vader BTL with CMA, this machine's default), on its exchange thread.
+  - bytes per segment 16 (sizeof Segment) and 8 per list offset, and two copy rates of the host, the numbers
+    not in the record (probes of 256 MiB here, one core): a compositor's gather copies each segment once (on
+    its module threads) at memcpy's rate, and a transfer between ranks of one node is one copy by the
+    receiver on its exchange thread (OpenMPI's vader BTL with CMA, this machine's default) at the rate of
+    process_vm_readv, the system call CMA copies with (8.3 GB/s here against memcpy's 23.6 at 5a5a719: the
+    kernel pins and maps the sender's pages as it goes); where the probe is refused (ptrace rules), memcpy's.
 A layout is ranks placed on nodes of C cores; a rank of t threads does per frame
   projection rank: (s_proj + p_proj / min(t, C)) × cells / N, (s_proj + p_proj) × cells / N core-seconds;
   compositing rank: (s_sc + p_sc / min(t, C) + copy) × segments / P, the receive copy of shares from its own
@@ -42,6 +44,7 @@ or of the CPU a TCP stack spends.
 Usage: cluster_model.py SCALE_DIR [--cells CELLS] [--cores-per-node C]
 Writes SCALE_DIR/model.md, model.json and model.png."""
 import argparse
+import ctypes
 import glob
 import json
 import os
@@ -73,6 +76,30 @@ def copy_rate():
         t = time.perf_counter()
         b[:] = a
         best = min(best, time.perf_counter() - t)
+    return n / best / thread_rate(os.cpu_count(), 1, background(os.getloadavg()[0], 1))
+
+
+def receive_rate():
+    """Bytes a second one unloaded core copies with process_vm_readv (vader's CMA receive), reading 256 MiB of
+    this process as if it were another's, best of 5, corrected for the load; None where the call is refused."""
+    class IoVec(ctypes.Structure):
+        _fields_ = [("base", ctypes.c_void_p), ("len", ctypes.c_size_t)]
+    libc = ctypes.CDLL(None, use_errno=True)
+    if not hasattr(libc, "process_vm_readv"):
+        return None
+    libc.process_vm_readv.restype = ctypes.c_ssize_t
+    n = 256 << 20
+    a, b = (ctypes.c_char * n)(), (ctypes.c_char * n)()
+    ctypes.memset(a, 1, n)
+    ctypes.memset(b, 0, n)
+    src, dst = IoVec(ctypes.addressof(a), n), IoVec(ctypes.addressof(b), n)
+    best = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        got = libc.process_vm_readv(os.getpid(), ctypes.byref(dst), 1, ctypes.byref(src), 1, 0)
+        best = min(best, time.perf_counter() - t)
+        if got != n:
+            return None
     return n / best / thread_rate(os.cpu_count(), 1, background(os.getloadavg()[0], 1))
 
 
@@ -119,7 +146,7 @@ class Calibration:
     thread slowed by the others' runnable threads). rec: the run on every core; one: the one-thread run or
     None; others, others_one: each run's other runnable threads."""
 
-    def __init__(self, rec, copy_bw, others=0.0, one=None, others_one=0.0):
+    def __init__(self, rec, copy_bw, others=0.0, one=None, others_one=0.0, receive_bw=None):
         s = steps(rec["ranks"][0])
         self.cores = rec["provenance"]["hardware_threads"]
         self.threads = threads_of(rec)
@@ -144,6 +171,7 @@ class Calibration:
         self.s_sc, self.p_sc = self.s_sc / self.segments, self.p_sc / self.segments
         self.image = (s["assemble"] + s["write"]) * thread_rate(self.cores, 1, others)
         self.copy_bw = copy_bw
+        self.receive_bw = receive_bw or copy_bw
         self.period = rec["period"]
         self.load = rec["provenance"]["load_average"]
         self.commit = rec["provenance"]["git_commit"]
@@ -186,8 +214,8 @@ def predict(cal, n, p, threads, nodes, cores, network=None, rank_cores=None, oth
         own[r] = ((cal.s_sc + cal.p_sc / min(threads, cores)) * segs + copy / min(threads, cores)) / own_rate
         for q in range(n):
             if nodes[q] == nodes[r]:
-                xthread[r] += share / cal.copy_bw
-                core_s[r] += share / cal.copy_bw
+                xthread[r] += share / cal.receive_bw
+                core_s[r] += share / cal.receive_bw
             else:
                 xthread[r] += share / bw + 2 * lat
                 out_bytes[nodes[q]] = out_bytes.get(nodes[q], 0.0) + share
@@ -198,7 +226,7 @@ def predict(cal, n, p, threads, nodes, cores, network=None, rank_cores=None, oth
     image = cal.image
     for j in range(1, p):
         tile_bytes = cal.pixels / p * 16
-        image += tile_bytes / cal.copy_bw if nodes[n + j] == nodes[c0] else tile_bytes / bw + lat
+        image += tile_bytes / cal.receive_bw if nodes[n + j] == nodes[c0] else tile_bytes / bw + lat
     own[c0] += image / own_rate
     core_s[c0] += image
     bounds = {}
@@ -237,7 +265,7 @@ def main():
         r = json.load(open(f))
         if "ranks" in r and "period" in r:
             runs.append((f, r))
-    copy_bw = copy_rate()
+    copy_bw, receive_bw = copy_rate(), receive_rate()
     def others_of(f, r, threads):
         if quiet:
             return 0.0
@@ -254,12 +282,14 @@ def main():
             continue
         f, r = got["all"]
         f1, r1 = got.get("one", (None, None))
-        cals[cells] = Calibration(r, copy_bw, others_of(f, r, threads_of(r)), r1, others_of(f1, r1, 1) if r1 else 0.0)
+        cals[cells] = Calibration(r, copy_bw, others_of(f, r, threads_of(r)), r1, others_of(f1, r1, 1) if r1 else 0.0, receive_bw)
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
     lines.append("Calibrated on each lattice's single-process runs alone, on every core and on one thread where both ran (its "
                  "steps' medians, each split into a serial and a parallel part; see the script's docstring for the "
-                 f"terms) and a memcpy probe ({copy_bw / 1e9:.2f} GB/s on one core, measured as this file was written, load "
-                 f"{os.getloadavg()[0]:.2f}, corrected for it). "
+                 f"terms) and two copy probes, measured as this file was written (load {os.getloadavg()[0]:.2f}, corrected for it), "
+                 f"one core each: memcpy {copy_bw / 1e9:.2f} GB/s (a compositor's gather), "
+                 + (f"process_vm_readv {receive_bw / 1e9:.2f} GB/s (a receive between ranks of one node, vader's CMA). "
+                    if receive_bw else "process_vm_readv refused here, so a receive between ranks of one node is taken at memcpy's rate. ")
                  + ("Other processes' load: none (`--others none`: these runs had the machine to themselves). " if quiet else
                     "Each run's other load: its load average less its own threads, sharing the cores fairly with them, from the "
                     "cores the run had (user + system over wall; see the script). ")

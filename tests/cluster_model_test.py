@@ -57,8 +57,21 @@ period, bound = cm.predict(cal, 1, 1, 2, [0, 1], 2, (1e12, 0.0), None, 0.0)
 close(period, 2.5)
 assert bound == "rank 0 (projection)", bound
 
+# A receive between ranks of one node at its own rate (vader's CMA, slower than memcpy): the three-rank
+# layout's two shares at 4 GB/s, the gather still at 16.
+cma = cm.Calibration(record(2, 2.5, 0.4, 0.6, 0.5), 1.6e10, 0.0, record(1, 4.0, 0.8, 1.2, 0.5), 0.0, 4e9)
+period, bound = cm.predict(cma, 2, 1, 1, [0, 0, 0], 2, None, None, 0.0)
+close(period, (4.0 + 2.0 + 0.01 + 2 * (5e6 * 16 + 1e4 * 8) / 4e9 + 0.5) / 2)
+assert bound == "node 0's cores", bound
+# Four projection ranks on nodes of their own (1 s each), two compositors sharing a fifth node: compositor 0's
+# main thread sets the period, its half of the lists 1 s + its gather 0.005 s + the image 0.5 s + the other
+# compositor's tile (100 × 100 / 2 pixels of 16 B) received at 4 GB/s.
+period, bound = cm.predict(cma, 4, 2, 1, [0, 1, 2, 3, 4, 4], 2, (1e12, 0.0), None, 0.0)
+close(period, 1.0 + 0.005 + 0.5 + 5e3 * 16 / 4e9)
+assert bound == "rank 4 (compositing)", bound
+
 # Without the one-thread run every step is taken as parallel: 2 threads × 2.5 s of projection.
 flat = cm.Calibration(record(2, 2.5, 0.4, 0.6, 0.5), 1.6e10)
 close(flat.s_proj, 0.0)
 close(flat.p_proj * flat.cells, 5.0)
-print("ok: cluster_model's Amdahl split and two layouts' periods match the closed forms")
+print("ok: cluster_model's Amdahl split and five layouts' periods match the closed forms")
