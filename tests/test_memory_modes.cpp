@@ -48,8 +48,18 @@ TEST(MemoryMode, AutoMapsUnifiedMemoryAndStagesADiscreteGpusHeap) {
   unified.memoryHeapCount = 1;
   unified.memoryHeaps[0] = {2ull << 30, VK_MEMORY_HEAP_DEVICE_LOCAL_BIT};
   unified.memoryTypeCount = 1;
-  unified.memoryTypes[0] = {VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, 0};
+  unified.memoryTypes[0] = {VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
+                                VK_MEMORY_PROPERTY_HOST_CACHED_BIT, 0};
   EXPECT_EQ(choose_memory_mode(unified, "auto").mode, MemoryMode::mapped);
+  // The same heap host-visible but uncached: a discrete GPU's memory behind a resizable BAR, write-combined
+  // across the bus. The kernels would read it at full speed, the host's reads would each cross the bus.
+  VkPhysicalDeviceMemoryProperties rebar = unified;
+  rebar.memoryHeaps[0] = {80ull << 30, VK_MEMORY_HEAP_DEVICE_LOCAL_BIT};
+  rebar.memoryTypes[0].propertyFlags &= ~VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+  const MemoryChoice bar = choose_memory_mode(rebar, "auto");
+  EXPECT_EQ(bar.mode, MemoryMode::staged);
+  EXPECT_NE(bar.reason.find("uncached"), std::string::npos) << bar.reason;
+  EXPECT_EQ(choose_memory_mode(rebar, "mapped").mode, MemoryMode::mapped);
   // A discrete GPU: 80 GiB of device memory no host-visible type reaches, a 256 MiB BAR window, and host memory.
   VkPhysicalDeviceMemoryProperties discrete{};
   discrete.memoryHeapCount = 3;

@@ -17,19 +17,25 @@ std::string gib(uint64_t bytes) {
 const char* to_string(MemoryMode m) { return m == MemoryMode::mapped ? "mapped" : "staged"; }
 
 MemoryChoice choose_memory_mode(const VkPhysicalDeviceMemoryProperties& memory, const std::string& asked) {
-  // The largest device-local heap, and the largest part of it a host-visible type reaches.
-  uint64_t local = 0, visible = 0;
+  // The largest device-local heap, whether a host-visible type reaches it, and whether one that does is
+  // cached on the host: memory the host reads through its own caches is the host's (unified memory); a
+  // discrete GPU's heap seen through a resizable BAR is write-combined and uncached, each host read a
+  // transaction across the bus, so there the host's fills, gathers and downloads belong in staging buffers.
+  uint64_t local = 0;
   int local_heap = -1;
+  bool visible = false, cached = false;
   for (uint32_t h = 0; h < memory.memoryHeapCount; ++h)
     if ((memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) && memory.memoryHeaps[h].size > local)
       local = memory.memoryHeaps[h].size, local_heap = static_cast<int>(h);
+  const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
   for (uint32_t t = 0; t < memory.memoryTypeCount; ++t) {
     const VkMemoryType& type = memory.memoryTypes[t];
-    if (static_cast<int>(type.heapIndex) == local_heap && (type.propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT))
-      visible = memory.memoryHeaps[type.heapIndex].size;
+    if (static_cast<int>(type.heapIndex) != local_heap || (type.propertyFlags & host) != host) continue;
+    visible = true;
+    cached |= (type.propertyFlags & VK_MEMORY_PROPERTY_HOST_CACHED_BIT) != 0;
   }
   if (asked == "mapped") {
-    if (local_heap < 0 || visible == 0)
+    if (local_heap < 0 || !visible)
       return {MemoryMode::mapped, "asked for (render.memory = \"mapped\"); the device-local heap is not host-visible, so kernels "
                                   "read host memory across the bus"};
     return {MemoryMode::mapped, "asked for (render.memory = \"mapped\")"};
@@ -37,11 +43,12 @@ MemoryChoice choose_memory_mode(const VkPhysicalDeviceMemoryProperties& memory, 
   if (asked == "staged") return {MemoryMode::staged, "asked for (render.memory = \"staged\")"};
   if (asked != "auto") throw Error("render.memory = \"" + asked + "\" is unknown (valid: auto, mapped, staged)");
   if (local_heap < 0) return {MemoryMode::mapped, "auto: the device reports no device-local heap"};
-  if (visible == local)
-    return {MemoryMode::mapped, "auto: the device-local heap (" + gib(local) + ") is host-visible in full (unified memory or "
-                                "resizable BAR), so the host writes it in place"};
-  return {MemoryMode::staged, "auto: the device-local heap (" + gib(local) + ") is not host-visible" +
-                                  (visible ? std::string(" in full") : std::string()) +
+  if (visible && cached)
+    return {MemoryMode::mapped, "auto: the device-local heap (" + gib(local) + ") is host-visible and host-cached (unified "
+                                "memory), so the host reads and writes it in place"};
+  return {MemoryMode::staged, "auto: the device-local heap (" + gib(local) + ") is " +
+                                  (visible ? std::string("host-visible only uncached (a BAR window across the bus)")
+                                           : std::string("not host-visible")) +
                                   ", so buffers live there and copies go through staging buffers"};
 }
 

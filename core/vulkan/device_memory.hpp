@@ -9,8 +9,8 @@
 namespace strata {
 
 // How the kernels' buffers meet the host (`render.memory`). `mapped`: they live in host-visible memory
-// and the host reads and writes them in place, right where the device-local memory is host-visible
-// (lavapipe, integrated GPUs, resizable BAR). `staged`: they live in device-local memory, never mapped,
+// and the host reads and writes them in place, right where the device-local memory is the host's own
+// (lavapipe, integrated GPUs). `staged`: they live in device-local memory, never mapped,
 // and every upload and download goes through a host-visible staging buffer and a copy command, as a
 // discrete GPU needs (its host-visible window may be 256 MiB, and a kernel reading host memory reads it
 // over PCIe).
@@ -18,7 +18,8 @@ enum class MemoryMode { mapped, staged };
 const char* to_string(MemoryMode m);
 
 // The mode `asked` ("auto", "mapped" or "staged") comes to on a device with these heaps, and why. `auto`
-// maps where the largest device-local heap is host-visible in full, and stages otherwise.
+// maps where a host-visible, host-cached type reaches the largest device-local heap (unified memory), and
+// stages otherwise (a resizable BAR's uncached window included).
 struct MemoryChoice {
   MemoryMode mode;
   std::string reason;
