@@ -165,6 +165,14 @@ void AsyncUpload::finish() {
 void AsyncUpload::abandon() noexcept {
   if (thread_.joinable()) thread_.join();
   error_ = nullptr;
+  // The copies the thread submitted may still be writing the lists it filled and reading its staging
+  // buffers: a frame that ends early (an error, a viewer's cancelled frame) must not let the next one free
+  // or rewrite them under a copy engine that runs beside the compute queue.
+  for (int k = 0; k < 2; ++k) {
+    if (!in_flight_[k]) continue;
+    if (vkWaitForFences(ctx_.device(), 1, &fence_[k], VK_TRUE, UINT64_MAX) == VK_SUCCESS) vkResetFences(ctx_.device(), 1, &fence_[k]);
+    in_flight_[k] = false;
+  }
 }
 
 void AsyncUpload::wait_piece(int k) {
