@@ -26,22 +26,29 @@ struct Push {
   uint32_t window, mode, window_begin;
 };
 
+// Refused before the kernel is built: a driver may fail to build an fp16 shader on a device without fp16
+// before this error could name what is missing.
+bool fp16_precision(const ModuleParams& p, const VulkanContext& ctx) {
+  const bool fp16 = p.text("precision") == "fp16";
+  if (fp16 && !ctx.float16())
+    throw Error("render.compositor (sampled): precision = \"fp16\" needs shaderFloat16 and 16-bit storage, which "
+                "this Vulkan device lacks");
+  return fp16;
+}
+
 class SampledCompositor final : public Compositor {
  public:
   SampledCompositor(const ModuleParams& p, VulkanContext& ctx)
       : ctx_(ctx),
         samples_(static_cast<uint32_t>(p.integer("samples"))),
         table_size_(static_cast<uint32_t>(p.integer("table_size"))),
-        fp16_(p.text("precision") == "fp16"),
+        fp16_(fp16_precision(p, ctx)),
         kernel_(ctx, fp16_ ? std::span<const uint32_t>(sampled_composite_fp16_spv) : std::span<const uint32_t>(sampled_composite_spv),
                 5, sizeof(Push), "sampled_composite"),
         timer_(ctx, 2),
         table_(ctx, table_size_ * sizeof(glm::vec4), "transfer function table") {
     // A segment costs Ns + 2 loop steps (samples, the sample loop's exit, the segment loop).
     window_ = static_cast<uint32_t>(std::min<uint64_t>(ctx.loop_budget(), UINT32_MAX) / (samples_ + 2));
-    if (fp16_ && !ctx.float16())
-      throw Error("render.compositor (sampled): precision = \"fp16\" needs shaderFloat16 and 16-bit storage, which "
-                  "this Vulkan device lacks");
   }
 
   Residence residence() const override { return Residence::device; }

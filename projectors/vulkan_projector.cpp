@@ -59,10 +59,20 @@ std::vector<ParamSpec> vulkan_params() {
   return p;
 }
 
+// Refused before any kernel is built: a driver may fail to build a shader that uses a feature it lacks
+// before this error could name the feature.
+VulkanContext& with_64_bit_shaders(VulkanContext& ctx) {
+  if (!ctx.int64() || !ctx.float64())
+    throw Error(std::string("render.projector (vulkan): the Vulkan device lacks ") +
+                (!ctx.int64() && !ctx.float64() ? "shaderInt64 and shaderFloat64" : !ctx.int64() ? "shaderInt64" : "shaderFloat64") +
+                ", which exact coverage (64-bit snapped vertices, double-precision values) needs; use a CPU projector");
+  return ctx;
+}
+
 class VulkanProjector final : public Projector, public DeviceProjection {
  public:
   VulkanProjector(const ModuleParams& p, VulkanContext& ctx)
-      : ctx_(ctx),
+      : ctx_(with_64_bit_shaders(ctx)),
         order_(parse_cell_order(p.text("order"))),
         threads_(static_cast<int>(p.integer("threads"))),
         vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
@@ -73,10 +83,6 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         keys_(ctx),
         out_(ctx),
         sort_(ctx) {
-    if (!ctx.int64() || !ctx.float64())
-      throw Error(std::string("render.projector (vulkan): the Vulkan device lacks ") +
-                  (!ctx.int64() && !ctx.float64() ? "shaderInt64 and shaderFloat64" : !ctx.int64() ? "shaderInt64" : "shaderFloat64") +
-                  ", which exact coverage (64-bit snapped vertices, double-precision values) needs; use a CPU projector");
     sort_.measure();
   }
 

@@ -2,7 +2,8 @@
 // frame into more batches, the same image as an unbudgeted frame, and the most the buffers ever held stays
 // under it; a mesh that cannot fit is an error naming the buffer, its size and the budget; a lost device
 // (VK_ERROR_DEVICE_LOST, injected by render.lose_device_after) ends the frame with an error saying so, and
-// the context refuses every later submission instead of waiting on a device that will not answer.
+// the context refuses every later submission instead of waiting on a device that will not answer; a
+// module that needs a shader feature the device lacks is refused with the feature's name.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -104,6 +105,36 @@ TEST(DeviceBudget, ABufferFreedIsNoLongerCounted) {
   EXPECT_EQ(ctx->kernel_bytes(), before);
   Buffer again(*ctx, 600 << 10, "second buffer");
   EXPECT_GE(ctx->kernel_bytes(), before + (600 << 10));
+}
+
+TEST(DeviceFeatures, AModuleNeedingAMissingShaderFeatureNamesItBeforeBuildingAKernel) {
+  // A device created without the feature, as one that lacks it: the module is refused with the feature's
+  // name, before a shader that uses it reaches the driver (the validation layer stays silent).
+  struct Case {
+    std::string withheld, module, needs;
+    std::vector<std::string> sets;
+  };
+  const std::vector<Case> cases = {
+      {"shaderFloat64", "render.projector (vulkan)", "shaderFloat64", kWholeDevice},
+      {"shaderInt64", "render.projector (vulkan)", "shaderInt64", kWholeDevice},
+      {"shaderFloat16", "render.compositor (sampled)", "shaderFloat16",
+       {"render.sorter.name=\"radix\"", "render.compositor.name=\"sampled\"", "render.compositor.precision=\"fp16\""}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.withheld);
+    VulkanContext::Options o;
+    o.validation = true;
+    o.withhold_features = {c.withheld};
+    VulkanContext ctx(o);
+    try {
+      Pipeline p(scene_of(kFrame, c.sets), &ctx);
+      FAIL() << "a module ran without " << c.withheld;
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(c.module), std::string::npos) << m;
+      EXPECT_NE(m.find(c.needs), std::string::npos) << m;
+    }
+    EXPECT_EQ(ctx.validation_messages(), 0u);
+  }
 }
 
 TEST(DeviceLost, EndsTheFrameWithAnErrorAndRefusesLaterWork) {

@@ -259,6 +259,12 @@ VulkanContext::VulkanContext(const Options& options)
     float16_ = f12.shaderFloat16 && f11.storageBuffer16BitAccess;
     timeline_semaphores_ = f12.timelineSemaphore;
     int64_ = f2.features.shaderInt64, float64_ = f2.features.shaderFloat64;
+    for (const std::string& f : options.withhold_features) {
+      if (f == "shaderInt64") int64_ = false;
+      else if (f == "shaderFloat64") float64_ = false;
+      else if (f == "shaderFloat16") float16_ = false;
+      else throw Error("internal: withhold_features names \"" + f + "\" (known: shaderInt64, shaderFloat64, shaderFloat16)");
+    }
 
     VkPhysicalDeviceVulkan12Features want12{};
 

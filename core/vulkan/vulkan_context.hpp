@@ -45,6 +45,9 @@ class VulkanContext {
     // render.lose_device_after, for tests: the Nth submission reports VK_ERROR_DEVICE_LOST instead of
     // running (0: never), so the way a lost device ends a run can be checked on any driver.
     uint64_t lose_device_after = 0;
+    // For tests: shader features left off as a device without them would have them ("shaderInt64",
+    // "shaderFloat64", "shaderFloat16"), so the errors that name a missing feature run on any driver.
+    std::vector<std::string> withhold_features = {};
   };
 
   explicit VulkanContext(const Options& options);
