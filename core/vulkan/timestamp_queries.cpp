@@ -30,7 +30,10 @@ double TimestampQueries::seconds(uint32_t from, uint32_t to) const {
   vk_check(vkGetQueryPoolResults(ctx_.device(), pool_, to, 1, sizeof(uint64_t), &t[1], sizeof(uint64_t),
                                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
            "vkGetQueryPoolResults");
-  const double s = static_cast<double>(t[1] - t[0]) * ctx_.timestamp_period_ns() * 1e-9;
+  // Only the queue's valid bits count, and a counter of fewer than 64 may wrap between the two.
+  const uint32_t bits = ctx_.timestamp_bits();
+  const uint64_t mask = bits >= 64 ? ~uint64_t{0} : (uint64_t{1} << bits) - 1;
+  const double s = static_cast<double>((t[1] - t[0]) & mask) * ctx_.timestamp_period_ns() * 1e-9;
   WorkCounters w;
   w.gpu_seconds = s;
   ctx_.add_work(w);

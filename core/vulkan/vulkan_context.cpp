@@ -238,7 +238,7 @@ VulkanContext::VulkanContext(const Options& options)
       VkBool32 present = VK_TRUE;
       if (surface_) vkGetPhysicalDeviceSurfaceSupportKHR(physical_, i, surface_, &present);
       if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0 && present) {
-        queue_family_ = i;
+        queue_family_ = i, timestamp_bits_ = families[i].timestampValidBits;
         found = true;
       }
     }

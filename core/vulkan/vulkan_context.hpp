@@ -91,6 +91,8 @@ class VulkanContext {
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   double timestamp_period_ns() const { return properties_.limits.timestampPeriod; }
+  // The bits of a timestamp the compute queue writes (36 to 64; the rest are undefined).
+  uint32_t timestamp_bits() const { return timestamp_bits_; }
   bool float16() const { return float16_; }
   // 64-bit integers and doubles in shaders (the vulkan projector's exact coverage needs both).
   bool int64() const { return int64_; }
@@ -170,7 +172,7 @@ class VulkanContext {
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE, transfer_queue_ = VK_NULL_HANDLE;
-  uint32_t queue_family_ = 0;
+  uint32_t queue_family_ = 0, timestamp_bits_ = 64;
   TransferQueueChoice transfer_;
   std::vector<uint32_t> sharing_families_;
   bool timeline_semaphores_ = false;
