@@ -44,6 +44,7 @@ or of the CPU a TCP stack spends.
 Usage: cluster_model.py SCALE_DIR [--cells CELLS] [--cores-per-node C]
 Writes SCALE_DIR/model.md, model.json and model.png."""
 import argparse
+import copy
 import ctypes
 import glob
 import json
@@ -130,6 +131,18 @@ def thread_rate(cores, threads, others):
 def steps(rank):
     frames = [fr for fr in rank["frames"] if fr["frame"] >= 0]
     return {k: statistics.median(fr.get(k, 0.0) for fr in frames) for k in frames[0] if not k.endswith("_end") and k != "frame"}
+
+
+def pooled(group):
+    """One record standing for a layout's repetitions [(file, record)]: every rank's timed frames of all of
+    them (so a step's median is over all), and the median of their periods."""
+    if len(group) == 1:
+        return group[0][1]
+    r = copy.deepcopy(group[0][1])
+    for i, rank in enumerate(r["ranks"]):
+        rank["frames"] = [fr for _, g in group for fr in g["ranks"][i]["frames"]]
+    r["period"] = statistics.median(g["period"] for _, g in group)
+    return r
 
 
 def amdahl(t1, tn, n):
@@ -260,31 +273,41 @@ def main():
                          "nothing else running)")
     a = ap.parse_args()
     quiet = a.others == "none"
-    runs = []
-    for f in sorted(glob.glob(os.path.join(a.dir, "lattice*.json"))):
-        r = json.load(open(f))
-        if "ranks" in r and "period" in r:
-            runs.append((f, r))
+    # Each layout's repetitions (bench/scale_run.sh with REPS: the first in DIR, the others in DIR/rep<k>).
+    groups = {}
+    for d in [a.dir] + sorted(glob.glob(os.path.join(a.dir, "rep[0-9]*"))):
+        for f in sorted(glob.glob(os.path.join(d, "lattice*.json"))):
+            r = json.load(open(f))
+            if "ranks" in r and "period" in r:
+                groups.setdefault(os.path.basename(f), []).append((f, r))
+    runs = [(g[0][0], pooled(g), g) for _, g in sorted(groups.items())]
+    reps = max(len(g) for _, _, g in runs)
     copy_bw, receive_bw = copy_rate(), receive_rate()
-    def others_of(f, r, threads):
+    def others_of(group, threads):
+        """The median over a layout's repetitions of the runnable threads of other processes beside it."""
         if quiet:
             return 0.0
-        o = others_from_cpu(f[:-5] + ".time", threads, r["provenance"]["hardware_threads"])
-        return background(r["provenance"]["load_average"], threads) if o is None else o
+        def one(f, r):
+            o = others_from_cpu(f[:-5] + ".time", threads, r["provenance"]["hardware_threads"])
+            return background(r["provenance"]["load_average"], threads) if o is None else o
+        return statistics.median(one(f, r) for f, r in group)
 
     singles = {}
-    for f, r in runs:
+    for f, r, g in runs:
         if r["parallel"]["world"] == 1:
-            singles.setdefault(r["stats"]["tets"], {})["one" if f.endswith("-1thread.json") else "all"] = (f, r)
+            singles.setdefault(r["stats"]["tets"], {})["one" if f.endswith("-1thread.json") else "all"] = (r, g)
     cals = {}
     for cells, got in singles.items():
         if "all" not in got:
             continue
-        f, r = got["all"]
-        f1, r1 = got.get("one", (None, None))
-        cals[cells] = Calibration(r, copy_bw, others_of(f, r, threads_of(r)), r1, others_of(f1, r1, 1) if r1 else 0.0, receive_bw)
+        r, g = got["all"]
+        r1, g1 = got.get("one", (None, None))
+        cals[cells] = Calibration(r, copy_bw, others_of(g, threads_of(r)), r1, others_of(g1, 1) if r1 else 0.0, receive_bw)
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
-    lines.append("Calibrated on each lattice's single-process runs alone, on every core and on one thread where both ran (its "
+    lines.append((f"Every layout ran {reps} times, the repetitions interleaved (bench/scale_run.sh with REPS = {reps}: all layouts, "
+                  "then all again); a layout's measured period and pace below are the medians over its repetitions, and "
+                  "the calibration's steps the medians over every timed frame of all of them. " if reps > 1 else "")
+                 + "Calibrated on each lattice's single-process runs alone, on every core and on one thread where both ran (its "
                  "steps' medians, each split into a serial and a parallel part; see the script's docstring for the "
                  f"terms) and two copy probes, measured as this file was written (load {os.getloadavg()[0]:.2f}, corrected for it), "
                  f"one core each: memcpy {copy_bw / 1e9:.2f} GB/s (a compositor's gather), "
@@ -310,7 +333,8 @@ def main():
     lines.append("| ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: |")
     worst = 0.0
     checked = []
-    for f, r in runs:
+    span = lambda xs: f"{min(xs):.3f}" if len(xs) == 1 else f"{statistics.median(xs):.3f} ({min(xs):.2f}–{max(xs):.2f})"
+    for f, r, g in runs:
         p = r["parallel"]
         if p["world"] == 1 or r["stats"]["tets"] not in cals:
             continue
@@ -318,17 +342,18 @@ def main():
         t = threads_of(r)
         pinned = f.endswith("-pinned.json")
         # Pinned: each rank's threads bound to a core of its own.
-        others = 0.0 if quiet else others_from_cpu(f[:-5] + ".time", p["world"] * t, cal.cores)
-        if others is None:
-            others = background(r["provenance"]["load_average"], p["world"] * t)
+        others = others_of(g, p["world"] * t)
         model, which = predict(cal, p["projectors"], p["compositors"], t, [0] * p["world"], cal.cores, None, 1 if pinned else None, others)
-        ratio, pace = model / r["period"], slowest_pace(r)
+        periods, paces = [x["period"] for _, x in g], [slowest_pace(x) for _, x in g]
+        ratio, pace = model / r["period"], statistics.median(paces)
         err = min(abs(ratio - 1), abs(model / pace - 1))
         worst = max(worst, err)
         checked.append((r, model, pinned))
+        loads = [x["provenance"]["load_average"] for _, x in g]
+        load = f"{loads[0]:.2f}" if len(loads) == 1 else f"{min(loads):.2f}–{max(loads):.2f}"
         lines.append(f"| {r['stats']['tets']:,} | {p['projectors']} | {p['compositors']} | {p['world']} × {t}{' pinned' if pinned else ''} | "
-                     f"{r['period']:.3f} | {pace:.3f} | {model:.3f} | {ratio:.2f} | {model / pace:.2f} | {'yes' if err <= 0.2 else 'NO'} | "
-                     f"{which} | {r['provenance']['load_average']:.2f}, others {others:.1f} |")
+                     f"{span(periods)} | {span(paces)} | {model:.3f} | {ratio:.2f} | {model / pace:.2f} | {'yes' if err <= 0.2 else 'NO'} | "
+                     f"{which} | {load}, others {others:.1f} |")
     lines.append("")
     lines.append(f"Largest error (the nearer of the two measures): {worst:.0%}. The slowest rank's pace: bench/summarize_scale.py.")
     lines.append("")

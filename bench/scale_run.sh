@@ -18,6 +18,9 @@
 # each process to one core when it starts at most two, which would leave a lone process's second thread
 # without a core: --bind-to none. On a cluster set HOSTFILE (passed to mpirun as --hostfile), CORES to the
 # cores of a node and THREADS to each rank's share of them; nothing else changes.
+# REPS (default 1) repeats every layout, interleaved (all layouts, then all again), the first repetition in
+# OUT and the k-th in OUT/rep<k>: bench/cluster_model.py then takes each layout's median over them, since on
+# a shared 2-core VM one layout's period moved by a third between two runs of the same code.
 # OUT (default bench/results/scale) and SIZE (default 1024) for trials.
 # Usage: bench/scale_run.sh [STRATA] [CELLS...]   (CELLS default: 80 138, i.e. 3.1 M and 15.8 M cells)
 set -euo pipefail
@@ -36,6 +39,10 @@ if [ -n "${HOSTFILE:-}" ]; then hosts=(--hostfile "$HOSTFILE"); else export OMPI
 cores=${CORES:-$(nproc)}
 fused=false
 [ "${FUSED:-0}" = 1 ] && fused=true
+reps=${REPS:-1}
+for rep in $(seq 1 "$reps"); do
+[ "$rep" = 1 ] && dir=$out || dir=$out/rep$rep
+mkdir -p "$dir"
 for c in "${cells[@]}"; do
   tag=$(echo "$c" | tr -d '[], ' | cut -c1-12)
   IFS=, read -ra configs <<< "${CONFIGS:-1 1,1 1 1thread,1 1 pinned,2 1,1 2,2 2,3 1}"
@@ -52,8 +59,8 @@ for c in "${cells[@]}"; do
     elif [ "$1" = 1 ] && [ "$2" = 1 ]; then
       world=1 threads=0
     fi
-    name="$out/lattice$tag-N$1-P$2$suffix"
-    echo "== cells $c, N=$1 P=$2$suffix ($world processes, $threads threads each; load $(cut -d' ' -f1 /proc/loadavg))" >&2
+    name="$dir/lattice$tag-N$1-P$2$suffix"
+    echo "== repetition $rep of $reps: cells $c, N=$1 P=$2$suffix ($world processes, $threads threads each; load $(cut -d' ' -f1 /proc/loadavg))" >&2
     /usr/bin/time -v mpirun --oversubscribe "${bind[@]}" "${hosts[@]}" -np $world "$strata" render configs/default.toml \
       --set "mesh.cells=$c" --set image.width=$size --set image.height=$size --set "render.tiles=[8, 8]" \
       --set render.projector.name=${PROJECTOR:-$fastest} --set render.projector.threads=$threads \
@@ -71,4 +78,5 @@ for c in "${cells[@]}"; do
     else echo differs > "$name.check"; fi
   done
 done
-/usr/bin/python3 bench/summarize_scale.py "$out"
+/usr/bin/python3 bench/summarize_scale.py "$dir"
+done

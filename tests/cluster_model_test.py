@@ -74,4 +74,14 @@ assert bound == "rank 4 (compositing)", bound
 flat = cm.Calibration(record(2, 2.5, 0.4, 0.6, 0.5), 1.6e10)
 close(flat.s_proj, 0.0)
 close(flat.p_proj * flat.cells, 5.0)
+# Repetitions pooled: the median period, and every timed frame of all of them behind the steps' medians
+# (projection 1, 2 and 6 s in three repetitions of 3 frames: a median of 2 s, where a mean would say 3).
+reps = [("r1", record(1, 1.0, 0.1, 0.1, 0.1)), ("r2", record(1, 2.0, 0.1, 0.1, 0.1)), ("r3", record(1, 6.0, 0.1, 0.1, 0.1))]
+both = cm.pooled(reps)
+close(both["period"], 2.3)
+assert len(both["ranks"][0]["frames"]) == 9
+close(cm.steps(both["ranks"][0])["project"], 2.0)
+close(reps[0][1]["period"], 1.3)
+assert len(reps[0][1]["ranks"][0]["frames"]) == 3, "the repetitions themselves unchanged"
+
 print("ok: cluster_model's Amdahl split and five layouts' periods match the closed forms")
