@@ -145,8 +145,9 @@ int cmd_list() {
                             "; where the scene names a sorter, unfused after it");
   std::printf(
       "memory (render.memory) — how the Vulkan modules' buffers meet the host:\n"
-      "  auto (default) — mapped where the device-local heap is host-visible in full (lavapipe, integrated GPUs,\n"
-      "      resizable BAR), staged otherwise (a discrete GPU); the run record's work.memory_reason says which and why\n"
+      "  auto (default) — mapped where the device-local heap is host-visible and host-cached (unified memory:\n"
+      "      lavapipe, integrated GPUs), staged otherwise (a discrete GPU, behind a resizable BAR too); the run\n"
+      "      record's work.memory_reason says which and why\n"
       "  mapped — buffers in host-visible memory, written and read in place\n"
       "  staged — buffers in device-local memory, never mapped; every copy through a staging buffer and a copy command\n"
       "overlapped uploads (render.overlap_uploads) — with a device sorter, a frame of several batches uploads the next\n"

@@ -69,8 +69,10 @@ bool covers(Face f, uvec4 t, i64vec2 q[4], i64vec2 centre, bool small) {
 // operation.
 dvec2 interpolate(dvec3 a, dvec3 b, dvec3 d, double sa, double sb, double sd, double x, double y) {
   precise const double area = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
-  precise const double wb = ((x - a.x) * (d.y - a.y) - (y - a.y) * (d.x - a.x)) / area;
-  precise const double wd = ((b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x)) / area;
+  precise const double nb = (x - a.x) * (d.y - a.y) - (y - a.y) * (d.x - a.x);
+  precise const double nd = (b.x - a.x) * (y - a.y) - (b.y - a.y) * (x - a.x);
+  precise const double wb = div_rn(nb, area);
+  precise const double wd = div_rn(nd, area);
   precise const double wa = 1.0 - wb - wd;
   precise const double z = wa * a.z + wb * b.z + wd * d.z;
   precise const double s = wa * sa + wb * sb + wd * sd;

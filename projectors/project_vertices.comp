@@ -30,8 +30,9 @@ void main() {
   precise const double qr = q.x * right.x + q.y * right.y + q.z * right.z;
   precise const double qu = q.x * up.x + q.y * up.y + q.z * up.z;
   precise const double qd = q.x * direction.x + q.y * direction.y + q.z * direction.z;
-  precise const double x = (qr / world_width + 0.5) * width;
-  precise const double y = (0.5 - qu / world_height) * height;
+  precise const double xr = div_rn(qr, world_width), yu = div_rn(qu, world_height);
+  precise const double x = (xr + 0.5) * width;
+  precise const double y = (0.5 - yu) * height;
   screen[v] = dvec4(x, y, qd, 0.0);
   const bool near = abs(x) <= 1073741824.0 && abs(y) <= 1073741824.0;
   snapped[v] = near ? i64vec2(snap(x), snap(y)) : i64vec2(kFarVertex, 0);

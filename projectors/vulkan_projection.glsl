@@ -8,9 +8,51 @@
 #define STRATA_VULKAN_PROJECTION_GLSL
 
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_ARB_gpu_shader_int64 : require
 
 const int64_t kSubpixel = int64_t(1) << 24;
 const int64_t kFarVertex = int64_t(0x8000000000000000ul);
+
+// The representable neighbour of a finite, nonzero q toward +∞ (up) or −∞.
+double neighbour(double q, bool up) {
+  return int64BitsToDouble(doubleBitsToInt64(q) + (((q > 0.0) == up) ? 1l : -1l));
+}
+
+// a − q·b exactly, where q is within an ulp of a / b (the residual is then representable): q·b as the exact
+// sum p + e of Dekker's product (Veltkamp's split into 26-bit halves, no fused multiply-add: Vulkan lets fma
+// round twice, and lavapipe's does), a − p exact by Sterbenz's lemma, and that less e exact as the result
+// is representable. Only additions and products, each `precise` so none is fused or reordered.
+double residual(double a, double b, double q) {
+  precise const double cq = 134217729.0 * q, cb = 134217729.0 * b;  // 2^27 + 1
+  precise const double qh = cq - (cq - q), ql = q - qh, bh = cb - (cb - b), bl = b - bh;
+  precise const double p = q * b;
+  precise const double e = ((qh * bh - p) + qh * bl + ql * bh) + ql * bl;
+  precise const double r = (a - p) - e;
+  return r;
+}
+
+// a / b correctly rounded, as the CPU's division is, from a quotient q a few ulps off at most: Vulkan lets a
+// double division be as coarse as a float's, and an ulp in a vertex's place can move its snap and so a
+// pixel's coverage. The nearest quotient is the one whose residual a − q·b is smallest in magnitude, so each
+// step to the neighbour on the residual's side is taken while it shrinks the residual (a true quotient
+// never lies halfway). Where the division was already right (lavapipe's is) no step is taken.
+double div_rn_from(double a, double b, double q) {
+  if (isinf(q) || isnan(q) || q == 0.0 || abs(q) < 1e-290 || abs(q) > 1e290 || abs(b) > 1e290) return q;
+  for (int i = 0; i < 4; ++i) {
+    precise const double r = residual(a, b, q);
+    if (r == 0.0) break;
+    precise const double next = neighbour(q, (r > 0.0) == (b > 0.0));
+    precise const double r_next = residual(a, b, next);
+    if (!(abs(r_next) < abs(r))) break;
+    q = next;
+  }
+  return q;
+}
+
+double div_rn(double a, double b) {
+  precise const double q = a / b;
+  return div_rn_from(a, b, q);
+}
 
 // a·b as a signed 128-bit value (hi, lo), |a|, |b| < 2^62.
 void mul128(int64_t a, int64_t b, out int64_t hi, out uint64_t lo) {

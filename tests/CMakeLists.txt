@@ -10,6 +10,7 @@ add_executable(strata_tests
   test_config.cpp
   test_convert.cpp
   test_cpu_list_sort.cpp
+  test_div_rn.cpp
   test_cell_order.cpp
   test_class_sort.cpp
   test_edge_lines.cpp
@@ -35,6 +36,7 @@ target_compile_definitions(strata_tests PRIVATE
   STRATA_TEST_DATA_DIR="${strata_data_root}/tests/data"
   STRATA_SOURCE_DIR="${strata_data_root}"
   STRATA_EXE="$<TARGET_FILE:strata>")
+strata_shader(strata_tests div_rn_check.comp)
 add_dependencies(strata_tests strata)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
