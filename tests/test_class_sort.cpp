@@ -1,7 +1,8 @@
 // The segmented sort by size class (core/vulkan/segmented_sort.hpp) against std::sort by DESIGN.md's visibility
 // order, bit for bit: each class forced on lists of every awkward length (0, 1, 2, odd, powers of two ±
 // 1, past a chunk, 50,000 and 150,001), the subgroup class also at emulated widths of 16, 32 and 64
-// lanes (shared memory for shuffles) beside the device's own, the measured bounds, both memory modes.
+// lanes (shared memory for shuffles) beside the device's own and at every subgroup size the device lets a
+// pipeline require, the measured bounds, both memory modes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -130,6 +131,27 @@ TEST_P(SegmentedSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
     run(sort, ctx, lists);
     expect_sorted_like_std(lists, input);
     EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
+  }
+}
+
+TEST_P(SegmentedSortTest, EverySubgroupSizeTheDeviceCanRequireGivesStdSortsBits) {
+  // VK_EXT_subgroup_size_control: the subgroup class's pipeline built at each size the device lets a
+  // pipeline require (lavapipe: 8 alone; a discrete GPU 32, or 32 and 64), full subgroups where offered.
+  const VulkanContext& ctx = vulkan(GetParam());
+  const std::vector<uint32_t> sizes = ctx.required_subgroup_sizes();
+  if (sizes.empty() || !ctx.subgroup_shuffle()) GTEST_SKIP() << "this device lets no pipeline require a subgroup size";
+  const SegmentLists input = make_lists(kLengths, 13);
+  for (uint32_t size : sizes) {
+    if (size > ComputeKernel::kLocalSize) continue;
+    SCOPED_TRACE("subgroups of " + std::to_string(size));
+    SegmentedSort sort(ctx, 0, size);
+    ASSERT_EQ(sort.subgroup_capacity(), size * SegmentedSort::kPerLane);
+    sort.set_bounds({0, sort.subgroup_capacity(), 0});
+    SegmentLists lists = input;
+    run(sort, ctx, lists);
+    expect_sorted_like_std(lists, input);
+    EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
+    EXPECT_EQ(sort.report()["subgroup_width"].get<uint32_t>(), size);
   }
 }
 

@@ -1,5 +1,6 @@
 #include "core/vulkan/compute_kernel.hpp"
 
+#include <algorithm>
 #include <vector>
 
 #include "core/error.hpp"
@@ -9,8 +10,13 @@
 namespace strata {
 
 ComputeKernel::ComputeKernel(const VulkanContext& ctx, std::span<const uint32_t> spirv, uint32_t buffers,
-                             uint32_t push_bytes, std::string name)
+                             uint32_t push_bytes, std::string name, SubgroupRequest subgroups)
     : ctx_(ctx), name_(std::move(name)), buffers_(buffers), push_bytes_(push_bytes) {
+  const std::vector<uint32_t> sizes = ctx.required_subgroup_sizes();
+  if (subgroups.size && std::find(sizes.begin(), sizes.end(), subgroups.size) == sizes.end())
+    throw Error("internal: kernel " + name_ + " asks for subgroups of " + std::to_string(subgroups.size) +
+                ", which this device cannot require");
+  if (subgroups.full && !ctx.full_subgroups()) throw Error("internal: kernel " + name_ + " asks for full subgroups, which this device cannot require");
   VkDevice d = ctx.device();
   VkShaderModuleCreateInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
@@ -44,6 +50,11 @@ ComputeKernel::ComputeKernel(const VulkanContext& ctx, std::span<const uint32_t>
   ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   ci.stage.module = module_;
   ci.stage.pName = "main";
+  VkPipelineShaderStageRequiredSubgroupSizeCreateInfoEXT required{};
+  required.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_REQUIRED_SUBGROUP_SIZE_CREATE_INFO_EXT;
+  required.requiredSubgroupSize = subgroups.size;
+  if (subgroups.size) ci.stage.pNext = &required;
+  if (subgroups.full) ci.stage.flags |= VK_PIPELINE_SHADER_STAGE_CREATE_REQUIRE_FULL_SUBGROUPS_BIT_EXT;
   ci.layout = layout_;
   vk_check(vkCreateComputePipelines(d, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline_), ("compute pipeline " + name_).c_str());
 }

@@ -13,13 +13,21 @@ namespace strata {
 class Buffer;
 class VulkanContext;
 
+// How a pipeline's subgroups must be, where the device lets a pipeline ask (VK_EXT_subgroup_size_control):
+// `size` (0: the driver's choice) and `full` (every subgroup with all its lanes).
+struct SubgroupRequest {
+  uint32_t size = 0;
+  bool full = false;
+};
+
 // One compute shader with its pipeline: storage buffers at bindings 0..n−1 (push descriptors, so no
 // descriptor pools), and push constants. Shaders compute a linear invocation index from a 2-D grid, so a
 // dispatch of any size stays within the 65535-workgroups-per-dimension limit.
 class ComputeKernel {
  public:
+  // `subgroups`: how the pipeline's subgroups must be (SubgroupRequest).
   ComputeKernel(const VulkanContext& ctx, std::span<const uint32_t> spirv, uint32_t buffers, uint32_t push_bytes,
-                std::string name);
+                std::string name, SubgroupRequest subgroups = {});
   ~ComputeKernel();
   ComputeKernel(const ComputeKernel&) = delete;
   ComputeKernel& operator=(const ComputeKernel&) = delete;

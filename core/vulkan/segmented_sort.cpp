@@ -45,7 +45,8 @@ constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgro
 
 }  // namespace
 
-SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width) : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
+SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, uint32_t subgroup_size)
+    : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 4, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
   classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 5, sizeof(ClassesPush), "sort_classes");
@@ -57,11 +58,19 @@ SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width) :
     else throw Error("internal: the subgroup class is emulated at widths 16, 32 and 64 only");
     subgroup_ = std::make_unique<ComputeKernel>(ctx, spv, 2, sizeof(RunsPush), "sort_subgroup (emulated)");
     subgroup_capacity_ = emulate_width * kPerLane;
-    emulated_width_ = emulate_width;
-  } else if (ctx.subgroup_shuffle() && ctx.subgroup_size() <= ComputeKernel::kLocalSize) {
-    subgroup_ = std::make_unique<ComputeKernel>(ctx, sort_subgroup_spv, 2, sizeof(RunsPush), "sort_subgroup");
+    emulated_width_ = width_ = emulate_width;
+  } else if (ctx.subgroup_shuffle() && (subgroup_size ? subgroup_size : ctx.subgroup_size()) <= ComputeKernel::kLocalSize) {
+    // Full subgroups where the device can promise them (the network needs every lane; a workgroup that is a
+    // whole number of the largest subgroups has them on every device seen, but no rule says so).
+    SubgroupRequest want{subgroup_size, false};
+    want.full = ctx.full_subgroups() && ComputeKernel::kLocalSize % (subgroup_size ? subgroup_size : ctx.max_subgroup_size()) == 0;
+    subgroup_ = std::make_unique<ComputeKernel>(ctx, sort_subgroup_spv, 2, sizeof(RunsPush), "sort_subgroup", want);
     // A device that may run the pipeline at any size in its range holds what its least size holds.
-    subgroup_capacity_ = ctx.min_subgroup_size() * kPerLane;
+    subgroup_capacity_ = (subgroup_size ? subgroup_size : ctx.min_subgroup_size()) * kPerLane;
+    required_width_ = subgroup_size;
+    width_ = subgroup_size ? subgroup_size : ctx.subgroup_size();
+  } else if (subgroup_size) {
+    throw Error("internal: subgroups of " + std::to_string(subgroup_size) + " asked of a device whose subgroup class cannot run");
   }
   set_bounds({32, subgroup_capacity_, kWorkgroupCapacity});
 }
@@ -160,7 +169,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
 uint32_t SegmentedSort::chunk_length() const { return bounds_.workgroup >= 2 ? bounds_.workgroup : kWorkgroupCapacity; }
 
 void SegmentedSort::record_classes(VkCommandBuffer cmd, const ClassLoad& load, const DeviceLists& dev, GpuSortStats& stats) {
-  const uint32_t width = emulated_width_ ? emulated_width_ : ctx_.subgroup_size();
+  const uint32_t width = width_;
   // The classes sort disjoint lists: one barrier after all three.
   auto traffic = [](uint64_t n) { return Traffic{n * sizeof(Segment), n * sizeof(Segment)}; };
   if (load.runs[kThreadClass] > 0) {
@@ -227,7 +236,8 @@ void SegmentedSort::measure() {
   // takes its bounds.
   static std::mutex cache_mutex;
   static std::map<std::string, std::pair<ClassBounds, nlohmann::json>> cache;
-  const std::string key = ctx_.describe()["name"].get<std::string>() + "/" + std::to_string(emulated_width_);
+  const std::string key =
+      ctx_.describe()["name"].get<std::string>() + "/" + std::to_string(emulated_width_) + "/" + std::to_string(required_width_);
   {
     std::lock_guard lock(cache_mutex);
     if (auto it = cache.find(key); it != cache.end()) {
@@ -349,8 +359,9 @@ nlohmann::json SegmentedSort::report() const {
   for (int c = 0; c < kClassCount; ++c) per[kClassNames[c]] = counts_[c];
   return {{"bounds", {{"thread", bounds_.thread}, {"subgroup", bounds_.subgroup}, {"workgroup", bounds_.workgroup}}},
           {"capacity", {{"thread", thread_capacity()}, {"subgroup", subgroup_capacity_}, {"workgroup", kWorkgroupCapacity}}},
-          {"subgroup_width", emulated_width_ ? emulated_width_ : ctx_.subgroup_size()},
+          {"subgroup_width", width_},
           {"subgroup_emulated", emulated_width_ != 0},
+          {"subgroup_size_required", required_width_ != 0},
           {"measured", measured_},
           {"lists_per_class", per},
           {"handed_on_by_thread_class", handed_on_}};

@@ -46,7 +46,9 @@ class SegmentedSort {
   static constexpr uint32_t kPerLane = 8;               // sort_subgroup.comp's kPerLane
 
   // `emulate_width` (tests): run the subgroup class as subgroups of that width in shared memory.
-  explicit SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width = 0);
+  // `subgroup_size` (tests): run it at that size, one of VulkanContext::required_subgroup_sizes(), as
+  // VK_EXT_subgroup_size_control lets a pipeline require; 0: the driver's choice.
+  explicit SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width = 0, uint32_t subgroup_size = 0);
   ~SegmentedSort();
 
   // The most the subgroup class can hold on this device (0: no compute subgroup shuffles), and the
@@ -89,7 +91,7 @@ class SegmentedSort {
   void submit_again(const std::vector<glm::uvec2>& handed_back, const DeviceLists& dev, GpuSortStats& stats);
 
   const VulkanContext& ctx_;
-  uint32_t subgroup_capacity_ = 0, emulated_width_ = 0;
+  uint32_t subgroup_capacity_ = 0, emulated_width_ = 0, required_width_ = 0, width_ = 1;
   std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_, classes_;
   RunMerger merger_;
   TimestampQueries timer_;

@@ -219,6 +219,8 @@ VulkanContext::VulkanContext(const Options& options)
     subgroup_size_ = subgroup.subgroupSize;
     // A device with subgroup size control may run a pipeline at any size in its range.
     min_subgroup_size_ = has_size_control && size_control.minSubgroupSize ? size_control.minSubgroupSize : subgroup.subgroupSize;
+    max_subgroup_size_ = has_size_control && size_control.maxSubgroupSize ? size_control.maxSubgroupSize : subgroup.subgroupSize;
+    const bool compute_sizes = has_size_control && (size_control.requiredSubgroupSizeStages & VK_SHADER_STAGE_COMPUTE_BIT);
     subgroup_shuffle_ = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                         (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT) &&
                         (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_BASIC_BIT);
@@ -252,6 +254,9 @@ VulkanContext::VulkanContext(const Options& options)
     VkPhysicalDeviceVulkan11Features f11{};
     f11.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES;
     f12.pNext = &f11;
+    VkPhysicalDeviceSubgroupSizeControlFeaturesEXT sizes{};
+    sizes.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_FEATURES_EXT;
+    if (has_size_control) f11.pNext = &sizes;
     VkPhysicalDeviceFeatures2 f2{};
     f2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
     f2.pNext = &f12;
@@ -259,6 +264,8 @@ VulkanContext::VulkanContext(const Options& options)
     float16_ = f12.shaderFloat16 && f11.storageBuffer16BitAccess;
     timeline_semaphores_ = f12.timelineSemaphore;
     int64_ = f2.features.shaderInt64, float64_ = f2.features.shaderFloat64;
+    size_control_ = compute_sizes && sizes.subgroupSizeControl;
+    full_subgroups_ = has_size_control && sizes.computeFullSubgroups;
     for (const std::string& f : options.withhold_features) {
       if (f == "shaderInt64") int64_ = false;
       else if (f == "shaderFloat64") float64_ = false;
@@ -275,6 +282,11 @@ VulkanContext::VulkanContext(const Options& options)
     want12.timelineSemaphore = timeline_semaphores_;
     want11.storageBuffer16BitAccess = float16_;
     want12.pNext = &want11;
+    VkPhysicalDeviceSubgroupSizeControlFeaturesEXT want_sizes{};
+    want_sizes.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_FEATURES_EXT;
+    want_sizes.subgroupSizeControl = size_control_;
+    want_sizes.computeFullSubgroups = full_subgroups_;
+    if (size_control_ || full_subgroups_) want11.pNext = &want_sizes;
     VkPhysicalDeviceFeatures2 want{};
     want.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
     want.features.shaderInt64 = int64_;
@@ -292,6 +304,7 @@ VulkanContext::VulkanContext(const Options& options)
     std::vector<const char*> ext = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
     if (surface_) ext.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
     if (memory_budget_) ext.push_back(VK_EXT_MEMORY_BUDGET_EXTENSION_NAME);
+    if (size_control_ || full_subgroups_) ext.push_back(VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME);
     VkDeviceCreateInfo di{};
     di.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
     di.pNext = &want;
@@ -496,6 +509,13 @@ void VulkanContext::wait_idle(VkQueue queue) const {
   vkQueueWaitIdle(queue);
 }
 
+std::vector<uint32_t> VulkanContext::required_subgroup_sizes() const {
+  std::vector<uint32_t> out;
+  if (size_control_)
+    for (uint32_t n = min_subgroup_size_; n <= max_subgroup_size_ && n != 0; n *= 2) out.push_back(n);
+  return out;
+}
+
 void VulkanContext::forget_waits(VkSemaphore semaphore) const {
   std::lock_guard lock(queue_mutex_);
   std::erase_if(next_run_waits_, [semaphore](const auto& w) { return w.first == semaphore; });
@@ -525,7 +545,8 @@ nlohmann::json VulkanContext::describe() const {
           {"validation", validation_},
           {"transfer_queue", {{"family", transfer_.family}, {"index", transfer_.index}, {"kind", transfer_.kind},
                               {"timeline_semaphores", timeline_semaphores_}}},
-          {"subgroup", {{"size", subgroup_size_}, {"min_size", min_subgroup_size_}, {"shuffle", subgroup_shuffle_}}},
+          {"subgroup", {{"size", subgroup_size_}, {"min_size", min_subgroup_size_}, {"max_size", max_subgroup_size_},
+                        {"required_sizes", required_subgroup_sizes()}, {"full_subgroups", full_subgroups_}, {"shuffle", subgroup_shuffle_}}},
           {"max_compute_shared_memory", properties_.limits.maxComputeSharedMemorySize},
           {"max_loop_iterations", loop_limit_ == UINT64_MAX ? nlohmann::json(nullptr) : nlohmann::json(loop_limit_)},
           {"memory", {{"mode", to_string(memory_.mode)}, {"reason", memory_.reason}, {"heaps", heaps},

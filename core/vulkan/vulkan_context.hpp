@@ -97,10 +97,15 @@ class VulkanContext {
   // 64-bit integers and doubles in shaders (the vulkan projector's exact coverage needs both).
   bool int64() const { return int64_; }
   bool float64() const { return float64_; }
-  // Compute subgroups: the size the device runs them at, the least it may run them at (subgroup size
-  // control), and whether compute shaders may shuffle across them.
+  // Compute subgroups: the size the device runs them at, the least and most it may run them at (subgroup
+  // size control), and whether compute shaders may shuffle across them.
   uint32_t subgroup_size() const { return subgroup_size_; }
   uint32_t min_subgroup_size() const { return min_subgroup_size_; }
+  uint32_t max_subgroup_size() const { return max_subgroup_size_; }
+  // The sizes a compute pipeline may require (VK_EXT_subgroup_size_control: the powers of two from the
+  // least to the most; none without it), and whether it may require full subgroups.
+  std::vector<uint32_t> required_subgroup_sizes() const;
+  bool full_subgroups() const { return full_subgroups_; }
   bool subgroup_shuffle() const { return subgroup_shuffle_; }
   bool validation() const { return validation_; }
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set() const { return push_descriptor_set_; }
@@ -197,8 +202,8 @@ class VulkanContext {
   VkPhysicalDeviceDriverProperties driver_{};
   PFN_vkCmdPushDescriptorSetKHR push_descriptor_set_ = nullptr;
   bool float16_ = false, int64_ = false, float64_ = false;
-  uint32_t subgroup_size_ = 1, min_subgroup_size_ = 1;
-  bool subgroup_shuffle_ = false;
+  uint32_t subgroup_size_ = 1, min_subgroup_size_ = 1, max_subgroup_size_ = 1;
+  bool subgroup_shuffle_ = false, size_control_ = false, full_subgroups_ = false;
   uint64_t loop_limit_ = UINT64_MAX;
   bool validation_ = false;
   std::atomic<std::size_t> messages_{0};
