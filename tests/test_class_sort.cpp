@@ -119,18 +119,24 @@ TEST_P(SegmentedSortTest, NearlyOrderedLongListsStayInTheThreadClass) {
   EXPECT_EQ(sort.report()["handed_on_by_thread_class"].get<uint64_t>(), 0u);
 }
 
+// Every list within the subgroup class's capacity sorted by it alone, as std::sort sorts it, at `width` lanes.
+void expect_subgroup_class_sorts(SegmentedSort& sort, const VulkanContext& ctx, const SegmentLists& input, uint32_t width) {
+  ASSERT_EQ(sort.subgroup_capacity(), width * SegmentedSort::kPerLane);
+  sort.set_bounds({0, sort.subgroup_capacity(), 0});
+  SegmentLists lists = input;
+  run(sort, ctx, lists);
+  expect_sorted_like_std(lists, input);
+  EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
+  EXPECT_EQ(sort.report()["subgroup_width"].get<uint32_t>(), width);
+}
+
 TEST_P(SegmentedSortTest, EmulatedSubgroupWidthsGiveStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
   const SegmentLists input = make_lists(kLengths, 12);
   for (uint32_t width : {16u, 32u, 64u}) {
     SCOPED_TRACE("emulated width " + std::to_string(width));
     SegmentedSort sort(ctx, width);
-    ASSERT_EQ(sort.subgroup_capacity(), width * SegmentedSort::kPerLane);
-    sort.set_bounds({0, sort.subgroup_capacity(), 0});
-    SegmentLists lists = input;
-    run(sort, ctx, lists);
-    expect_sorted_like_std(lists, input);
-    EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
+    expect_subgroup_class_sorts(sort, ctx, input, width);
   }
 }
 
@@ -145,13 +151,7 @@ TEST_P(SegmentedSortTest, EverySubgroupSizeTheDeviceCanRequireGivesStdSortsBits)
     if (size > ComputeKernel::kLocalSize) continue;
     SCOPED_TRACE("subgroups of " + std::to_string(size));
     SegmentedSort sort(ctx, 0, size);
-    ASSERT_EQ(sort.subgroup_capacity(), size * SegmentedSort::kPerLane);
-    sort.set_bounds({0, sort.subgroup_capacity(), 0});
-    SegmentLists lists = input;
-    run(sort, ctx, lists);
-    expect_sorted_like_std(lists, input);
-    EXPECT_GT(sort.report()["lists_per_class"]["subgroup"].get<uint64_t>(), 10u);
-    EXPECT_EQ(sort.report()["subgroup_width"].get<uint32_t>(), size);
+    expect_subgroup_class_sorts(sort, ctx, input, size);
   }
 }
 
