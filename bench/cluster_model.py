@@ -145,6 +145,11 @@ def pooled(group):
     return r
 
 
+def load_span(loads):
+    """The load averages of a layout's (or a calibration's) runs, as a range where there are several."""
+    return f"{loads[0]:.2f}" if len(set(loads)) == 1 else f"{min(loads):.2f}–{max(loads):.2f}"
+
+
 def amdahl(t1, tn, n):
     """(serial, parallel) seconds of a step that took t1 on one thread and tn on n: t(T) = serial + parallel / T.
     A step that scaled better than linearly (cache) is taken as all parallel, one that slowed down as all serial."""
@@ -186,7 +191,6 @@ class Calibration:
         self.copy_bw = copy_bw
         self.receive_bw = receive_bw or copy_bw
         self.period = rec["period"]
-        self.load = rec["provenance"]["load_average"]
         self.commit = rec["provenance"]["git_commit"]
 
     def scaled(self, cells):
@@ -303,6 +307,7 @@ def main():
         r, g = got["all"]
         r1, g1 = got.get("one", (None, None))
         cals[cells] = Calibration(r, copy_bw, others_of(g, threads_of(r)), r1, others_of(g1, 1) if r1 else 0.0, receive_bw)
+        cals[cells].loads = [x["provenance"]["load_average"] for _, x in g + (g1 or [])]
     lines = ["# The cluster model against the runs (bench/cluster_model.py)", ""]
     lines.append((f"Every layout ran {reps} times, the repetitions interleaved (bench/scale_run.sh with REPS = {reps}: all layouts, "
                   "then all again); a layout's measured period and pace below are the medians over its repetitions, and "
@@ -326,7 +331,7 @@ def main():
     for cells, c in sorted(cals.items()):
         one = f" ({c.period_one:.3f})" if c.one_thread else " (no one-thread run: all parallel)"
         lines.append(f"| {cells:,} | {c.s_proj * 1e9:.1f} + {c.p_proj * 1e9:.1f} | {c.s_sc * 1e9:.2f} + {c.p_sc * 1e9:.2f} "
-                     f"| {c.image:.3f} | {c.period:.3f}{one} | {c.load:.2f} | {c.background:.1f} |")
+                     f"| {c.image:.3f} | {c.period:.3f}{one} | {load_span(c.loads)} | {c.background:.1f} |")
     lines.append("")
     lines.append("| cells | N | P | ranks × threads | measured period s | slowest rank's pace s | model s | model / period | "
                  "model / pace | within 20 % of either | bound | load |")
@@ -349,8 +354,7 @@ def main():
         err = min(abs(ratio - 1), abs(model / pace - 1))
         worst = max(worst, err)
         checked.append((r, model, pinned))
-        loads = [x["provenance"]["load_average"] for _, x in g]
-        load = f"{loads[0]:.2f}" if len(loads) == 1 else f"{min(loads):.2f}–{max(loads):.2f}"
+        load = load_span([x["provenance"]["load_average"] for _, x in g])
         lines.append(f"| {r['stats']['tets']:,} | {p['projectors']} | {p['compositors']} | {p['world']} × {t}{' pinned' if pinned else ''} | "
                      f"{span(periods)} | {span(paces)} | {model:.3f} | {ratio:.2f} | {model / pace:.2f} | {'yes' if err <= 0.2 else 'NO'} | "
                      f"{which} | {load}, others {others:.1f} |")

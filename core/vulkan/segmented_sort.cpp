@@ -59,7 +59,8 @@ SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, u
     subgroup_ = std::make_unique<ComputeKernel>(ctx, spv, 2, sizeof(RunsPush), "sort_subgroup (emulated)");
     subgroup_capacity_ = emulate_width * kPerLane;
     emulated_width_ = width_ = emulate_width;
-  } else if (ctx.subgroup_shuffle() && (subgroup_size ? subgroup_size : ctx.subgroup_size()) <= ComputeKernel::kLocalSize) {
+  } else if (const uint32_t width = subgroup_size ? subgroup_size : ctx.subgroup_size();
+             ctx.subgroup_shuffle() && width <= ComputeKernel::kLocalSize) {
     // Full subgroups where the device can promise them (the network needs every lane; a workgroup that is a
     // whole number of the largest subgroups has them on every device seen, but no rule says so).
     SubgroupRequest want{subgroup_size, false};
@@ -68,7 +69,7 @@ SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, u
     // A device that may run the pipeline at any size in its range holds what its least size holds.
     subgroup_capacity_ = (subgroup_size ? subgroup_size : ctx.min_subgroup_size()) * kPerLane;
     required_width_ = subgroup_size;
-    width_ = subgroup_size ? subgroup_size : ctx.subgroup_size();
+    width_ = width;
   } else if (subgroup_size) {
     throw Error("internal: subgroups of " + std::to_string(subgroup_size) + " asked of a device whose subgroup class cannot run");
   }
