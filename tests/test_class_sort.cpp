@@ -155,6 +155,27 @@ TEST_P(SegmentedSortTest, EverySubgroupSizeTheDeviceCanRequireGivesStdSortsBits)
   }
 }
 
+// The subgroup class's pipeline on devices this machine does not have, their offers as their drivers report
+// them (gpuinfo.org): worked by hand from VK_EXT_subgroup_size_control's rules for a 64-invocation workgroup.
+TEST(SubgroupPlan, DevicesThisMachineDoesNotHave) {
+  auto plan = [](SubgroupOffer o, uint32_t asked = 0) {
+    const SubgroupPlan p = plan_subgroup_class(o, asked);
+    return std::vector<uint32_t>{p.width, p.required, p.capacity_width, p.full};
+  };
+  using V = std::vector<uint32_t>;
+  EXPECT_EQ(plan({8, 8, 8, {8}, true, true}), (V{8, 0, 8, 1})) << "lavapipe";
+  EXPECT_EQ(plan({32, 32, 32, {32}, true, true}), (V{32, 0, 32, 1})) << "NVIDIA";
+  EXPECT_EQ(plan({64, 32, 64, {32, 64}, true, true}), (V{64, 0, 32, 1})) << "AMD RDNA: its capacity follows the least size";
+  EXPECT_EQ(plan({64, 32, 64, {32, 64}, true, true}, 32), (V{32, 32, 32, 1})) << "AMD asked for 32";
+  EXPECT_EQ(plan({16, 8, 32, {8, 16, 32}, true, true}), (V{16, 0, 8, 1})) << "Intel";
+  EXPECT_EQ(plan({64, 64, 128, {64, 128}, true, true}), (V{64, 64, 64, 1})) << "Adreno: 128 lanes may not be full in 64 invocations";
+  EXPECT_EQ(plan({128, 64, 128, {64, 128}, true, true}), (V{64, 64, 64, 1})) << "Adreno running 128 by default";
+  EXPECT_EQ(plan({64, 64, 128, {}, false, true}), (V{64, 0, 64, 0})) << "128-lane device without size control: not full";
+  EXPECT_EQ(plan({128, 128, 128, {}, false, true}), (V{0, 0, 0, 0})) << "subgroups wider than a workgroup: no class";
+  EXPECT_EQ(plan({32, 32, 32, {32}, true, false}), (V{0, 0, 0, 0})) << "no compute shuffles: no class";
+  EXPECT_EQ(plan({32, 32, 32, {32}, false, true}), (V{32, 0, 32, 0})) << "no full subgroups to require";
+}
+
 TEST_P(SegmentedSortTest, MeasuredBoundsAndHugeListsGiveStdSortsBits) {
   const VulkanContext& ctx = vulkan(GetParam());
   SegmentedSort sort(ctx);

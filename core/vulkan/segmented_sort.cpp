@@ -45,6 +45,24 @@ constexpr const char* kClassNames[kClassCount] = {"thread", "subgroup", "workgro
 
 }  // namespace
 
+SubgroupPlan plan_subgroup_class(const SubgroupOffer& offer, uint32_t asked) {
+  constexpr uint32_t kLocal = ComputeKernel::kLocalSize;
+  if (!offer.shuffle) return {};
+  uint32_t required = asked;
+  // Subgroups that may be wider than a workgroup (128 lanes) cannot all be full in one of 64 invocations,
+  // and a driver may run it as one partial subgroup: where a size can be required, the widest one that a
+  // workgroup holds.
+  if (!required && offer.max_size > kLocal)
+    for (uint32_t size : offer.requirable)
+      if (size <= kLocal) required = size;
+  const uint32_t width = required ? required : offer.size;
+  if (width == 0 || width > kLocal) return {};
+  // Full subgroups where the device can promise them (the network needs every lane): Vulkan asks the
+  // workgroup to be a whole number of the required size, or of the most a driver may choose.
+  const bool full = offer.full && kLocal % (required ? required : offer.max_size) == 0;
+  return {width, required, required ? required : offer.min_size, full};
+}
+
 SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, uint32_t subgroup_size)
     : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 4, sizeof(ThreadPush), "sort_thread");
@@ -59,17 +77,15 @@ SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, u
     subgroup_ = std::make_unique<ComputeKernel>(ctx, spv, 2, sizeof(RunsPush), "sort_subgroup (emulated)");
     subgroup_capacity_ = emulate_width * kPerLane;
     emulated_width_ = width_ = emulate_width;
-  } else if (const uint32_t width = subgroup_size ? subgroup_size : ctx.subgroup_size();
-             ctx.subgroup_shuffle() && width <= ComputeKernel::kLocalSize) {
-    // Full subgroups where the device can promise them (the network needs every lane; a workgroup that is a
-    // whole number of the largest subgroups has them on every device seen, but no rule says so).
-    SubgroupRequest want{subgroup_size, false};
-    want.full = ctx.full_subgroups() && ComputeKernel::kLocalSize % (subgroup_size ? subgroup_size : ctx.max_subgroup_size()) == 0;
-    subgroup_ = std::make_unique<ComputeKernel>(ctx, sort_subgroup_spv, 2, sizeof(RunsPush), "sort_subgroup", want);
-    // A device that may run the pipeline at any size in its range holds what its least size holds.
-    subgroup_capacity_ = (subgroup_size ? subgroup_size : ctx.min_subgroup_size()) * kPerLane;
-    required_width_ = subgroup_size;
-    width_ = width;
+  } else if (const SubgroupPlan plan = plan_subgroup_class({ctx.subgroup_size(), ctx.min_subgroup_size(), ctx.max_subgroup_size(),
+                                                             ctx.required_subgroup_sizes(), ctx.full_subgroups(), ctx.subgroup_shuffle()},
+                                                            subgroup_size);
+             plan.width) {
+    subgroup_ = std::make_unique<ComputeKernel>(ctx, sort_subgroup_spv, 2, sizeof(RunsPush), "sort_subgroup",
+                                                SubgroupRequest{plan.required, plan.full});
+    subgroup_capacity_ = plan.capacity_width * kPerLane;
+    required_width_ = plan.required;
+    width_ = plan.width;
   } else if (subgroup_size) {
     throw Error("internal: subgroups of " + std::to_string(subgroup_size) + " asked of a device whose subgroup class cannot run");
   }

@@ -40,6 +40,23 @@ struct ClassBounds {
 
 enum SortClass { kThreadClass, kSubgroupClass, kWorkgroupClass, kGlobalClass, kClassCount };
 
+// What a device offers the subgroup class: the size it runs subgroups at, the least and most it may, the
+// sizes a pipeline may require (ascending; none without VK_EXT_subgroup_size_control), whether it may
+// require full subgroups, and whether compute subgroups shuffle.
+struct SubgroupOffer {
+  uint32_t size = 0, min_size = 0, max_size = 0;
+  std::vector<uint32_t> requirable;
+  bool full = false, shuffle = false;
+};
+// How the subgroup class's pipeline is built on it: the width its network runs at (0: no class), the
+// size it requires (0: the driver's choice), full subgroups or not, and the width its capacity follows
+// (the least a driver's choice may give). `asked`: a size the caller requires (tests), or 0.
+struct SubgroupPlan {
+  uint32_t width = 0, required = 0, capacity_width = 0;
+  bool full = false;
+};
+SubgroupPlan plan_subgroup_class(const SubgroupOffer& offer, uint32_t asked);
+
 class SegmentedSort {
  public:
   static constexpr uint32_t kWorkgroupCapacity = 1024;  // sort_workgroup.comp's kCapacity
