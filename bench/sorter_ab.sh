@@ -30,7 +30,8 @@ for side in ("a", "b"):
         context[side] = d["context"]
         loads.setdefault(side, []).append(d["context"].get("load_avg", [None])[0])
         for bm in d["benchmarks"]:
-            if bm.get("run_type", "iteration") != "iteration":
+            # A method that refuses a scene (bitonic on lists past D) reports an error and no time.
+            if bm.get("run_type", "iteration") != "iteration" or bm.get("error_occurred"):
                 continue
             name = bm["name"].replace("/iterations:3/manual_time", "")
             times.setdefault(name, {}).setdefault(side, []).append(bm["real_time"] if bm["time_unit"] == "ms" else bm["real_time"] / 1e6)

@@ -119,10 +119,16 @@ int64_t snap(double pixel_coordinate) {
   return t + (f >= 0.5 ? 1 : 0) - (f <= -0.5 ? 1 : 0);
 }
 
-// coverage.hpp's make_segment's rounding, −0 made +0 so that equal segments are equal bit for bit.
+// coverage.hpp's make_segment's rounding, −0 made +0 so that equal segments are equal bit for bit. Below
+// the least normal float the host rounds to a subnormal, which Vulkan lets a device flush to zero in the
+// conversion; there the float is built from its bits: |x| · 2^149 is exact, and its nearest integer (ties
+// to even, as the host rounds) is the subnormal's significand (2^23: the least normal).
 float to_float(double x) {
-  const float f = float(x);
-  return f == 0.0 ? 0.0 : f;
+  if (abs(x) < 1.1754943508222875e-38) {
+    const uint m = uint(roundEven(abs(x) * int64BitsToDouble(int64_t(1023 + 149) << 52)));
+    return m == 0u ? 0.0 : uintBitsToFloat((x < 0.0 ? 0x80000000u : 0u) | m);
+  }
+  return float(x);
 }
 
 #endif

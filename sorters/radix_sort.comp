@@ -36,14 +36,6 @@ shared uint table[kDigits * STRATA_LOCAL_SIZE];
 shared uint sums[STRATA_LOCAL_SIZE];
 shared bool ties;
 
-// IEEE bits made monotonic (ascending key = ascending value), −0 as +0: they compare equal, and the
-// visibility order breaks their tie by the other fields, not by the sign.
-uint ascending(float x) {
-  uint f = floatBitsToUint(x);
-  if (f == 0x80000000u) f = 0u;
-  return ((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u);
-}
-
 const uint kDepth = 0u, kLength = 1u, kFront = 2u, kBack = 3u, kList = 4u;
 uint first_segment;
 
@@ -52,7 +44,7 @@ uint key_of(uint e, uint field) {
   if (field == kDepth) return depth[e];
   if (field == kList) return list_of[e];
   const vec4 s = segments[first_segment + e];
-  return field == kLength ? ~ascending(s.y) : ascending(field == kFront ? s.z : s.w);
+  return field == kLength ? ~order_key(s.y) : order_key(field == kFront ? s.z : s.w);
 }
 
 // One stable counting-sort pass of perm[from] into perm[1 − from] on digit `shift` of `field`.
@@ -110,7 +102,7 @@ void main() {
   const uint t = gl_LocalInvocationID.x;
   if (t == 0u) ties = false;
   for (uint p = t; p < n; p += STRATA_LOCAL_SIZE) {
-    depth[p] = ~ascending(segments[first + p].x);
+    depth[p] = ~order_key(segments[first + p].x);
     // The list holding segment first + p: the last of the tile's lists that starts at or before it.
     uint lo = 0u, hi = lists;
     while (hi - lo > 1u) {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cfloat>
+#include <cmath>
+#include <functional>
 #include <cstring>
 
 #include "core/mesh/mesh_source.hpp"
@@ -54,9 +56,10 @@ struct Projected {
 };
 
 Projected project(const Case& c, const std::string& projector, const std::string& params = "",
-                  MemoryMode mode = MemoryMode::mapped) {
+                  MemoryMode mode = MemoryMode::mapped, const std::function<void(Mesh&)>& edit = {}) {
   const Scene scene = parse_scene(toml::parse(c.toml + "[render]\ntiles = [3, 2]\n"), ".");
-  const Mesh mesh = load_mesh(scene.mesh);
+  Mesh mesh = load_mesh(scene.mesh);
+  if (edit) edit(mesh);
   const MeshStats stats = compute_stats(mesh);
   const Camera cam = make_camera(scene.camera, scene.width, scene.height, stats);
   auto p = make_test_projector(projector, toml::parse(params), mode);
@@ -87,6 +90,30 @@ TEST_P(AgainstScalar, SameSegmentsAsTheReferenceOnEveryScene) {
       ASSERT_NEAR(a.s_back, b.s_back, st) << "segment " << k;
     }
     EXPECT_GT(ref.lists.segments.size(), 0u);
+  }
+}
+
+// Scalars far below the least normal float (1.2e-38), so that segments carry subnormal values, which
+// Vulkan lets a device flush to zero where the host rounds them. The vulkan projector interpolates in double
+// as `scalar` does and must give its bits here too. (sse and avx2 interpolate in float and lose up to
+// 1.4e-5 of such a field's scale, beyond their usual 4 ulps: float arithmetic among subnormals.)
+TEST(VulkanProjector, SubnormalScalarsHaveTheReferencesBits) {
+  auto tiny = [](Mesh& m) {
+    for (float& s : m.scalars) s *= 1e-40f;
+  };
+  for (const MemoryMode mode : projector_memory_modes("vulkan")) {
+    SCOPED_TRACE(std::string(to_string(mode)) + " memory");
+    const Projected ref = project(cases()[0], "scalar", "", MemoryMode::mapped, tiny),
+                    got = project(cases()[0], "vulkan", "", mode, tiny);
+    ASSERT_EQ(ref.lists.offsets, got.lists.offsets);
+    std::size_t subnormal = 0;
+    for (std::size_t k = 0; k < ref.lists.segments.size(); ++k) {
+      const Segment &a = ref.lists.segments[k], &b = got.lists.segments[k];
+      subnormal += std::fpclassify(a.s_front) == FP_SUBNORMAL;
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof(Segment)), 0)
+          << "segment " << k << ": s " << a.s_front << ", " << a.s_back << " against " << b.s_front << ", " << b.s_back;
+    }
+    EXPECT_GT(subnormal, ref.lists.segments.size() / 2);
   }
 }
 

@@ -205,6 +205,34 @@ TEST_P(SorterConformance, ManySmallBatches) {
   expect_conformant(s, lists, input);
 }
 
+// Vulkan lets a device flush subnormal floats to zero in arithmetic and comparisons; the visibility order of
+// DESIGN.md does not, so a depth of 1e-40 is in front of 0 and behind -1e-40 on every device. Keys drawn from
+// signed zeros, subnormals and the smallest normals; each segment's s_back is its own subnormal (bits = its
+// index), so no two segments of a list tie on every key and the sorted list is one sequence of bits.
+TEST_P(SorterConformance, SubnormalAndSignedZeroKeys) {
+  static const uint32_t lengths[] = {2, 5, 17, 40, 120, 300, 1100};
+  auto s = make(GetParam());
+  const uint32_t longest = static_cast<uint32_t>(std::min<std::size_t>(s->max_list(), 1100));
+  SegmentLists lists = lists_of(9, 7, 3, 1, [&](std::size_t i) { return std::min(longest, lengths[i % std::size(lengths)]); }, 16);
+  auto bits = [](uint32_t b) { float f; std::memcpy(&f, &b, sizeof f); return f; };
+  const float tiny[] = {0.0f, bits(0x80000000u), bits(1), bits(2), bits(0x00400000u), bits(0x80000001u), bits(0x80400000u),
+                        bits(0x007fffffu), bits(0x00800000u), bits(0x80800000u), 1.0f};
+  std::mt19937 rng(17);
+  static const std::size_t depths[] = {0, 1, 2, 5, 6, 8, 9};
+  std::uniform_int_distribution<std::size_t> pick(0, std::size(tiny) - 1), few(0, 3), depth(0, std::size(depths) - 1);
+  for (std::size_t i = 0; i < lists.list_count(); ++i) {
+    uint32_t k = 0;
+    for (auto& s : lists.list(i)) {
+      // Few distinct depths and lengths, so that ties reach the later keys.
+      s = {tiny[depths[depth(rng)]], std::abs(tiny[few(rng) + 2]), tiny[pick(rng)], bits(++k)};
+      if (k % 2) s.s_back = -s.s_back;
+    }
+  }
+  const SegmentLists input = lists;
+  run(*s.impl, lists);
+  expect_conformant(s, lists, input);
+}
+
 TEST_P(SorterConformance, EmptyTilesAndOneHugeList) {
   // 3×3 tiles, nothing in any tile but the centre one, where a single pixel holds a long list.
   auto s = make(GetParam());

@@ -34,12 +34,8 @@ layout(push_constant) uniform Push {
   uint span;
 };
 
-// The depth key radix sorts by (radix_sort.comp): grows as z_back falls, −0 as +0.
-uint depth_key(float z) {
-  uint f = floatBitsToUint(z);
-  if (f == 0x80000000u) f = 0u;
-  return ~(((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u));
-}
+// The depth key radix sorts by (radix_sort.comp): grows as z_back falls.
+uint depth_key(float z) { return ~order_key(z); }
 
 bool before(Segment a, Segment b) {
   if (key_bits >= 32u) return visibility_before(a, b);

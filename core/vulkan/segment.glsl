@@ -17,12 +17,24 @@ vec4 pack_segment(Segment s) { return vec4(s.z_back, s.len, s.s_front, s.s_back)
 // Padding for fixed-size sorting buffers: depth −∞ sorts after every real segment, length 0 adds nothing.
 Segment null_segment() { return Segment(uintBitsToFloat(0xff800000u), 0.0, 0.0, 0.0); }
 
-// DESIGN.md's visibility order, exactly as visibility_before() in segment.hpp.
+// A float's IEEE bits made monotonic (ascending key = ascending value), −0 as +0, as they compare equal.
+// Integer keys because Vulkan lets a device flush subnormals to zero in float comparisons, where the host
+// (and DESIGN.md's order) tells 1e-40 from 0; a bit cast is no float operation, so nothing flushes it.
+uint order_key(float x) {
+  uint f = floatBitsToUint(x);
+  if (f == 0x80000000u) f = 0u;
+  return ((f & 0x80000000u) != 0u) ? ~f : (f | 0x80000000u);
+}
+
+// DESIGN.md's visibility order, exactly as visibility_before() in segment.hpp (finite values; no NaN).
 bool visibility_before(Segment a, Segment b) {
-  if (a.z_back != b.z_back) return a.z_back > b.z_back;
-  if (a.len != b.len) return a.len > b.len;
-  if (a.s_front != b.s_front) return a.s_front < b.s_front;
-  return a.s_back < b.s_back;
+  const uint az = order_key(a.z_back), bz = order_key(b.z_back);
+  if (az != bz) return az > bz;
+  const uint al = order_key(a.len), bl = order_key(b.len);
+  if (al != bl) return al > bl;
+  const uint af = order_key(a.s_front), bf = order_key(b.s_front);
+  if (af != bf) return af < bf;
+  return order_key(a.s_back) < order_key(b.s_back);
 }
 
 // Every strata compute shader's local size (ComputeKernel::kLocalSize). A constant rather than
