@@ -37,6 +37,7 @@ layout(push_constant) uniform Push {
   int width, height, tiles_x;
   uint list_begin, list_end;  // fill: the batch's lists
   uint block_capacity;        // triples `blocks` holds
+  ivec4 batch_box;            // fill: the batch's pixels lie in x in [.x, .y], y in [.z, .w]; counts: the image
 };
 
 const int kBlock = 16;
@@ -130,6 +131,11 @@ void main() {
       return;
     }
   }
+  // A batch's fill tests only the pixels its lists may hold (the list check below stays exact), so that a
+  // frame in many batches tests each pixel once rather than once a batch.
+  x_range = ivec2(max(x_range.x, batch_box.x), min(x_range.y, batch_box.y));
+  y_range = ivec2(max(y_range.x, batch_box.z), min(y_range.y, batch_box.w));
+  if (x_range.x > x_range.y || y_range.x > y_range.y) return;
   // Products of coordinate differences within the box fit 64 bits below 2^31 (128 px); larger cells take
   // the 128-bit products.
   const bool small = qx1 - qx0 < (int64_t(1) << 31) && qy1 - qy0 < (int64_t(1) << 31);
@@ -151,6 +157,8 @@ void main() {
   const double slo = min(min(s[0], s[1]), min(s[2], s[3])), shi = max(max(s[0], s[1]), max(s[2], s[3]));
   for (int j = y_range.x; j <= y_range.y; ++j) {
     for (int i = x_range.x; i <= x_range.y; ++i) {
+      const uint list = list_of(i, j);
+      if (filling && (list < list_begin || list >= list_end)) continue;  // another batch's pixel, inside the box
       const i64vec2 centre = i64vec2(pixel_centre(i), pixel_centre(j));
       int fp = -1, fn = -1;
       for (int k = 0; k < npos && fp < 0; ++k)
@@ -159,12 +167,10 @@ void main() {
       for (int k = 0; k < nneg && fn < 0; ++k)
         if (covers(negative[k], t, q, centre, small)) fn = k;
       if (fn < 0) continue;  // impossible with exact arithmetic: both orientations tile the projection
-      const uint list = list_of(i, j);
       if (!filling) {
         atomicAdd(counts[list], 1u);
         continue;
       }
-      if (list < list_begin || list >= list_end) continue;
       const Face a = positive[fp], b = negative[fn];
       const double x = double(i) + 0.5, y = double(j) + 0.5;
       const dvec2 fa = interpolate(p[a.v.x], p[a.v.y], p[a.v.z], s[a.v.x], s[a.v.y], s[a.v.z], x, y);

@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <cstring>
 
+#include <glm/vec4.hpp>
+
 #include "core/error.hpp"
 #include "core/projector.hpp"
 #include "core/vulkan/compute_kernel.hpp"
@@ -40,10 +42,12 @@ struct CellPush {
   uint32_t count, mode, ordered, point_data;
   int32_t width, height, tiles_x;
   uint32_t list_begin, list_end, block_capacity;
+  alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 48, where the shader's block puts an ivec4
 };
 struct GatherPush {
   uint32_t segment_count, list_count;
 };
+static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
 struct OffsetsPush {
   uint32_t mode, first, count;
 };
@@ -122,8 +126,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     fill_pass(b, out);
   }
 
-  // A batch's segments three times over on the device: filled, their keys, and in order.
-  uint64_t max_batch_segments() const override { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_) / 3); }
+  // A batch's segments three times over on the device (filled, their keys, and in order), each with room
+  // for a sorter's two copies: nine buffers of the batch within the heap, but each its own binding, so
+  // a device whose binding range is the bound (a discrete GPU's 4 GiB) takes whole ranges.
+  uint64_t max_batch_segments() const override { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_, 9)); }
 
   nlohmann::json report() const override {
     return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
@@ -159,7 +165,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   CellPush push(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered, uint32_t mode, uint32_t count) const {
     return {count, mode, ordered ? 1u : 0u, mesh.scalar_location == ScalarLocation::point ? 1u : 0u, camera.width, camera.height,
-            layout.tiles_x(), 0, 0, block_capacity_};
+            layout.tiles_x(), 0, 0, block_capacity_, {0, camera.width - 1, 0, camera.height - 1}};
   }
 
   void bind_cells(VkCommandBuffer cmd, const CellPush& p, uint64_t invocations, const Buffer& counts, const Buffer& out,
@@ -307,6 +313,12 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       compute_barrier(cmd);
       CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
       p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);
+      p.batch_box = {camera.width, -1, camera.height, -1};
+      for (const TileRow& row : b.rows) {
+        const TileRect t = layout.tile(row.tile);
+        p.batch_box = {std::min(p.batch_box.x, t.x0), std::max(p.batch_box.y, t.x0 + row.width - 1), std::min(p.batch_box.z, row.y),
+                       std::max(p.batch_box.w, row.y)};
+      }
       bind_cells(cmd, p, cells, cursor_, filled_, keys_.segments(), keys_.offsets(), {uint64_t{cells} * 16 * 5, 2 * bytes});
       if (blocks_listed_ > 0) {
         CellPush pb = p;

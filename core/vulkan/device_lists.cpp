@@ -19,11 +19,10 @@ uint64_t bindable_segments(const VulkanContext& ctx) {
 }
 }  // namespace
 
-uint64_t DeviceLists::max_segments(const VulkanContext& ctx) {
-  // What one binding holds, within the kernels' heap (or budget) as it stands: a batch's segments plus the
-  // two copies of them a sorter may keep (scratch, ping-pong).
-  constexpr uint64_t kBytesPerSegment = 3 * sizeof(Segment);
-  return std::min(bindable_segments(ctx), ctx.kernel_heap_available() / kBytesPerSegment);
+uint64_t DeviceLists::max_segments(const VulkanContext& ctx, uint64_t copies) {
+  // What one binding holds, within the kernels' heap (or budget) as it stands; each copy is a buffer of
+  // its own, so the binding range bounds each, not their sum.
+  return std::min(bindable_segments(ctx), ctx.kernel_heap_available() / (copies * sizeof(Segment)));
 }
 
 void DeviceLists::upload(const Batch& b) {
