@@ -9,6 +9,7 @@
 // project() brings the lists back to the host; through DeviceProjection they stay on the device for a
 // device sorter and compositor (the image stage's whole-device frame).
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 
 #include <glm/vec4.hpp>
@@ -44,10 +45,10 @@ struct CellPush {
   uint32_t list_begin, list_end, block_capacity;
   alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 48, where the shader's block puts an ivec4
 };
+static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
 struct GatherPush {
   uint32_t segment_count, list_count;
 };
-static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
 struct OffsetsPush {
   uint32_t mode, first, count;
 };
