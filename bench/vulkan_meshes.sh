@@ -12,6 +12,8 @@ data=../shared/data
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 out=bench/results/vulkan-meshes.md
+# Read before the results file is rewritten, which would itself make the tree dirty.
+rev=$(git rev-parse --short HEAD)$(git diff --quiet || echo +dirty)
 rows=()
 for mesh in "$data"/*.vtk; do
   name=$(basename "$mesh" .vtk)
@@ -42,7 +44,7 @@ done
   echo "≤ 1e-5 and the same segments and covered pixels. Project s: one frame, no warm-up (the vulkan projector's"
   echo "includes its mesh upload and its shaders' first compilation), on lavapipe, a CPU emulation of a GPU."
   echo
-  echo "- git: $(git rev-parse --short HEAD)$(git diff --quiet || echo +dirty); device: $("$strata" devices | head -1); load average $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "- git: $rev; device: $("$strata" devices | head -1); load average $(cut -d' ' -f1-3 /proc/loadavg)"
   echo
   echo "| mesh | cells | segments, scalar | segments, vulkan | covered, scalar | covered, vulkan | max abs | met | project s, scalar | project s, vulkan |"
   echo "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: |"
