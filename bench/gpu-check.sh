@@ -451,6 +451,10 @@ n = lambda k: int(root.get(k, 0))
 print(f"{n('tests')} tests, {n('failures')} failed, {n('errors')} errors, {n('disabled')} disabled, {n('skipped')} skipped, {float(root.get('time', 0)):.1f} s")
 suites = sorted({s.get('name').split('/')[-1] for s in root.iter('testsuite')})
 print(f"\nsuites: {', '.join(suites)}")
+# What tests recorded of the device (RecordProperty: whether it flushes subnormals, ...).
+for c in root.iter('testcase'):
+    props = [f"{p.get('name')} = {p.get('value')}" for p in c.iter('property')]
+    if props: print(f"\n{c.get('classname')}.{c.get('name')}: {'; '.join(props)}")
 bad = [f"{c.get('classname')}.{c.get('name')}" for c in root.iter('testcase') if c.find('failure') is not None]
 if bad:
     print("\nfailed:\n")

@@ -6,6 +6,7 @@ add_executable(strata_tests
   test_compositors.cpp
   test_device_frame.cpp
   test_device_faults.cpp
+  test_device_floats.cpp
   keep_validation_layer.cpp
   test_config.cpp
   test_convert.cpp
@@ -37,6 +38,7 @@ target_compile_definitions(strata_tests PRIVATE
   STRATA_SOURCE_DIR="${strata_data_root}"
   STRATA_EXE="$<TARGET_FILE:strata>")
 strata_shader(strata_tests div_rn_check.comp)
+strata_shader(strata_tests subnormal_probe.comp)
 add_dependencies(strata_tests strata)
 gtest_discover_tests(strata_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}/xdg-runtime")
 
