@@ -138,9 +138,10 @@ bundle() {
   cp bench/summarize_sorters.py bench/summarize_compositors.py bench/summary_header.py bench/method_table.py bench/report.py "$stage/bench/"
   cp bench/gpu-check.sh "$stage/gpu-check.sh"
   # The GPU tests: every suite of the test files that use Vulkan (the VulkanTest fixture, both memory modes
-  # in test_memory_modes.cpp), found from the sources so a new suite there is picked up.
+  # in test_memory_modes.cpp, the projector suites through projector_support.hpp, which hold the vulkan
+  # projector's), found from the sources so a new suite there is picked up.
   local files suites filter=""
-  files=$(grep -l -E 'vulkan_fixture\.hpp|vulkan\(' tests/test_*.cpp)
+  files=$(grep -l -E 'vulkan_fixture\.hpp|projector_support\.hpp|vulkan\(' tests/test_*.cpp)
   suites=$(sed -nE 's/^(TEST|TEST_F|TEST_P|TYPED_TEST)\(([A-Za-z0-9_]+),.*/\2/p' $files | sort -u)
   for e in $suites; do filter+="$e.*:*/$e.*:"; done
   echo "${filter%:}" > "$stage/gpu-tests.filter"
@@ -451,10 +452,6 @@ n = lambda k: int(root.get(k, 0))
 print(f"{n('tests')} tests, {n('failures')} failed, {n('errors')} errors, {n('disabled')} disabled, {n('skipped')} skipped, {float(root.get('time', 0)):.1f} s")
 suites = sorted({s.get('name').split('/')[-1] for s in root.iter('testsuite')})
 print(f"\nsuites: {', '.join(suites)}")
-# What tests recorded of the device (RecordProperty: whether it flushes subnormals, ...).
-for c in root.iter('testcase'):
-    props = [f"{p.get('name')} = {p.get('value')}" for p in c.iter('property')]
-    if props: print(f"\n{c.get('classname')}.{c.get('name')}: {'; '.join(props)}")
 bad = [f"{c.get('classname')}.{c.get('name')}" for c in root.iter('testcase') if c.find('failure') is not None]
 if bad:
     print("\nfailed:\n")
@@ -475,6 +472,13 @@ planned = re.search(r"Running (\d+) tests? from", part)
 print(f"{len(ok)} passed, {len(bad)} failed of {planned.group(1) if planned else '?'}; running when stopped: {ran[-1] if len(ran) > len(ok) + len(bad) else '-'}")
 for b in bad: print(f"- failed: {b}")
 EOF
+  fi
+  # What tests found out about the device (whether it flushes subnormals, ...), from their output.
+  if grep -q '^device property: ' "$res/gpu-check.log"; then
+    echo
+    echo "## The device, as tests found it"
+    echo
+    sed -n 's/^device property: /- /p' "$res/gpu-check.log"
   fi
 }
 

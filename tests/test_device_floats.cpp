@@ -1,8 +1,8 @@
 // What the device does with subnormal floats, which Vulkan lets it flush to zero in comparisons and
 // arithmetic where the host keeps them. strata's exact paths do not depend on it (the shaders compare
 // order keys, the vulkan projector builds subnormal values from their bits), but a run on a new device
-// should say which it is: the test records both as properties of its result (gpu-check's summary prints
-// them), and on lavapipe, which keeps subnormals, requires that.
+// should say which it is: the test records both as properties of its result and prints them (gpu-check's
+// summary quotes the line), and on lavapipe, which keeps subnormals, requires that.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -49,8 +49,9 @@ TEST_F(DeviceFloats, WhetherSubnormalsAreFlushedIsRecorded) {
   RecordProperty("device", device);
   RecordProperty("subnormal_compare_flushes", compare_flushes ? "true" : "false");
   RecordProperty("subnormal_product_flushes", product_flushes ? "true" : "false");
-  std::printf("%s: subnormals %s in comparisons, %s in products\n", device.c_str(), compare_flushes ? "flushed" : "kept",
-              product_flushes ? "flushed" : "kept");
+  // gpu-check's summary quotes this line.
+  std::printf("device property: %s: subnormal floats %s in comparisons, %s in products (DeviceFloats)\n", device.c_str(),
+              compare_flushes ? "flushed" : "kept", product_flushes ? "flushed" : "kept");
   if (device.find("llvmpipe") != std::string::npos) {
     EXPECT_FALSE(compare_flushes);
     EXPECT_FALSE(product_flushes);
