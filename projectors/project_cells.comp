@@ -157,8 +157,10 @@ void main() {
   const double slo = min(min(s[0], s[1]), min(s[2], s[3])), shi = max(max(s[0], s[1]), max(s[2], s[3]));
   for (int j = y_range.x; j <= y_range.y; ++j) {
     for (int i = x_range.x; i <= x_range.y; ++i) {
-      const uint list = list_of(i, j);
-      if (filling && (list < list_begin || list >= list_end)) continue;  // another batch's pixel, inside the box
+      // A fill skips another batch's pixel inside the box before testing it; a count needs the list of
+      // covered pixels only.
+      const uint list = filling ? list_of(i, j) : 0u;
+      if (filling && (list < list_begin || list >= list_end)) continue;
       const i64vec2 centre = i64vec2(pixel_centre(i), pixel_centre(j));
       int fp = -1, fn = -1;
       for (int k = 0; k < npos && fp < 0; ++k)
@@ -168,7 +170,7 @@ void main() {
         if (covers(negative[k], t, q, centre, small)) fn = k;
       if (fn < 0) continue;  // impossible with exact arithmetic: both orientations tile the projection
       if (!filling) {
-        atomicAdd(counts[list], 1u);
+        atomicAdd(counts[list_of(i, j)], 1u);
         continue;
       }
       const Face a = positive[fp], b = negative[fn];
