@@ -10,6 +10,7 @@
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 #include "sorters/bitonic_network.hpp"
+#include "core/vulkan/list_plan.hpp"
 #include "core/vulkan/run_merger.hpp"
 
 namespace strata {
@@ -18,7 +19,7 @@ namespace {
 class ChunkedBitonicSorter final : public Sorter {
  public:
   ChunkedBitonicSorter(const ModuleParams& p, VulkanContext& ctx)
-      : chunk_(static_cast<uint32_t>(p.integer("chunk"))), network_(ctx), merger_(ctx) {
+      : ctx_(ctx), chunk_(static_cast<uint32_t>(p.integer("chunk"))), network_(ctx), plan_(ctx), merger_(ctx) {
     if (!std::has_single_bit(chunk_))
       throw Error("render.sorter (chunked_bitonic): chunk = " + std::to_string(chunk_) + " must be a power of two");
   }
@@ -31,7 +32,6 @@ class ChunkedBitonicSorter final : public Sorter {
     const auto start = std::chrono::steady_clock::now();
     const SegmentLists& lists = *batch.lists;
     std::vector<BitonicEntry> entries;
-    std::vector<uint32_t> counts, firsts;
     for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
       const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
       if (n < 2) continue;
@@ -40,14 +40,16 @@ class ChunkedBitonicSorter final : public Sorter {
         const uint32_t size = std::bit_ceil(std::min(chunk_, n - c));
         entries.push_back({static_cast<uint32_t>(std::countr_zero(size)), local, 1, c});
       }
-      if (n > chunk_) {
-        counts.push_back(n);
-        firsts.push_back(static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin));
-      }
     }
     network_.sort(std::move(entries), *batch.device, false, gpu_);
-    merger_.merge(counts, firsts, chunk_, *batch.device, gpu_);
-    long_lists_ += counts.size();
+    // The lists longer than a chunk, found on the device.
+    const ListPlanShape shape = ListPlan::long_lists(batch, chunk_, chunk_, RunMerger::span_for(chunk_));
+    if (shape.long_lists > 0) {
+      ctx_.run([&](VkCommandBuffer cmd) { plan_.record(cmd, *batch.device, shape, gpu_); });
+      plan_.check(shape);
+      merger_.merge(plan_, shape, chunk_, *batch.device, gpu_);
+    }
+    long_lists_ += shape.long_lists;
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
@@ -58,8 +60,10 @@ class ChunkedBitonicSorter final : public Sorter {
   }
 
  private:
+  const VulkanContext& ctx_;
   uint32_t chunk_;
   BitonicNetwork network_;
+  ListPlan plan_;
   RunMerger merger_;
   GpuSortStats gpu_;
   double seconds_ = 0.0;

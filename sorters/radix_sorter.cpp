@@ -6,16 +6,14 @@
 // order, and the run reports the inversions that leaves.
 #include <chrono>
 
-#include <glm/vec4.hpp>
-
 #include "core/error.hpp"
 #include "core/sorter.hpp"
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
-#include "core/vulkan/transfers.hpp"
 #include "core/vulkan/vulkan_context.hpp"
 #include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/list_plan.hpp"
 #include "core/vulkan/run_merger.hpp"
 
 #include "radix_sort.spv.h"
@@ -28,7 +26,8 @@ struct Push {
 };
 
 constexpr uint32_t kTile = 512;      // radix_sort.comp's kTile
-constexpr uint32_t kTileLists = 256;  // lists a tile may pack: two 4-bit passes on the list index
+// A tile packs at most 256 lists (two 4-bit passes on the list index): ListPlan's blocks.
+static_assert(ListPlan::kBlock <= 256);
 
 class RadixSorter final : public Sorter {
  public:
@@ -37,6 +36,7 @@ class RadixSorter final : public Sorter {
         key_bits_(static_cast<uint32_t>(p.integer("key_bits"))),
         chunk_(static_cast<uint32_t>(p.integer("chunk"))),
         kernel_(ctx, radix_sort_spv, 4, sizeof(Push), "radix_sort"),
+        plan_(ctx),
         merger_(ctx),
         timer_(ctx, 2) {
     if (key_bits_ % 4 != 0)
@@ -53,50 +53,30 @@ class RadixSorter final : public Sorter {
   void sort(Batch& batch) override {
     const auto start = std::chrono::steady_clock::now();
     const DeviceLists& dev = *batch.device;
-    const SegmentLists& lists = *batch.lists;
-    // Tiles: runs of whole consecutive lists of at most `chunk` segments and kTileLists lists, or one chunk
-    // of a longer list (merged afterwards).
-    std::vector<glm::uvec4> tiles;
-    std::vector<uint32_t> counts, firsts;
-    auto offset = [&](std::size_t i) { return static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin); };
-    std::size_t i = batch.list_begin;
-    while (i < batch.list_end) {
-      const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
-      const uint32_t local = static_cast<uint32_t>(i - batch.list_begin);
-      if (n > chunk_) {
-        for (uint32_t c = 0; c < n; c += chunk_) tiles.emplace_back(local, 1, offset(i) + c, std::min(chunk_, n - c));
-        counts.push_back(n);
-        firsts.push_back(offset(i));
-        ++i;
-        continue;
-      }
-      std::size_t end = i;
-      uint64_t total = 0;
-      while (end < batch.list_end && end - i < kTileLists && lists.list_size(end) <= chunk_ && total + lists.list_size(end) <= chunk_)
-        total += lists.list_size(end++);
-      if (total > 1) tiles.emplace_back(local, static_cast<uint32_t>(end - i), offset(i), static_cast<uint32_t>(total));
-      i = end;
-    }
+    // Tiles: runs of whole consecutive lists of at most `chunk` segments, or one chunk of a longer list
+    // (merged afterwards), the table built on the device from the lists' offsets.
+    const ListPlanShape shape = ListPlan::tiles(batch, chunk_, RunMerger::span_for(chunk_));
     ensure_capacity(ctx_, scratch_, uint64_t{dev.segment_count()} * sizeof(Segment), "radix scratch buffer");
-    upload_array<glm::uvec4>(ctx_, tiles_, tiles, "radix tile table");
     const uint64_t passes = key_bits_ / 4 + 2;
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      const Push push{static_cast<uint32_t>(tiles.size()), key_bits_};
+      plan_.record(cmd, dev, shape, gpu_);
+      const Push push{shape.tile_count(), key_bits_};
       // Every segment is read and written twice (into shared memory and out through scratch); the passes
       // themselves run in shared memory.
       const uint64_t bytes = uint64_t{dev.segment_count()} * sizeof(Segment) * 2;
-      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &tiles_}, &push,
+      kernel_.dispatch(cmd, {&dev.segments(), &scratch_, &dev.offsets(), &plan_.tile_table()}, &push,
                        uint64_t{push.tile_count} * ComputeKernel::kLocalSize, {bytes, bytes});
       compute_barrier(cmd);
       timer_.write(cmd, 1);
     });
+    plan_.check(shape);
     gpu_.device_seconds += timer_.seconds(0, 1);
     ++gpu_.dispatches;
     gpu_.passes += passes;
     gpu_.elements += batch.segment_count() * passes;
-    merger_.merge(counts, firsts, chunk_, dev, gpu_, key_bits_);
+    merger_.merge(plan_, shape, chunk_, dev, gpu_, key_bits_);
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 
@@ -110,9 +90,10 @@ class RadixSorter final : public Sorter {
   const VulkanContext& ctx_;
   uint32_t key_bits_, chunk_;
   ComputeKernel kernel_;
+  ListPlan plan_;
   RunMerger merger_;
   TimestampQueries timer_;
-  Buffer scratch_, tiles_;
+  Buffer scratch_;
   GpuSortStats gpu_;
   double seconds_ = 0.0;
 };

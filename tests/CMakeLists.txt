@@ -18,6 +18,7 @@ add_executable(strata_tests
   test_exact_list.cpp
   test_gmsh_tetgen.cpp
   test_lattice.cpp
+  test_list_plan.cpp
   test_list_shares.cpp
   test_memory_modes.cpp
   test_memory.cpp

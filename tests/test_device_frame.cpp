@@ -88,33 +88,46 @@ TEST_F(DeviceFrame, KBufferInversionsAreCountedOnTheDevice) {
 }
 
 TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
-  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
-    SCOPED_TRACE(to_string(mode));
-    const Rendered r = render(scenes()[0], {"render.projector.name=\"vulkan\"", "render.sorter.name=\"bucketed\"",
-                                            "render.sorter.placement=\"device\"", "render.compositor.name=\"exact\""}, mode);
-    const auto& work = r.record["work"]["phases"];
-    const uint64_t pixels = 48 * 40, segments = r.frame.stats.segments;
-    uint64_t to_device = 0, to_host = 0;
-    for (const char* phase : {"project", "upload", "sort", "composite"}) {
-      to_device += work[phase]["host_to_device_bytes"].get<uint64_t>();
-      to_host += work[phase]["device_to_host_bytes"].get<uint64_t>();
+  // The segmented sort with its classes, and radix with chunks short enough that lists are merged: both
+  // build every table from the offsets on the device.
+  const std::vector<std::vector<std::string>> sorters = {
+      {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\""},
+      {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\"", "render.sorter.workgroup_max=4"},
+      {"render.sorter.name=\"radix\"", "render.sorter.chunk=4"}};
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
+    for (const auto& sorter : sorters) {
+      SCOPED_TRACE(std::string(to_string(mode)) + " " + sorter[0] + (sorter.size() > 2 ? " " + sorter[2] : ""));
+      std::vector<std::string> set = {"render.projector.name=\"vulkan\"", "render.compositor.name=\"exact\""};
+      set.insert(set.end(), sorter.begin(), sorter.end());
+      const Rendered r = render(scenes()[0], set, mode);
+      const auto& work = r.record["work"]["phases"];
+      const uint64_t pixels = 48 * 40, segments = r.frame.stats.segments;
+      uint64_t to_device = 0, to_host = 0;
+      for (const char* phase : {"project", "upload", "sort", "composite"}) {
+        to_device += work[phase]["host_to_device_bytes"].get<uint64_t>();
+        to_host += work[phase]["device_to_host_bytes"].get<uint64_t>();
+      }
+      EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
+      EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
+      // No segment, no offset (the device scans its counts) and no sort table (the sorts build theirs from
+      // the offsets there): to the device only the camera and the list map (a word a row and a column), the
+      // lists the thread class hands back (two words each, the rank sort's and the sorter's; for those
+      // longer than a chunk, 16 B more for the merge), the transfer function and the compositor's table of
+      // lists past its window (a word each at most).
+      const auto& report = r.record["modules"]["sorter"]["report"];
+      const uint64_t handed_on_rank =
+          r.record["modules"]["projector"]["report"]["rank_sort"]["handed_on_by_thread_class"].get<uint64_t>();
+      const uint64_t handed_on_sort = report.contains("classes") ? report["classes"]["handed_on_by_thread_class"].get<uint64_t>() : 0;
+      EXPECT_LE(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * (2 * sizeof(uint32_t) + 16));
+      if (!report.contains("classes")) EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "radix merged nothing";
+      else if (sorter.size() > 2) EXPECT_GT(report["classes"]["lists_per_class"]["global"].get<uint64_t>(), 0u) << "nothing merged";
+      EXPECT_LE(work["project"]["host_to_device_bytes"].get<uint64_t>(),
+                (48 + 40) * 2 * sizeof(uint32_t) + 1024 + handed_on_rank * 2 * sizeof(uint32_t));
+      EXPECT_LE(work["composite"]["host_to_device_bytes"].get<uint64_t>(), pixels * sizeof(uint32_t) + 1024);
+      // Back: each list's count, the hand-backs, the plans' totals and each pixel's colour.
+      EXPECT_LE(to_host, pixels * (sizeof(uint32_t) + sizeof(glm::vec4)) + (handed_on_rank + handed_on_sort) * 2 * sizeof(uint32_t) + 4096);
+      EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
     }
-    EXPECT_EQ(work["upload"]["host_to_device_bytes"].get<uint64_t>(), 0u);
-    EXPECT_EQ(work["composite"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(glm::vec4));
-    // No segment, no offset (the device scans its counts) and no class table (the sorts build theirs from
-    // the offsets there): to the device only the camera and the list map (a word a row and a column), the
-    // lists the thread class hands back (two words each, the rank sort's and the sorter's), the transfer
-    // function and the compositor's table of lists past its window (a word each at most).
-    const auto& modules = r.record["modules"];
-    const uint64_t handed_on_rank = modules["projector"]["report"]["rank_sort"]["handed_on_by_thread_class"].get<uint64_t>();
-    const uint64_t handed_on_sort = modules["sorter"]["report"]["classes"]["handed_on_by_thread_class"].get<uint64_t>();
-    EXPECT_EQ(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * 2 * sizeof(uint32_t));
-    EXPECT_LE(work["project"]["host_to_device_bytes"].get<uint64_t>(), (48 + 40) * 2 * sizeof(uint32_t) + 1024 + handed_on_rank * 2 * sizeof(uint32_t));
-    EXPECT_LE(work["composite"]["host_to_device_bytes"].get<uint64_t>(), pixels * sizeof(uint32_t) + 1024);
-    // Back: each list's count, the hand-backs and each pixel's colour.
-    EXPECT_LE(to_host, pixels * (sizeof(uint32_t) + sizeof(glm::vec4)) + (handed_on_rank + handed_on_sort) * 2 * sizeof(uint32_t) + 4096);
-    EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
-  }
 }
 
 TEST_F(DeviceFrame, BatchesOfAFewTileRowsGiveTheSameImage) {

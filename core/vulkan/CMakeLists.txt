@@ -4,6 +4,7 @@ add_library(strata_vulkan STATIC
   device_lists.cpp
   device_memory.cpp
   list_inversions.cpp
+  list_plan.cpp
   run_merger.cpp
   segmented_sort.cpp
   timestamp_queries.cpp
@@ -12,11 +13,13 @@ add_library(strata_vulkan STATIC
   vulkan_context.cpp)
 target_link_libraries(strata_vulkan PUBLIC strata_core Vulkan::Vulkan)
 
-# The device-side sorts every family may use: runs merged (chunked_merge), and the segmented sort by size
+# The device-side sorts every family may use: their tables built from the lists' offsets (list_plan), runs
+# merged (chunked_merge), and the segmented sort by size
 # class (sort_classes builds its tables on the device; sort_thread, sort_subgroup at the device's width and
 # emulated ones for tests, sort_workgroup).
 strata_shader(strata_vulkan chunked_merge.comp)
 strata_shader(strata_vulkan list_inversions.comp)
+strata_shader(strata_vulkan list_plan.comp)
 strata_shader(strata_vulkan sort_classes.comp)
 strata_shader(strata_vulkan sort_thread.comp)
 strata_shader(strata_vulkan sort_subgroup.comp)

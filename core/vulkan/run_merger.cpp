@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <bit>
+#include <string>
 
+#include "core/error.hpp"
 #include "core/segment.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/transfers.hpp"
@@ -14,9 +16,6 @@ namespace strata {
 
 namespace {
 
-struct LongList {
-  uint32_t elem_base, first, count, span_base;
-};
 struct MergePush {
   uint32_t spans, list_count, run_length, from_scratch, key_bits, span;
 };
@@ -29,28 +28,24 @@ constexpr uint32_t kMaxSpan = 16;
 RunMerger::RunMerger(const VulkanContext& ctx)
     : ctx_(ctx), merge_(ctx, chunked_merge_spv, 3, sizeof(MergePush), "chunked_merge"), timer_(ctx, 2) {}
 
-void RunMerger::merge(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t run,
-                      const DeviceLists& dev, GpuSortStats& stats, uint32_t key_bits) {
-  if (counts.empty()) return;
-  const uint32_t span = std::max(1u, std::min(kMaxSpan, run & (~run + 1)));
-  std::vector<LongList> table;
-  uint32_t elements = 0, longest = 0, spans = 0;
-  for (std::size_t i = 0; i < counts.size(); ++i) {
-    table.push_back({elements, firsts[i], counts[i], spans});
-    elements += counts[i];
-    spans += (counts[i] + span - 1) / span;
-    longest = std::max(longest, counts[i]);
-  }
-  upload_array<LongList>(ctx_, table_, table, "long-list table");
+uint32_t RunMerger::span_for(uint32_t run) { return std::max(1u, std::min(kMaxSpan, run & (~run + 1))); }
+
+void RunMerger::merge(const ListPlan& plan, const ListPlanShape& shape, uint32_t run, const DeviceLists& dev, GpuSortStats& stats,
+                      uint32_t key_bits) {
+  if (shape.long_lists == 0) return;
+  const uint32_t span = span_for(run);
+  if (shape.span != span || shape.chunk != run)
+    throw Error("internal: a long-list table planned for runs of " + std::to_string(shape.chunk) + " merged as runs of " +
+                std::to_string(run));
+  const uint32_t elements = shape.long_elements, longest = shape.longest, spans = shape.spans, n = shape.long_lists;
   ensure_capacity(ctx_, scratch_, uint64_t{elements} * sizeof(Segment), "merge scratch buffer");
-  const uint32_t n = static_cast<uint32_t>(table.size());
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
     timer_.write(cmd, 0);
     uint32_t from_scratch = 0;
     auto pass = [&](uint32_t run_length) {
       const MergePush push{spans, n, run_length, from_scratch, key_bits, span};
-      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &table_}, &push, spans,
+      merge_.dispatch(cmd, {&dev.segments(), &scratch_, &plan.long_lists()}, &push, spans,
                       {uint64_t{elements} * sizeof(Segment), uint64_t{elements} * sizeof(Segment)});
       compute_barrier(cmd);
       from_scratch ^= 1u;

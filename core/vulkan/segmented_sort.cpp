@@ -64,7 +64,7 @@ SubgroupPlan plan_subgroup_class(const SubgroupOffer& offer, uint32_t asked) {
 }
 
 SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, uint32_t subgroup_size)
-    : ctx_(ctx), merger_(ctx), timer_(ctx, 2) {
+    : ctx_(ctx), plan_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 4, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
   classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 5, sizeof(ClassesPush), "sort_classes");
@@ -123,11 +123,11 @@ SortClass SegmentedSort::class_without_thread(std::size_t n) const {
 
 void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   // How many entries each class table gets, from the host's counts; the tables themselves are built on the
-  // device from its offsets (sort_classes.comp), so no list crosses from the host.
+  // device from its offsets (sort_classes.comp, and ListPlan the global class's long lists), so no list
+  // and no table crosses from the host.
   const SegmentLists& lists = *batch.lists;
   const uint32_t chunk = chunk_length();
   ClassLoad load;
-  std::vector<uint32_t> global_counts, global_firsts;
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
     const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
     const SortClass c = class_of(n);
@@ -136,13 +136,15 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     if (c == kGlobalClass) {
       load.runs[kWorkgroupClass] += (n + chunk - 1) / chunk;
       load.segments[kWorkgroupClass] += n;
-      global_counts.push_back(n);
-      global_firsts.push_back(static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin));
     } else {
       ++load.runs[c];
       load.segments[c] += n;
     }
   }
+  // The lists to merge: the global class's (past every other class's bound) longer than a chunk, which the
+  // workgroup class sorted in chunks.
+  const uint32_t global_above = std::max({bounds_.thread, bounds_.subgroup, bounds_.workgroup});
+  const ListPlanShape global = ListPlan::long_lists(batch, chunk, global_above, RunMerger::span_for(chunk));
   const DeviceLists& dev = *batch.device;
   const uint64_t runs = load.runs[0] + load.runs[1] + load.runs[2];
   if (runs == 0) return;
@@ -161,6 +163,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_}, &p, p.list_count,
                        Traffic{(uint64_t{p.list_count} + 1) * sizeof(uint32_t), runs * sizeof(glm::uvec2)});
     ++stats.dispatches;
+    if (global.long_lists > 0) plan_.record(cmd, dev, global, stats);
     compute_barrier(cmd);
     record_classes(cmd, load, dev, stats);
     timer_.write(cmd, 1);
@@ -174,7 +177,8 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     if (filled[c] != load.runs[c])
       throw Error(std::string("internal: the device's ") + kClassNames[c] + "-class table got " + std::to_string(filled[c]) +
                   " lists where the host counted " + std::to_string(load.runs[c]));
-  finish(load, global_counts, global_firsts, chunk, dev, stats);
+  if (global.long_lists > 0) plan_.check(global);
+  finish(load, global, dev, stats);
   const uint32_t failed_count = filled[3];
   if (failed_count == 0) return;
   std::vector<glm::uvec2> failed(failed_count);
@@ -211,12 +215,11 @@ void SegmentedSort::record_classes(VkCommandBuffer cmd, const ClassLoad& load, c
   compute_barrier(cmd);
 }
 
-void SegmentedSort::finish(const ClassLoad& load, const std::vector<uint32_t>& global_counts, const std::vector<uint32_t>& global_firsts,
-                           uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats) {
+void SegmentedSort::finish(const ClassLoad& load, const ListPlanShape& global, const DeviceLists& dev, GpuSortStats& stats) {
   stats.device_seconds += timer_.seconds(0, 1);
   ++stats.passes;
   stats.elements += load.segments[0] + load.segments[1] + load.segments[2];
-  merger_.merge(global_counts, global_firsts, chunk, dev, stats);
+  merger_.merge(plan_, global, global.chunk, dev, stats);
 }
 
 void SegmentedSort::submit_again(const std::vector<glm::uvec2>& handed_back, const DeviceLists& dev, GpuSortStats& stats) {
@@ -229,8 +232,7 @@ void SegmentedSort::submit_again(const std::vector<glm::uvec2>& handed_back, con
     const SortClass c = class_without_thread(r.y);
     if (c == kGlobalClass) {
       for (uint32_t k = 0; k < r.y; k += chunk) runs[kWorkgroupClass].emplace_back(r.x + k, std::min(chunk, r.y - k));
-      global_counts.push_back(r.y);
-      global_firsts.push_back(r.x);
+      if (r.y > chunk) global_counts.push_back(r.y), global_firsts.push_back(r.x);
     } else {
       runs[c].push_back(r);
     }
@@ -245,7 +247,7 @@ void SegmentedSort::submit_again(const std::vector<glm::uvec2>& handed_back, con
     record_classes(cmd, load, dev, stats);
     timer_.write(cmd, 1);
   });
-  finish(load, global_counts, global_firsts, chunk, dev, stats);
+  finish(load, plan_.upload_long_lists(global_counts, global_firsts, chunk, RunMerger::span_for(chunk)), dev, stats);
 }
 
 void SegmentedSort::measure() {

@@ -26,6 +26,7 @@
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
 #include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/list_plan.hpp"
 #include "core/vulkan/run_merger.hpp"
 
 namespace strata {
@@ -101,15 +102,16 @@ class SegmentedSort {
   uint32_t chunk_length() const;  // the global class's chunks, sorted by the workgroup class
   // The three classes' dispatches over their tables as they stand, then a barrier.
   void record_classes(VkCommandBuffer cmd, const ClassLoad& load, const DeviceLists& dev, GpuSortStats& stats);
-  // After a submission: its timings and counts, then the global class's chunks merged.
-  void finish(const ClassLoad& load, const std::vector<uint32_t>& global_counts, const std::vector<uint32_t>& global_firsts,
-              uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats);
+  // After a submission: its timings and counts, then the global class's chunks merged (`global`: the
+  // plan's long lists).
+  void finish(const ClassLoad& load, const ListPlanShape& global, const DeviceLists& dev, GpuSortStats& stats);
   // The lists the thread class handed back (first segment, count), in their length's classes.
   void submit_again(const std::vector<glm::uvec2>& handed_back, const DeviceLists& dev, GpuSortStats& stats);
 
   const VulkanContext& ctx_;
   uint32_t subgroup_capacity_ = 0, emulated_width_ = 0, required_width_ = 0, width_ = 1;
   std::unique_ptr<ComputeKernel> thread_, subgroup_, workgroup_, classes_;
+  ListPlan plan_;
   RunMerger merger_;
   TimestampQueries timer_;
   Buffer thread_runs_, subgroup_runs_, workgroup_runs_, filled_, failed_;
