@@ -128,6 +128,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   const SegmentLists& lists = *batch.lists;
   const uint32_t chunk = chunk_length();
   ClassLoad load;
+  bool merges = false;
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
     const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
     const SortClass c = class_of(n);
@@ -136,6 +137,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     if (c == kGlobalClass) {
       load.runs[kWorkgroupClass] += (n + chunk - 1) / chunk;
       load.segments[kWorkgroupClass] += n;
+      merges |= n > chunk;
     } else {
       ++load.runs[c];
       load.segments[c] += n;
@@ -144,7 +146,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   // The lists to merge: the global class's (past every other class's bound) longer than a chunk, which the
   // workgroup class sorted in chunks.
   const uint32_t global_above = std::max({bounds_.thread, bounds_.subgroup, bounds_.workgroup});
-  const ListPlanShape global = ListPlan::long_lists(batch, chunk, global_above, RunMerger::span_for(chunk));
+  const ListPlanShape global = merges ? ListPlan::long_lists(batch, chunk, global_above, RunMerger::span_for(chunk)) : ListPlanShape{};
   const DeviceLists& dev = *batch.device;
   const uint64_t runs = load.runs[0] + load.runs[1] + load.runs[2];
   if (runs == 0) return;
