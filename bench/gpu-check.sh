@@ -284,18 +284,21 @@ device() {
   cap=$(( budget * 15 / 100 )) step compositor-benchmark "${bx[@]}" "$b/bin/compositor_benchmark" --benchmark_out="$res/compositors-$tag.json" --benchmark_out_format=json
   summarize compositors
   # Issue 22's target: the 15.7 M-cell lattice at 1024², the whole frame on the device (vulkan projector,
-  # bucketed classes on the device, exact compositor), one timed frame after a warm-up, twice: one process,
-  # so the frame's time is the sum of its phases (DESIGN.md). Not parallel.frames, which would start MPI,
-  # whose plugins the bundle does not carry. On a CPU device (lavapipe) a 16³ lattice at 256² instead,
-  # which shows the path runs and is no figure.
+  # the best device sorter, exact compositor), one timed frame after a warm-up for each of the two device
+  # sorters that could be best there (bucketed's classes, radix): one process, so the frame's time is the
+  # sum of its phases (DESIGN.md). Not parallel.frames, which would start MPI, whose plugins the bundle does
+  # not carry. On a CPU device (lavapipe) a 16³ lattice at 256² instead, which shows the path runs and is no
+  # figure.
   local wd_sets=(--set mesh.cells=138 --set image.width=1024 --set image.height=1024)
   grep -q '^0: .*(CPU)' "$res/devices.txt" && wd_sets=(--set mesh.cells=16 --set image.width=256 --set image.height=256)
-  local wd_run
-  for wd_run in 1 2; do
-    cap=$(( budget * 10 / 100 )) step "whole-device-$wd_run" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
-      --set render.projector.name=vulkan --set render.sorter.name=bucketed --set render.sorter.placement=device \
-      --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_run"
-    rm -f "$res/whole-device-$wd_run.exr"
+  local wd_sorter
+  for wd_sorter in bucketed radix; do
+    local wd_extra=()
+    [ "$wd_sorter" = bucketed ] && wd_extra=(--set render.sorter.placement=device)
+    cap=$(( budget * 10 / 100 )) step "whole-device-$wd_sorter" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
+      --set render.projector.name=vulkan --set render.sorter.name=$wd_sorter "${wd_extra[@]}" \
+      --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_sorter"
+    rm -f "$res/whole-device-$wd_sorter.exr"
   done
   whole_device_summary
   # Overlapped uploads (render.overlap_uploads) on and off: the same lattice projected on the CPU, sorted by
@@ -346,7 +349,7 @@ device() {
 whole_device_summary() {  # the whole-device runs' frame time, frames per second and bytes, from their records
   ls "$res"/whole-device-*.json > /dev/null 2>&1 || return 0
   "$python" - "$res" >> "$res/steps.txt" 2>> "$log" << 'EOF'
-import glob, json, statistics, sys
+import glob, json, sys
 rows = []
 for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     r = json.load(open(path))
@@ -355,15 +358,17 @@ for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     up = sum(w["host_to_device_bytes"] for w in work.values())
     down = sum(w["device_to_host_bytes"] for w in work.values())
     cells = r["stats"]["tets"]
-    rows.append(frame)
-    print(f"whole device {path.rsplit('/', 1)[-1]}: {cells} cells, {r['stats']['segments']:,} segments, "
+    sorter = r["modules"]["sorter"]["name"]
+    rows.append((frame, sorter))
+    print(f"whole device {path.rsplit('/', 1)[-1]}: {sorter}, {cells} cells, {r['stats']['segments']:,} segments, "
           f"frame {frame:.3f} s (the one timed frame's phases, which one process runs one after another), "
           f"{up:,} B to the device and {down:,} B back; {r['work'].get('lists', '')}")
 if rows:
-    frame = statistics.median(rows)
+    frame, sorter = min(rows)
     fps = 1.0 / frame if frame > 0 else float("inf")
     verdict = "met" if fps >= 10 and cells and cells > 15_000_000 else "missed" if cells and cells > 15_000_000 else "not this scene"
-    print(f"whole device: median frame {frame:.3f} s = {fps:.1f} frames/s (target >= 10 on the 15.7 M-cell lattice: {verdict})")
+    print(f"whole device: the faster sorter, {sorter}: frame {frame:.3f} s = {fps:.1f} frames/s, one frame each "
+          f"(target >= 10 on the 15.7 M-cell lattice: {verdict})")
 EOF
 }
 
