@@ -118,7 +118,14 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
       const uint64_t handed_on_rank =
           r.record["modules"]["projector"]["report"]["rank_sort"]["handed_on_by_thread_class"].get<uint64_t>();
       const uint64_t handed_on_sort = report.contains("classes") ? report["classes"]["handed_on_by_thread_class"].get<uint64_t>() : 0;
-      EXPECT_LE(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * (2 * sizeof(uint32_t) + 16));
+      // A hand-back goes up as its chunks (two words each) and, longer than a chunk, a 16 B merge entry.
+      uint64_t per_hand_back = 0;
+      if (report.contains("classes")) {
+        const auto& bounds = report["classes"]["bounds"];
+        const uint64_t workgroup = bounds["workgroup"].get<uint64_t>(), chunk = workgroup >= 2 ? workgroup : 1024;
+        per_hand_back = 2 * sizeof(uint32_t) * ((bounds["thread"].get<uint64_t>() + chunk - 1) / chunk) + 16;
+      }
+      EXPECT_LE(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * per_hand_back);
       if (!report.contains("classes")) EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "radix merged nothing";
       else if (sorter.size() > 2) EXPECT_GT(report["classes"]["lists_per_class"]["global"].get<uint64_t>(), 0u) << "nothing merged";
       EXPECT_LE(work["project"]["host_to_device_bytes"].get<uint64_t>(),

@@ -165,6 +165,28 @@ TEST_P(ListPlanTest, EdgeBatches) {
   }
 }
 
+// Were the device's lists ever other than the host's counts, check() says so (and the shader's writes stayed
+// within the tables the host sized, which the validation layer does not see): a plan made from one batch,
+// recorded on another's offsets.
+TEST_P(ListPlanTest, TotalsThatDifferFromTheHostsAreAnError) {
+  const VulkanContext& ctx = vulkan(GetParam());
+  ListPlan plan(ctx);
+  SegmentLists planned = lists_of(lengths_for(64, 600, 1)), other = lists_of(lengths_for(64, 600, 2));
+  const Batch planned_batch = plan_batches(planned, uint64_t{1} << 30).front();
+  const Batch other_batch = plan_batches(other, uint64_t{1} << 30).front();
+  const ListPlanShape shape = ListPlan::tiles(planned_batch, 64, 4);
+  DeviceLists dev(ctx);
+  dev.upload(other_batch);
+  GpuSortStats stats;
+  ctx.run([&](VkCommandBuffer cmd) { plan.record(cmd, dev, shape, stats); });
+  try {
+    plan.check(shape);
+    ADD_FAILURE() << "no error for a device plan unlike the host's";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("where the host counted"), std::string::npos) << e.what();
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Memory, ListPlanTest, testing::Values(MemoryMode::mapped, MemoryMode::staged),
                          [](const auto& info) { return std::string(to_string(info.param)); });
 

@@ -35,6 +35,8 @@ ListPlanShape ListPlan::long_lists(const Batch& batch, uint32_t chunk, uint32_t 
 }
 
 ListPlanShape ListPlan::shape(const Batch& batch, uint32_t chunk, uint32_t long_above, uint32_t span, bool tiles) {
+  // A list between the two would fit no tile and be no long list: both walks would stop on it for good.
+  if (tiles && long_above != chunk) throw Error("internal: a tile plan's long lists are those longer than its chunk");
   ListPlanShape s;
   s.chunk = chunk, s.long_above = long_above, s.span = span, s.tiles = tiles;
   const SegmentLists& lists = *batch.lists;
@@ -73,8 +75,10 @@ void ListPlan::record(VkCommandBuffer cmd, const DeviceLists& dev, const ListPla
   ensure_capacity(ctx_, tiles_, std::max<uint64_t>(1, shape.tile_count()) * 16, "radix tile table");
   ensure_capacity(ctx_, longs_, std::max<uint64_t>(1, shape.long_lists) * 16, "long-list table");
   ensure_capacity(ctx_, long_tiles_, std::max<uint64_t>(1, shape.long_lists) * 8, "long-list chunk tiles");
-  // An empty batch still gets its totals (zero) for check().
+  // An empty batch still gets its totals (zero) for check(). Radix reads the tiles in this submission, before
+  // check() can compare the totals, so a slot the device did not write is an empty tile, never stale data.
   vkCmdFillBuffer(cmd, totals_.handle(), 0, kFields * sizeof(uint32_t), 0);
+  if (shape.tile_count() > 0) vkCmdFillBuffer(cmd, tiles_.handle(), 0, uint64_t{shape.tile_count()} * 16, 0);
   compute_barrier(cmd);
   if (lists == 0) return;
   Push p{lists, blocks, kCount, shape.chunk, shape.long_above, shape.span, shape.tiles ? 1u : 0u, shape.tile_count(), shape.long_lists};
