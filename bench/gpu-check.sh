@@ -346,10 +346,17 @@ device() {
   rm -rf "$work"
 }
 
-whole_device_summary() {  # the whole-device runs' frame time, frames per second and bytes, from their records
+whole_device_summary() {  # the whole-device runs' frame time, frames per second, sort rate and bytes, from their records
   ls "$res"/whole-device-*.json > /dev/null 2>&1 || return 0
-  "$python" - "$res" >> "$res/steps.txt" 2>> "$log" << 'EOF'
+  "$python" - "$res" "$res/sorters-$tag.json" >> "$res/steps.txt" 2>> "$log" << 'EOF'
 import glob, json, sys
+# The device's copy bandwidth, as the sorter benchmark measured it (a copy kernel): the memory-bound limit of a
+# sort is 32 B a segment over it.
+bandwidth = None
+try:
+    bandwidth = next(b["copy_bandwidth"] for b in json.load(open(sys.argv[2]))["benchmarks"] if "copy_bandwidth" in b)
+except (OSError, ValueError, StopIteration, KeyError):
+    pass
 rows = []
 for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     r = json.load(open(path))
@@ -363,6 +370,14 @@ for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     print(f"whole device {path.rsplit('/', 1)[-1]}: {sorter}, {cells} cells, {r['stats']['segments']:,} segments, "
           f"frame {frame:.3f} s (the one timed frame's phases, which one process runs one after another), "
           f"{up:,} B to the device and {down:,} B back; {r['work'].get('lists', '')}")
+    # Issue 21's target on these lists: the sort phase's GPU timestamps, the lists never leaving the device.
+    sort_s, segments = work["sort"]["gpu_seconds"], r["stats"]["segments"]
+    if sort_s > 0:
+        rate = segments / sort_s / 1e9
+        limit = f", {sort_s / (32 * segments / bandwidth):.1f}× the memory-bound limit (target within 3×)" if bandwidth else ""
+        verdict = "" if cells and cells > 15_000_000 else ", not this scene"
+        print(f"whole device {path.rsplit('/', 1)[-1]}: sort {sort_s:.4f} s of GPU timestamps = {rate:.3g} G segments/s "
+              f"(target >= 3 on the 15.7 M-cell lattice at 1024²{verdict}){limit}")
 if rows:
     frame, sorter = min(rows)
     fps = 1.0 / frame if frame > 0 else float("inf")
