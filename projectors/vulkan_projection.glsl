@@ -31,20 +31,31 @@ double residual(double a, double b, double q) {
   return r;
 }
 
-// a / b correctly rounded, as the CPU's division is, from a quotient q a few ulps off at most: Vulkan lets a
-// double division be as coarse as a float's, and an ulp in a vertex's place can move its snap and so a
-// pixel's coverage. The nearest quotient is the one whose residual a − q·b is smallest in magnitude, so each
-// step to the neighbour on the residual's side is taken while it shrinks the residual (a true quotient
-// never lies halfway). Where the division was already right (lavapipe's is) no step is taken.
+// a / b correctly rounded, as the CPU's division is: Vulkan lets a double division be as coarse as a float's,
+// and an ulp in a vertex's place can move its snap and so a pixel's coverage. A quotient more than a few
+// ulps off (a float's precision is 2^29 ulps) first takes up to two Newton steps q + (a − q·b) / b, each
+// squaring its relative error however coarse the division; then, within a few ulps, each step to the
+// neighbour on the residual's side is taken while it shrinks the residual, since the nearest quotient is
+// the one whose residual a − q·b is smallest in magnitude (a true quotient never lies halfway). The residual
+// is exact within an ulp and good to double precision within a factor of 2 of a / b. Where the division was
+// already right (lavapipe's is) no step is taken.
 double div_rn_from(double a, double b, double q) {
   if (isinf(q) || isnan(q) || q == 0.0 || abs(q) < 1e-290 || abs(q) > 1e290 || abs(b) > 1e290) return q;
+  precise double r = residual(a, b, q);
+  for (int i = 0; i < 2; ++i) {
+    precise const double ulp = abs(neighbour(q, true) - q);
+    if (!(abs(r) > 4.0 * ulp * abs(b))) break;
+    precise const double step = r / b;
+    q = q + step;
+    r = residual(a, b, q);
+  }
   for (int i = 0; i < 4; ++i) {
-    precise const double r = residual(a, b, q);
     if (r == 0.0) break;
     precise const double next = neighbour(q, (r > 0.0) == (b > 0.0));
     precise const double r_next = residual(a, b, next);
     if (!(abs(r_next) < abs(r))) break;
     q = next;
+    r = r_next;
   }
   return q;
 }

@@ -1,7 +1,9 @@
 // The vulkan projector's division (projectors/vulkan_projection.glsl, div_rn): Vulkan lets a double
 // division be as coarse as a float's, and an ulp in a vertex's place can move its snap and so a pixel's
 // coverage. lavapipe's division is already exact, so the correction is run here from quotients nudged 1 to
-// 3 ulps off on purpose, and must land on the CPU's correctly rounded a / b every time.
+// 3 ulps off on purpose, or off by a float's precision and more, and must land on the CPU's correctly rounded
+// a / b every time. (The Newton steps for the coarse starts divide again; here that division is exact, on a
+// coarse device it is not, and each step then squares the error rather than removing it.)
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -28,9 +30,10 @@ using testing_support::vulkan;
 struct Push {
   uint32_t count;
   int32_t nudge;
+  float relative;
 };
 
-TEST(DivRn, LandsOnTheCorrectlyRoundedQuotientFromAFewUlpsOff) {
+TEST(DivRn, LandsOnTheCorrectlyRoundedQuotientFromAFewUlpsOrAFloatsPrecisionOff) {
   const VulkanContext& ctx = vulkan(MemoryMode::staged);
   // Quotients as the projector forms them (view-space offsets over the view's width, barycentric numerators
   // over a face's area: magnitudes from 2^-40 to 2^40, either sign), and a few exact ones (a = k·b).
@@ -56,9 +59,16 @@ TEST(DivRn, LandsOnTheCorrectlyRoundedQuotientFromAFewUlpsOff) {
   upload_array<glm::dvec2>(ctx, in, pairs, "division pairs");
   ensure_capacity(ctx, out, pairs.size() * sizeof(glm::dvec2), "division results");
   std::vector<glm::dvec2> got(pairs.size());
-  for (int nudge : {0, 1, -1, 2, -2, 3, -3}) {
-    SCOPED_TRACE("nudged " + std::to_string(nudge) + " ulps");
-    const Push push{static_cast<uint32_t>(pairs.size()), nudge};
+  struct Start {
+    int nudge;
+    float relative;
+  };
+  const float eps = std::ldexp(1.0f, -23);
+  for (const Start start : {Start{0, 0.0f}, Start{1, 0.0f}, Start{-1, 0.0f}, Start{2, 0.0f}, Start{-2, 0.0f}, Start{3, 0.0f},
+                            Start{-3, 0.0f}, Start{0, eps}, Start{0, -eps}, Start{0, 3 * eps}, Start{0, -0.001f}}) {
+    const int nudge = start.nudge;
+    SCOPED_TRACE(testing::Message() << "nudged " << nudge << " ulps, relative " << start.relative);
+    const Push push{static_cast<uint32_t>(pairs.size()), nudge, start.relative};
     ctx.run([&](VkCommandBuffer cmd) {
       kernel.dispatch(cmd, {&in, &out}, &push, pairs.size(), {0, 0});
       compute_barrier(cmd);
@@ -73,7 +83,7 @@ TEST(DivRn, LandsOnTheCorrectlyRoundedQuotientFromAFewUlpsOff) {
     }
     EXPECT_EQ(wrong, 0u);
     // Every start but the unnudged one was off (lavapipe divides exactly), so each was corrected.
-    EXPECT_EQ(started_off, nudge == 0 ? 0u : pairs.size());
+    EXPECT_EQ(started_off, nudge == 0 && start.relative == 0.0f ? 0u : pairs.size());
   }
 }
 
