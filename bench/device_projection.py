@@ -7,7 +7,7 @@ vulkan projector's lists come back to the host and its phase includes that downl
 for the vulkan projector the bytes its kernels read and wrote per segment (`work.phases.project`).
 Part B, the whole frame: a scene at 512² with a device sorter (bucketed, placement = device) and the
 exact compositor, projected by `scalar` on the host (lists uploaded) or by `vulkan` (lists never leave the
-device); the timed frame after one warm-up frame (in one process the phases run one after another, so their
+device; with its default list_order, lists as filled, and with list_order = visiting); the timed frame after one warm-up frame (in one process the phases run one after another, so their
 sum is the frame's time; `parallel.frames` would run the distributed pipeline, which projects through the
 host interface) and the bytes that crossed each way in it.
 
@@ -56,7 +56,10 @@ def projector_runs(cpu_projectors):
 
 def frame_runs():
     dev = ['render.sorter.name="bucketed"', 'render.sorter.placement="device"', 'render.compositor.name="exact"']
-    return [(p, [f'render.projector.name="{p}"'] + dev) for p in ["scalar", "vulkan"]]
+    # The vulkan projector twice: its default leaves the lists as filled for this exact sorter; `visiting`
+    # puts them in visiting order first (the rank sort and gather), as a sorter that reads the order needs.
+    return [(p, [f'render.projector.name="{p}"'] + dev) for p in ["scalar", "vulkan"]] + \
+        [("vulkan, list_order = visiting", ['render.projector.name="vulkan"', 'render.projector.list_order="visiting"'] + dev)]
 
 
 def summarise_projection(rec):
@@ -77,7 +80,9 @@ def summarise_frame(rec):
     if "error" in rec:
         return {"error": rec["error"]}
     w = rec["work"]["phases"]
+    rep = rec["modules"]["projector"].get("report", {})
     return {"frame_s": sum(rec["phases"].values()), "phases": rec["phases"], "segments": rec["stats"]["segments"],
+            "projector_gpu_s_by_pass": rep.get("device_seconds_by_pass"),
             "host_to_device_bytes": sum(w[p]["host_to_device_bytes"] for p in w),
             "device_to_host_bytes": sum(w[p]["device_to_host_bytes"] for p in w),
             "lists": rec["work"].get("lists", "host projection, lists uploaded")}
@@ -150,23 +155,29 @@ def markdown(r):
             L.append(f"| {scene} | {name} | {s:.3f} | {int(seg):,} | {seg / s / 1e6:.1f} | "
                      f"{(base / s if base else float('nan')):.2f} | {'' if bps is None else f'{bps:.0f}'} |")
     L += ["", "## Whole frame (512², bucketed on the device + exact compositor; one process, the timed frame's phases summed)", "",
-          "| scene | projector | lists | frame s | project s | sort s | composite s | host→device B/frame | device→host B/frame | segments |",
-          "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+          "| scene | projector | lists | frame s | project s | sort s | composite s | host→device B/frame | device→host B/frame | segments | projector GPU s: count, fill, rank sort, gather |",
+          "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for scene, by in r["frame"].items():
         for name, rows in by.items():
             ok = [x for x in rows if "error" not in x]
             if not ok:
-                L.append(f"| {scene} | {name} | refused: {rows[0]['error']} | | | | | | | |")
+                L.append(f"| {scene} | {name} | refused: {rows[0]['error']} | | | | | | | | |")
                 continue
             ph = lambda k: statistics.median(x["phases"][k] for x in ok)
+            passes = [x.get("projector_gpu_s_by_pass") for x in ok]
+            gpu = "" if not all(passes) else ", ".join(
+                f"{statistics.median(p[k] for p in passes):.3f}" for k in ("count", "fill", "rank_sort", "gather"))
             L.append(f"| {scene} | {name} | {ok[0]['lists']} | {med(ok, 'frame_s'):.3f} | {ph('project'):.3f} | "
                      f"{ph('sort'):.3f} | {ph('composite'):.3f} | {med(ok, 'host_to_device_bytes'):,.0f} | "
-                     f"{med(ok, 'device_to_host_bytes'):,.0f} | {int(med(ok, 'segments')):,} |")
+                     f"{med(ok, 'device_to_host_bytes'):,.0f} | {int(med(ok, 'segments')):,} | {gpu} |")
     L += ["", "Bytes per frame are the timed frame's (the mesh went up in the warm-up frame). With `scalar` the "
           "segments go up every frame; with `vulkan` no segment, offset or class table crosses (the offsets are "
           "scanned and the sorts' class tables built on the device): the camera, the list map, the transfer "
           "function, the compositor's table of lists past its window and the lists the sorts' thread class hands "
-          "back go up, and the counts, those hand-backs and the colours come back.", ""]
+          "back go up, and the counts, those hand-backs and the colours come back. With list_order = visiting the "
+          "lists are put in visiting order on the device first (a rank sort of 16 B keys and a gather); the "
+          "default spares that for an exact sorter, whose result is the same image bit for bit "
+          "(`DeviceFrame.ListsLeftAsFilledGiveEveryExactSorterTheVisitingOrdersImage`).", ""]
     return "\n".join(L)
 
 

@@ -17,6 +17,11 @@ class Sorter {
   virtual Residence residence() const = 0;
   // Whether every list comes out in exact visibility order (a k-buffer or quantised keys need not).
   virtual bool exact() const = 0;
+  // Whether what it makes of a list depends on the order its segments arrive in, not on their values
+  // alone: a k-buffer keeps what it sees first, quantised keys leave ties as they came, truncation keeps
+  // a window. An exact sorter's result is the one visibility order of the values (a total order), so a
+  // projector may hand it lists in any order.
+  virtual bool reads_arrival_order() const { return !exact(); }
   // The longest list it handles; a longer one is its documented failure (an error or a reported drop).
   virtual std::size_t max_list() const { return SIZE_MAX; }
   // Called once per frame before the first batch; clears the per-frame report.

@@ -9,7 +9,7 @@
 // blocks), 1 fills, 2 counts a block, 3 fills a block. Counting adds one per covered pixel to its list's
 // count; filling appends the segment to its list at a place an atomic counter gives, with a key of the
 // cell's visiting rank, by which the lists are then put in visiting order (vulkan_projector.cpp), as the
-// CPU projectors emit them.
+// CPU projectors emit them; a fill for a sorter that needs no such order writes no keys.
 #include "core/vulkan/segment.glsl"
 #include "projectors/vulkan_projection.glsl"
 
@@ -37,6 +37,7 @@ layout(push_constant) uniform Push {
   int width, height, tiles_x;
   uint list_begin, list_end;  // fill: the batch's lists
   uint block_capacity;        // triples `blocks` holds
+  uint keyed;                 // fill: write each segment's visiting-rank key (else the lists stay as filled)
   ivec4 batch_box;            // fill: the batch's pixels lie in x in [.x, .y], y in [.z, .w]; counts: the image
 };
 
@@ -189,7 +190,7 @@ void main() {
       // The visiting rank as a key the visibility order sorts by (decreasing depth: the rank's high half
       // negated; then increasing s_front: its low half, both exact in float), and where the segment lies
       // in its list (ranks are unique in a list, so this never takes part in the order).
-      keys[slot] = vec4(0.0 - float(rank >> 16), 0.0, float(rank & 0xffffu), float(slot - offsets[local]));
+      if (keyed != 0u) keys[slot] = vec4(0.0 - float(rank >> 16), 0.0, float(rank & 0xffffu), float(slot - offsets[local]));
     }
   }
 }

@@ -7,7 +7,9 @@
 // (project_gather.comp), so each list holds what `scalar` emits, in the order `scalar` emits it
 // (DESIGN.md's coverage rule exactly, values in double precision as the CPU projectors compute them).
 // project() brings the lists back to the host; through DeviceProjection they stay on the device for a
-// device sorter and compositor (the image stage's whole-device frame).
+// device sorter and compositor (the image stage's whole-device frame). There, a sorter whose result
+// depends on segment values alone (every exact one) gets the lists as filled: the rank sort and gather,
+// and the keys' 16 B a segment, are spared (list_order = as_needed).
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
@@ -43,6 +45,7 @@ struct CellPush {
   uint32_t count, mode, ordered, point_data;
   int32_t width, height, tiles_x;
   uint32_t list_begin, list_end, block_capacity;
+  uint32_t keyed;
   alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 48, where the shader's block puts an ivec4
 };
 static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
@@ -57,10 +60,15 @@ constexpr uint32_t kOffsetChunk = 64, kSerialChunks = 4096;
 enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3 };
 
 // Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
-// sort of cells by depth runs on the host's `threads`).
+// sort of cells by depth runs on the host's `threads`), and what a whole-device frame spares.
 std::vector<ParamSpec> vulkan_params() {
   std::vector<ParamSpec> p = projector_params();
   p.erase(std::remove_if(p.begin(), p.end(), [](const ParamSpec& s) { return s.name == "bin"; }), p.end());
+  p.push_back({"list_order", std::string("as_needed"),
+               "whole-device frames: as_needed leaves each list in the order the device wrote it when the sorter's "
+               "result depends on segment values alone (every exact sorter), sparing the rank sort and gather; "
+               "visiting always puts it in visiting order, as project() and scalar do",
+               {"as_needed", "visiting"}});
   return p;
 }
 
@@ -80,6 +88,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       : ctx_(with_64_bit_shaders(ctx)),
         order_(parse_cell_order(p.text("order"))),
         threads_(static_cast<int>(p.integer("threads"))),
+        always_visiting_(p.text("list_order") == "visiting"),
         vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
         cells_(ctx, project_cells_spv, 12, sizeof(CellPush), "project_cells"),
         gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
@@ -100,7 +109,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       host_capacity_ = {lists.list_count(), max_batch_segments()};
     for (Batch& b : plan_batches(lists, host_capacity_.segments)) {
       out_.reserve(b);
-      fill(b, out_);
+      fill_pass(b, out_, true);
       out_.download(b);
     }
     return lists;
@@ -110,6 +119,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     pass_seconds_ = {};
+    visiting_batches_ = arrival_batches_ = 0;
     upload_mesh(mesh);
     const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
     ordered_ = !order.empty();
@@ -122,9 +132,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     return counts;
   }
 
-  void fill(const Batch& b, DeviceLists& out) override {
+  void fill(const Batch& b, DeviceLists& out, bool arrival_order_read) override {
     if (!frame_.mesh) throw Error("internal: vulkan projector filled before it counted");
-    fill_pass(b, out);
+    fill_pass(b, out, arrival_order_read || always_visiting_);
   }
 
   // A batch's segments three times over on the device (filled, their keys, and in order), each with room
@@ -139,6 +149,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
              {{"count", pass_seconds_.count}, {"offsets", pass_seconds_.offsets}, {"fill", pass_seconds_.fill},
               {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
             {"large_cell_blocks", blocks_listed_},
+            {"batches_in_visiting_order", visiting_batches_}, {"batches_in_arrival_order", arrival_batches_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
 
@@ -166,7 +177,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   CellPush push(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered, uint32_t mode, uint32_t count) const {
     return {count, mode, ordered ? 1u : 0u, mesh.scalar_location == ScalarLocation::point ? 1u : 0u, camera.width, camera.height,
-            layout.tiles_x(), 0, 0, block_capacity_, {0, camera.width - 1, 0, camera.height - 1}};
+            layout.tiles_x(), 0, 0, block_capacity_, 0, {0, camera.width - 1, 0, camera.height - 1}};
   }
 
   void bind_cells(VkCommandBuffer cmd, const CellPush& p, uint64_t invocations, const Buffer& counts, const Buffer& out,
@@ -285,23 +296,28 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     compute_barrier(cmd);
   }
 
-  // The batch's segments, in visiting order, into `out` (its offsets first, from the counts).
-  void fill_pass(const Batch& b, DeviceLists& out) {
+  // The batch's segments into `out` (its offsets first, from the counts): in visiting order, or where
+  // not `visiting`, straight into `out` in the order the atomic cursors hand out places.
+  void fill_pass(const Batch& b, DeviceLists& out, bool visiting) {
+    ++(visiting ? visiting_batches_ : arrival_batches_);
     offsets_pass(b, out);
     const Mesh& mesh = *frame_.mesh;
     const Camera& camera = frame_.camera;
     const TileLayout& layout = frame_.layout;
     const bool ordered = ordered_;
-    keys_.reserve(b);
+    if (visiting) keys_.reserve(b);
     const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
     const uint64_t bytes = b.segment_count() * sizeof(Segment);
-    ensure_capacity(ctx_, filled_, std::max<uint64_t>(bytes, sizeof(Segment)), "filled segments");
+    if (visiting) ensure_capacity(ctx_, filled_, std::max<uint64_t>(bytes, sizeof(Segment)), "filled segments");
     ensure_capacity(ctx_, cursor_, std::max<std::size_t>(b.list_count(), 1) * sizeof(uint32_t), "fill cursors");
+    const Buffer& target = visiting ? filled_ : out.segments();
+    const Buffer& keys = visiting ? keys_.segments() : dummy_;
+    const Buffer& key_offsets = visiting ? keys_.offsets() : out.offsets();
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
       // The keys' lists share the batch's offsets, and each list's fill cursor starts at its offset: both
-      // copied on the device from `out`'s, which the image stage (or project()) has just sent.
+      // copied on the device from `out`'s, which offsets_pass() has just written.
       VkMemoryBarrier written{};
       written.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
       written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -309,27 +325,29 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
                            1, &written, 0, nullptr, 0, nullptr);
       const VkBufferCopy offsets{0, 0, (b.list_count() + 1) * sizeof(uint32_t)}, cursors{0, 0, b.list_count() * sizeof(uint32_t)};
-      vkCmdCopyBuffer(cmd, out.offsets().handle(), keys_.offsets().handle(), 1, &offsets);
+      if (visiting) vkCmdCopyBuffer(cmd, out.offsets().handle(), keys_.offsets().handle(), 1, &offsets);
       if (cursors.size) vkCmdCopyBuffer(cmd, out.offsets().handle(), cursor_.handle(), 1, &cursors);
       compute_barrier(cmd);
       CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
       p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);
+      p.keyed = visiting ? 1u : 0u;
       p.batch_box = {camera.width, -1, camera.height, -1};
       for (const TileRow& row : b.rows) {
         const TileRect t = layout.tile(row.tile);
         p.batch_box = {std::min(p.batch_box.x, t.x0), std::max(p.batch_box.y, t.x0 + row.width - 1), std::min(p.batch_box.z, row.y),
                        std::max(p.batch_box.w, row.y)};
       }
-      bind_cells(cmd, p, cells, cursor_, filled_, keys_.segments(), keys_.offsets(), {uint64_t{cells} * 16 * 5, 2 * bytes});
+      bind_cells(cmd, p, cells, cursor_, target, keys, key_offsets, {uint64_t{cells} * 16 * 5, (visiting ? 2 : 1) * bytes});
       if (blocks_listed_ > 0) {
         CellPush pb = p;
         pb.mode = kFillBlocks, pb.count = blocks_listed_;
-        bind_cells(cmd, pb, blocks_listed_, cursor_, filled_, keys_.segments(), keys_.offsets(), {uint64_t{blocks_listed_} * 16 * 5, 0});
+        bind_cells(cmd, pb, blocks_listed_, cursor_, target, keys, key_offsets, {uint64_t{blocks_listed_} * 16 * 5, 0});
       }
       compute_barrier(cmd);
       timer_.write(cmd, 1);
     });
     pass_seconds_.fill += timer_.seconds(0, 1);
+    if (!visiting) return;
     Batch keyed = b;
     keyed.device = &keys_;
     GpuSortStats stats;
@@ -350,6 +368,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   VulkanContext& ctx_;
   CellOrder order_;
   int threads_;
+  bool always_visiting_;
   ComputeKernel vertices_, cells_, gather_, offsets_;
   TimestampQueries timer_;
   DeviceLists keys_, out_;
@@ -362,7 +381,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
   const float* mesh_scalars_ = nullptr;
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
-  uint64_t mesh_uploads_ = 0;
+  uint64_t mesh_uploads_ = 0, visiting_batches_ = 0, arrival_batches_ = 0;
   struct {
     std::size_t list_count = 0;
     uint64_t segments = 0;

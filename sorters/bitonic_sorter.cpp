@@ -29,6 +29,8 @@ class BitonicSorter final : public Sorter {
 
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return true; }
+  // A truncated list keeps its first max_list segments as they arrived.
+  bool reads_arrival_order() const override { return truncate_; }
   std::size_t max_list() const override { return max_list_; }
   void begin_frame() override { stats_ = {}, gpu_ = {}; }
 

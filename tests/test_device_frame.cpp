@@ -70,7 +70,52 @@ TEST_F(DeviceFrame, SameImageAndStatisticsAsTheHostProjectedFrame) {
         // The k-buffer leaves some lists out of order; the device's count of them must be the host's.
         EXPECT_EQ(host.frame.stats.inversions, device.frame.stats.inversions);
         EXPECT_GT(host.frame.stats.segments, 0u);
+        // Only the k-buffer reads the order its lists arrive in; the exact sorters get them as filled.
+        const auto& projection = device.record["modules"]["projector"]["report"];
+        EXPECT_EQ(projection["batches_in_visiting_order"].get<uint64_t>() > 0, sorter == "kbuffer");
+        EXPECT_EQ(projection["batches_in_arrival_order"].get<uint64_t>() > 0, sorter != "kbuffer");
       }
+}
+
+// An exact sorter's result is the one visibility order of the values, so lists left in the order the
+// device filled them (on these scenes not the visiting order, lavapipe's included: a k-buffer fed them
+// counted other inversions when tried) give every exact sorter the image of lists in visiting order, bit for bit, in both memory modes; and
+// they spare the rank sort and gather. Truncating bitonic keeps a window of what arrived: visiting order.
+TEST_F(DeviceFrame, ListsLeftAsFilledGiveEveryExactSorterTheVisitingOrdersImage) {
+  const std::vector<std::vector<std::string>> sorters = {
+      {"render.sorter.name=\"bitonic\""},
+      {"render.sorter.name=\"chunked_bitonic\"", "render.sorter.chunk=8"},
+      {"render.sorter.name=\"radix\""},
+      {"render.sorter.name=\"radix\"", "render.sorter.chunk=4"},
+      {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\""}};
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
+    for (const auto& sorter : sorters)
+      for (const std::string& scene : scenes()) {
+        SCOPED_TRACE(std::string(to_string(mode)) + " " + sorter.back() + ": " + scene.substr(0, 40));
+        std::vector<std::string> set = {"render.projector.name=\"vulkan\"", "render.compositor.name=\"exact\""};
+        set.insert(set.end(), sorter.begin(), sorter.end());
+        std::vector<std::string> visiting = set;
+        visiting.push_back("render.projector.list_order=\"visiting\"");
+        const Rendered filled = render(scene, set, mode), ordered = render(scene, visiting, mode);
+        ASSERT_EQ(filled.frame.image.pixels.size(), ordered.frame.image.pixels.size());
+        for (std::size_t k = 0; k < filled.frame.image.pixels.size(); ++k)
+          ASSERT_EQ(filled.frame.image.pixels[k], ordered.frame.image.pixels[k]) << "pixel " << k;
+        const auto& spared = filled.record["modules"]["projector"]["report"];
+        const auto& kept = ordered.record["modules"]["projector"]["report"];
+        EXPECT_EQ(spared["batches_in_visiting_order"].get<uint64_t>(), 0u);
+        EXPECT_GT(spared["batches_in_arrival_order"].get<uint64_t>(), 0u);
+        EXPECT_EQ(spared["device_seconds_by_pass"]["rank_sort"].get<double>(), 0.0);
+        EXPECT_EQ(spared["device_seconds_by_pass"]["gather"].get<double>(), 0.0);
+        EXPECT_GT(kept["batches_in_visiting_order"].get<uint64_t>(), 0u);
+        EXPECT_EQ(kept["batches_in_arrival_order"].get<uint64_t>(), 0u);
+        EXPECT_EQ(filled.frame.stats.segments, ordered.frame.stats.segments);
+        EXPECT_EQ(filled.frame.stats.inversions, 0u);
+      }
+  const Rendered truncating = render(scenes()[0], {"render.projector.name=\"vulkan\"", "render.compositor.name=\"exact\"",
+                                                   "render.sorter.name=\"bitonic\"", "render.sorter.max_list=8",
+                                                   "render.sorter.on_overflow=\"truncate\""});
+  EXPECT_GT(truncating.record["modules"]["sorter"]["report"]["dropped_segments"].get<uint64_t>(), 0u);
+  EXPECT_EQ(truncating.record["modules"]["projector"]["report"]["batches_in_arrival_order"].get<uint64_t>(), 0u);
 }
 
 TEST_F(DeviceFrame, KBufferInversionsAreCountedOnTheDevice) {
@@ -126,8 +171,11 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
         per_hand_back = 2 * sizeof(uint32_t) * ((bounds["thread"].get<uint64_t>() + chunk - 1) / chunk) + 16;
       }
       EXPECT_LE(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * per_hand_back);
-      if (!report.contains("classes")) EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "radix merged nothing";
-      else if (sorter.size() > 2) EXPECT_GT(report["classes"]["lists_per_class"]["global"].get<uint64_t>(), 0u) << "nothing merged";
+      if (!report.contains("classes")) {
+        EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "radix merged nothing";
+      } else if (sorter.size() > 2) {
+        EXPECT_GT(report["classes"]["lists_per_class"]["global"].get<uint64_t>(), 0u) << "nothing merged";
+      }
       EXPECT_LE(work["project"]["host_to_device_bytes"].get<uint64_t>(),
                 (48 + 40) * 2 * sizeof(uint32_t) + 1024 + handed_on_rank * 2 * sizeof(uint32_t));
       EXPECT_LE(work["composite"]["host_to_device_bytes"].get<uint64_t>(), pixels * sizeof(uint32_t) + 1024);

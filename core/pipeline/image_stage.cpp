@@ -170,7 +170,7 @@ std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, S
     batch.device = device_lists_.get();
     clock.timed(phases.project, work.project, [&] {
       device_lists_->reserve(batch);
-      projection.fill(batch, *device_lists_);
+      projection.fill(batch, *device_lists_, sorter_->reads_arrival_order());
     });
     clock.timed(phases.sort, work.sort, [&] { sorter_->sort(batch); });
     clock.counted(work.statistics_copy, [&] { inversions += inversions_->count(*device_lists_); });
