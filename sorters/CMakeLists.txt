@@ -11,6 +11,7 @@ add_library(strata_sorters OBJECT
 strata_shader(strata_sorters bitonic_fill.comp)
 strata_shader(strata_sorters bitonic_step.comp)
 strata_shader(strata_sorters bitonic_compact.comp)
+strata_shader(strata_sorters bitonic_plan.comp)
 strata_shader(strata_sorters kbuffer_sort.comp)
 strata_shader(strata_sorters radix_sort.comp)
 

@@ -23,12 +23,10 @@ void main() {
   if (e >= total) return;
   const SortRow r = rows[row_of(e, row_count)];
   const uint size = 1u << r.log_size;
-  const uint local = e - r.base;
-  const uint list = r.list_begin + (local >> r.log_size);
-  const uint k = local & (size - 1u);
-  const uint first = offsets[list];
-  const uint count = offsets[list + 1] - first;
-  const uint pos = r.chunk_offset + k;
+  const uvec2 source = row_source(r, e - r.base);
+  const uint first = offsets[source.x];
+  const uint count = offsets[source.x + 1] - first;
+  const uint pos = source.y;
   if (pos >= count) return;
   const uint passes = r.log_size * (r.log_size + 1u) / 2u;
   segments[first + pos] = (passes & 1u) != 0u ? sort_b[e] : sort_a[e];

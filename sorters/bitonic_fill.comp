@@ -19,11 +19,9 @@ void main() {
   const uint e = invocation_index();
   if (e >= total) return;
   const SortRow r = rows[row_of(e, row_count)];
-  const uint local = e - r.base;
-  const uint list = r.list_begin + (local >> r.log_size);
-  const uint k = local & ((1u << r.log_size) - 1u);
-  const uint first = offsets[list];
-  const uint count = offsets[list + 1] - first;
-  const uint pos = r.chunk_offset + k;
+  const uvec2 source = row_source(r, e - r.base);
+  const uint first = offsets[source.x];
+  const uint count = offsets[source.x + 1] - first;
+  const uint pos = source.y;
   sorting[e] = pos < count ? segments[first + pos] : pack_segment(null_segment());
 }

@@ -1,7 +1,9 @@
 #include "sorters/bitonic_network.hpp"
 
 #include <algorithm>
+#include <bit>
 
+#include "core/batch.hpp"
 #include "core/error.hpp"
 #include "core/segment.hpp"
 #include "core/vulkan/device_lists.hpp"
@@ -10,6 +12,7 @@
 
 #include "bitonic_compact.spv.h"
 #include "bitonic_fill.spv.h"
+#include "bitonic_plan.spv.h"
 #include "bitonic_step.spv.h"
 
 namespace strata {
@@ -17,8 +20,9 @@ namespace strata {
 namespace {
 
 struct SortRow {
-  uint32_t base, log_size, list_begin, width, chunk_offset;
+  uint32_t base, log_size, list_begin, width, chunk_offset, one_list;
 };
+static_assert(sizeof(SortRow) == 24, "bitonic_rows.glsl's SortRow, bitonic_plan.comp's six words");
 struct FillPush {
   uint32_t total, row_count;
 };
@@ -28,22 +32,61 @@ struct CompactPush {
 struct StepPush {
   uint32_t active_end, final_begin, phase_shift, partner_bit;
 };
+struct PlanPush {
+  uint32_t list_lo, list_hi, block_count, mode, log_chunk, row_capacity;
+};
+enum PlanMode : uint32_t { kCount, kScan, kWrite };
+constexpr uint32_t kPlanBlock = 256;  // bitonic_plan.comp's kBlock
+
+// A list of n segments in windows of 2^log_chunk, as bitonic_plan.comp cuts it: its windows that pad to
+// a whole chunk, and the log size of a shorter last window of two or more segments (0: none).
+struct Windows {
+  uint32_t whole = 0, last = 0;
+};
+Windows windows_of(uint32_t n, uint32_t log_chunk) {
+  Windows w;
+  if (n < 2) return w;
+  w.whole = n >> log_chunk;
+  const uint32_t r = n & ((1u << log_chunk) - 1);
+  if (r >= 2) {
+    const uint32_t c = static_cast<uint32_t>(std::bit_width(r - 1));
+    if (c == log_chunk) ++w.whole;
+    else w.last = c;
+  }
+  return w;
+}
 
 }  // namespace
+
+void BitonicNetwork::Layout::add(uint32_t log_size, uint64_t count) {
+  if (by_log.size() <= log_size) by_log.resize(log_size + 1, 0), rows_by_log.resize(log_size + 1, 0);
+  by_log[log_size] += count << log_size;
+  ++rows_by_log[log_size];
+  elements += count << log_size;
+  ++rows;
+}
 
 BitonicNetwork::BitonicNetwork(const VulkanContext& ctx)
     : ctx_(ctx),
       fill_(ctx, bitonic_fill_spv, 4, sizeof(FillPush), "bitonic_fill"),
       step_(ctx, bitonic_step_spv, 2, sizeof(StepPush), "bitonic_step"),
       compact_(ctx, bitonic_compact_spv, 5, sizeof(CompactPush), "bitonic_compact"),
+      plan_(ctx, bitonic_plan_spv, 4, sizeof(PlanPush), "bitonic_plan"),
       timer_(ctx, 2) {}
 
-void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
-  // A chunk's two sorting buffers within one binding and within what the kernels' heap (or the run's
-  // budget) leaves, counting the buffers this network holds already, which a larger chunk replaces.
+// A submission's elements: its two sorting buffers within one binding, and they and its row table (a row
+// has two elements or more: at most 12 B an element) within what the kernels' heap (or the run's budget)
+// leaves after `reserved` bytes, counting the buffers this network holds already, which a larger
+// submission replaces.
+uint64_t BitonicNetwork::capacity(uint64_t reserved) const {
   const uint64_t binding = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
-  const uint64_t heap = (ctx_.kernel_heap_available() + sort_a_.size() + sort_b_.size()) / (2 * sizeof(Segment));
-  const uint64_t capacity = std::min(binding, heap);
+  const uint64_t held = ctx_.kernel_heap_available() + sort_a_.size() + sort_b_.size() + rows_.size();
+  return std::min(binding, (held > reserved ? held - reserved : 0) / (2 * sizeof(Segment) + sizeof(SortRow) / 2));
+}
+
+void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
+  const uint64_t binding = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
+  const uint64_t capacity = this->capacity(0);
   std::size_t next = 0;
   while (next < entries.size()) {
     uint64_t elements = 0;
@@ -51,41 +94,128 @@ void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& 
     while (end < entries.size()) {
       const uint64_t e = uint64_t{entries[end].width} << entries[end].log_size;
       if (e > capacity)
-        throw Error("bitonic: one scanline needs " + std::to_string(e) + " sorting elements, more than " +
+        throw Error("bitonic network: one entry (a scanline's lists, or a chunk of a list) needs " + std::to_string(e) +
+                    " sorting elements, more than " +
                     (capacity == binding ? std::string("a storage buffer can hold on this device")
-                                         : "the device memory left (" + std::to_string(heap * 2 * sizeof(Segment) >> 10) +
-                                               " KiB, render.device_budget or the heap) holds twice") +
-                    "; use more tiles (render.tiles)");
+                                         : "the device memory left (" +
+                                               std::to_string(capacity * (2 * sizeof(Segment) + sizeof(SortRow) / 2) >> 10) +
+                                               " KiB, render.device_budget or the heap) holds twice, with its rows") +
+                    "; use more tiles (render.tiles) or a smaller chunk");
       if (elements + e > capacity) break;
       elements += e;
       ++end;
     }
-    sort_chunk(std::vector<BitonicEntry>(entries.begin() + next, entries.begin() + end), elements, dev, drop_tail, stats);
+    sort_chunk(std::vector<BitonicEntry>(entries.begin() + next, entries.begin() + end), dev, drop_tail, stats);
     next = end;
   }
 }
 
-void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elements, const DeviceLists& dev,
-                                bool drop_tail, GpuSortStats& stats) {
+void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
   std::stable_sort(chunk.begin(), chunk.end(), [](const auto& a, const auto& b) { return a.log_size > b.log_size; });
   std::vector<SortRow> rows;
-  uint32_t base = 0;
+  Layout layout;
   for (const auto& c : chunk) {
-    rows.push_back({base, c.log_size, c.list_begin, c.width, c.chunk_offset});
-    base += c.width << c.log_size;
+    rows.push_back({static_cast<uint32_t>(layout.elements), c.log_size, c.list_begin, c.width, c.chunk_offset, 0});
+    layout.add(c.log_size, c.width);
   }
   // Chunks are separate submissions, so no chunk's table or buffers are replaced while an earlier one
   // still runs.
   upload_array<SortRow>(ctx_, rows_, rows, "bitonic row table");
+  rows_sent_ += rows.size();
+  run(layout, [](VkCommandBuffer) {}, dev, drop_tail, stats);
+}
+
+void BitonicNetwork::sort_windows(const Batch& batch, uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats) {
+  const uint32_t log_chunk = static_cast<uint32_t>(std::countr_zero(chunk));
+  const SegmentLists& lists = *batch.lists;
+  const uint32_t count = static_cast<uint32_t>(batch.list_count());
+  const uint64_t capacity = this->capacity(plan_bytes(count, log_chunk + 1));
+  std::vector<BitonicEntry> alone;
+  Layout part;
+  uint32_t lo = 0;
+  auto flush = [&](uint32_t hi) {
+    if (part.rows > 0) sort_planned(lo, hi, log_chunk, part, dev, stats);
+    part = {};
+    lo = hi;
+  };
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint32_t n = static_cast<uint32_t>(lists.list_size(batch.list_begin + i));
+    const Windows w = windows_of(n, log_chunk);
+    const uint64_t elements = (uint64_t{w.whole} << log_chunk) + (w.last > 0 ? uint64_t{1} << w.last : 0);
+    if (elements > capacity) {
+      flush(i);
+      for (uint32_t c = 0; c < n; c += chunk)
+        alone.push_back({static_cast<uint32_t>(std::countr_zero(std::bit_ceil(std::min(chunk, n - c)))), i, 1, c});
+      lo = i + 1;
+      continue;
+    }
+    if (part.elements + elements > capacity) flush(i);
+    if (w.whole > 0) part.add(log_chunk, w.whole);
+    if (w.last > 0) part.add(w.last, 1);
+  }
+  flush(count);
+  if (!alone.empty()) sort(std::move(alone), dev, false, stats);
+}
+
+void BitonicNetwork::sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
+                                  GpuSortStats& stats) {
+  const uint32_t fields = log_chunk + 1, blocks = (list_hi - list_lo + kPlanBlock - 1) / kPlanBlock;
+  ensure_capacity(ctx_, rows_, uint64_t{layout.rows} * sizeof(SortRow), "bitonic row table");
+  ensure_capacity(ctx_, plan_blocks_, std::max<uint64_t>(1, blocks) * fields * sizeof(uint32_t), "bitonic row plan block sums");
+  ensure_capacity(ctx_, plan_totals_, 3 * fields * sizeof(uint32_t), "bitonic row plan totals");
+  rows_built_ += layout.rows;
+  run(
+      layout,
+      [&](VkCommandBuffer cmd) {
+        // The network reads the table in this submission, before the totals can be checked: a row the
+        // device did not write is zeros, never an earlier batch's row.
+        vkCmdFillBuffer(cmd, rows_.handle(), 0, uint64_t{layout.rows} * sizeof(SortRow), 0);
+        compute_barrier(cmd);
+        PlanPush p{list_lo, list_hi, blocks, kCount, log_chunk, layout.rows};
+        const uint64_t offsets = (uint64_t{list_hi - list_lo} + 1) * sizeof(uint32_t), sums = uint64_t{blocks} * fields * sizeof(uint32_t);
+        auto dispatch = [&](PlanMode mode, uint64_t invocations, Traffic traffic) {
+          p.mode = mode;
+          plan_.dispatch(cmd, {&dev.offsets(), &plan_blocks_, &plan_totals_, &rows_}, &p, invocations, traffic);
+          compute_barrier(cmd);
+          ++stats.dispatches;
+        };
+        dispatch(kCount, blocks, {offsets, sums});
+        dispatch(kScan, ComputeKernel::kLocalSize, {sums, sums + 3 * fields * sizeof(uint32_t)});
+        dispatch(kWrite, blocks, {offsets + sums + 3 * fields * sizeof(uint32_t), uint64_t{layout.rows} * sizeof(SortRow)});
+      },
+      dev, false, stats);
+  std::vector<uint32_t> found(fields);
+  download(ctx_, plan_totals_, 0, found.data(), fields * sizeof(uint32_t));
+  for (uint32_t k = 0; k < fields; ++k) {
+    const uint32_t cls = k < log_chunk ? k + 1 : log_chunk;
+    const uint64_t planned = k < log_chunk ? layout.rows_of(cls) : layout.elements_of(cls) >> cls;
+    if (found[k] != planned)
+      throw Error("internal: the device's bitonic row plan found " + std::to_string(found[k]) +
+                  (k < log_chunk ? " rows of 2^" + std::to_string(cls) : std::string(" whole-chunk windows")) +
+                  " where the host counted " + std::to_string(planned));
+  }
+}
+
+// The plan's block sums and totals for `lists` lists, less what this network holds of them already.
+uint64_t BitonicNetwork::plan_bytes(uint32_t lists, uint32_t fields) const {
+  const uint64_t want = (uint64_t{(lists + kPlanBlock - 1) / kPlanBlock} + 1 + 3) * fields * sizeof(uint32_t);
+  const uint64_t held = plan_blocks_.size() + plan_totals_.size();
+  return want > held ? want - held : 0;
+}
+
+template <class RecordRows>
+void BitonicNetwork::run(const Layout& layout, RecordRows&& record_rows, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
+  ++submissions_;
+  const uint64_t elements = layout.elements;
   ensure_capacity(ctx_, sort_a_, elements * sizeof(Segment), "bitonic sorting buffer");
   ensure_capacity(ctx_, sort_b_, elements * sizeof(Segment), "bitonic sorting buffer");
-
-  const uint32_t max_log = rows.front().log_size;
+  const uint32_t max_log = static_cast<uint32_t>(layout.by_log.empty() ? 0 : layout.by_log.size() - 1);
   largest_ = std::max<uint64_t>(largest_, uint64_t{1} << max_log);
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
     timer_.write(cmd, 0);
-    const FillPush fp{static_cast<uint32_t>(elements), static_cast<uint32_t>(rows.size())};
+    record_rows(cmd);
+    const FillPush fp{static_cast<uint32_t>(elements), layout.rows};
     const uint64_t bytes = elements * sizeof(Segment);
     fill_.dispatch(cmd, {&dev.segments(), &dev.offsets(), &rows_, &sort_a_}, &fp, elements, {bytes, bytes});
     compute_barrier(cmd);
@@ -96,17 +226,16 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
     const Buffer* bufs[2] = {&sort_a_, &sort_b_};
     int from = 0;
     for (uint32_t phase = 0; phase < max_log; ++phase) {
-      // Entries of exactly 2^(phase+1) are in their last phase; shorter ones are done.
-      uint32_t active_end = 0, final_begin = 0;
-      for (const auto& r : rows) {
-        const uint32_t end = r.base + (r.width << r.log_size);
-        if (r.log_size > phase + 1) final_begin = end;
-        if (r.log_size >= phase + 1) active_end = end;
+      // Entries of exactly 2^(phase+1) are in their last phase; shorter ones are done. Entries lie by
+      // decreasing size, so each group is a prefix of the buffer.
+      uint64_t active_end = 0, final_begin = 0;
+      for (uint32_t l = phase + 1; l < layout.by_log.size(); ++l) {
+        active_end += layout.by_log[l];
+        if (l > phase + 1) final_begin += layout.by_log[l];
       }
       for (int step = static_cast<int>(phase); step >= 0; --step) {
-        const StepPush sp{active_end, final_begin, phase + 1, 1u << step};
-        step_.dispatch(cmd, {bufs[from], bufs[1 - from]}, &sp, active_end,
-                       {uint64_t{active_end} * sizeof(Segment), uint64_t{active_end} * sizeof(Segment)});
+        const StepPush sp{static_cast<uint32_t>(active_end), static_cast<uint32_t>(final_begin), phase + 1, 1u << step};
+        step_.dispatch(cmd, {bufs[from], bufs[1 - from]}, &sp, active_end, {active_end * sizeof(Segment), active_end * sizeof(Segment)});
         compute_barrier(cmd);
         from = 1 - from;
         ++stats.passes;
@@ -114,7 +243,7 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elemen
         stats.elements += active_end;
       }
     }
-    const CompactPush cp{static_cast<uint32_t>(elements), static_cast<uint32_t>(rows.size()), drop_tail ? 1u : 0u};
+    const CompactPush cp{static_cast<uint32_t>(elements), layout.rows, drop_tail ? 1u : 0u};
     compact_.dispatch(cmd, {&sort_a_, &sort_b_, &rows_, &dev.offsets(), &dev.segments()}, &cp, elements, {bytes, bytes});
     compute_barrier(cmd);
     ++stats.dispatches;

@@ -9,6 +9,7 @@
 
 namespace strata {
 
+struct Batch;
 class DeviceLists;
 class VulkanContext;
 
@@ -26,19 +27,45 @@ class BitonicNetwork {
  public:
   explicit BitonicNetwork(const VulkanContext& ctx);
 
-  // `drop_tail`: what lies beyond an entry's window becomes nulls (truncation).
+  // Entries from the host, their row table sent up. `drop_tail`: what lies beyond an entry's window
+  // becomes nulls (truncation).
   void sort(std::vector<BitonicEntry> entries, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
+  // chunked_bitonic's entries: every list of the batch cut into windows of `chunk` (a power of two), each
+  // padded to its own power of two, the row table built on the device from the offsets
+  // (bitonic_plan.comp); only a list that fills a submission on its own has its windows sent up as
+  // entries. A run of lists sorted there is then a run of sorted `chunk`s.
+  void sort_windows(const Batch& batch, uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats);
   uint64_t largest_sort() const { return largest_; }
+  // Since construction: submissions of the network, rows sent up from the host, rows built on the device.
+  uint64_t submissions() const { return submissions_; }
+  uint64_t rows_sent() const { return rows_sent_; }
+  uint64_t rows_built() const { return rows_built_; }
 
  private:
-  void sort_chunk(std::vector<BitonicEntry> chunk, uint64_t elements, const DeviceLists& dev, bool drop_tail,
-                  GpuSortStats& stats);
+  // A submission's sorting buffer: its rows and elements, all and of each log size.
+  struct Layout {
+    uint32_t rows = 0;
+    uint64_t elements = 0;
+    std::vector<uint64_t> by_log;
+    std::vector<uint32_t> rows_by_log;
+    // A row of `count` lists or windows of 2^log_size.
+    void add(uint32_t log_size, uint64_t count);
+    uint64_t elements_of(uint32_t log_size) const { return log_size < by_log.size() ? by_log[log_size] : 0; }
+    uint32_t rows_of(uint32_t log_size) const { return log_size < rows_by_log.size() ? rows_by_log[log_size] : 0; }
+  };
+  template <class RecordRows>
+  void run(const Layout& layout, RecordRows&& record_rows, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
+  void sort_chunk(std::vector<BitonicEntry> chunk, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
+  void sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
+                    GpuSortStats& stats);
+  uint64_t capacity(uint64_t reserved) const;
+  uint64_t plan_bytes(uint32_t lists, uint32_t fields) const;
 
   const VulkanContext& ctx_;
-  ComputeKernel fill_, step_, compact_;
+  ComputeKernel fill_, step_, compact_, plan_;
   TimestampQueries timer_;
-  Buffer rows_, sort_a_, sort_b_;
-  uint64_t largest_ = 0;
+  Buffer rows_, sort_a_, sort_b_, plan_blocks_, plan_totals_;
+  uint64_t largest_ = 0, submissions_ = 0, rows_sent_ = 0, rows_built_ = 0;
 };
 
 }  // namespace strata

@@ -1,7 +1,7 @@
 // The paper's future work (§6): lists of any length. Chunks of at most D are sorted by the bitonic
-// network (each list padded to its own power of two rather than its scanline's), then every list longer
-// than D is merged in ⌈log2(n/D)⌉ further passes until it is one sorted run.
-#include <algorithm>
+// network (each list padded to its own power of two rather than its scanline's; its row table built on the
+// device from the offsets), then every list longer than D is merged in ⌈log2(n/D)⌉ further passes until it
+// is one sorted run.
 #include <bit>
 #include <chrono>
 
@@ -26,22 +26,14 @@ class ChunkedBitonicSorter final : public Sorter {
 
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return true; }
-  void begin_frame() override { gpu_ = {}, seconds_ = 0.0, long_lists_ = 0; }
+  void begin_frame() override {
+    gpu_ = {}, seconds_ = 0.0, long_lists_ = 0;
+    rows_built_at_frame_ = network_.rows_built(), rows_sent_at_frame_ = network_.rows_sent();
+  }
 
   void sort(Batch& batch) override {
     const auto start = std::chrono::steady_clock::now();
-    const SegmentLists& lists = *batch.lists;
-    std::vector<BitonicEntry> entries;
-    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
-      const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
-      if (n < 2) continue;
-      const uint32_t local = static_cast<uint32_t>(i - batch.list_begin);
-      for (uint32_t c = 0; c < n; c += chunk_) {
-        const uint32_t size = std::bit_ceil(std::min(chunk_, n - c));
-        entries.push_back({static_cast<uint32_t>(std::countr_zero(size)), local, 1, c});
-      }
-    }
-    network_.sort(std::move(entries), *batch.device, false, gpu_);
+    network_.sort_windows(batch, chunk_, *batch.device, gpu_);
     // The lists longer than a chunk, found on the device.
     const ListPlanShape shape = ListPlan::long_lists(batch, chunk_, chunk_, RunMerger::span_for(chunk_));
     if (shape.long_lists > 0) {
@@ -54,7 +46,12 @@ class ChunkedBitonicSorter final : public Sorter {
   }
 
   nlohmann::json report() const override {
-    nlohmann::json j = {{"seconds", seconds_}, {"chunk", chunk_}, {"long_lists", long_lists_}, {"merge_passes", merger_.passes()}};
+    nlohmann::json j = {{"seconds", seconds_},
+                        {"chunk", chunk_},
+                        {"long_lists", long_lists_},
+                        {"merge_passes", merger_.passes()},
+                        {"rows_built_on_device", network_.rows_built() - rows_built_at_frame_},
+                        {"rows_sent_up", network_.rows_sent() - rows_sent_at_frame_}};
     gpu_.add_to(j);
     return j;
   }
@@ -67,7 +64,7 @@ class ChunkedBitonicSorter final : public Sorter {
   RunMerger merger_;
   GpuSortStats gpu_;
   double seconds_ = 0.0;
-  uint64_t long_lists_ = 0;
+  uint64_t long_lists_ = 0, rows_built_at_frame_ = 0, rows_sent_at_frame_ = 0;
 };
 
 [[maybe_unused]] const bool registered = SorterRegistry::instance().add(

@@ -1,7 +1,9 @@
-// The paper's bitonic sort against std::sort in DESIGN.md's visibility order: bit-identical lists.
+// The paper's bitonic sort against std::sort in DESIGN.md's visibility order: bit-identical lists; and the
+// same network as chunked_bitonic drives it, window by window.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 
@@ -9,6 +11,10 @@
 #include "core/pipeline/pipeline.hpp"
 #include "core/sorter.hpp"
 #include "core/vulkan/device_lists.hpp"
+#include "core/vulkan/device_memory.hpp"
+#include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/vulkan_context.hpp"
+#include "sorters/bitonic_network.hpp"
 #include "tests/vulkan_fixture.hpp"
 
 namespace strata {
@@ -129,6 +135,65 @@ TEST_F(Bitonic, TruncateKeepsTheFirstSegmentsAndReportsTheRest) {
 
 TEST_F(Bitonic, RefusesAMaxListThatIsNotAPowerOfTwo) {
   EXPECT_THROW(bitonic("max_list = 1000"), Error);
+}
+
+// chunked_bitonic's network alone (BitonicNetwork::sort_windows, its row table built on the device): every
+// window of `chunk` of every list comes back as std::sort sorts that window, bit for bit, the list otherwise
+// untouched, for windows that pad to a whole chunk, a shorter last window and a last window of one
+// segment; under a budget that cuts the lists into several submissions, with lists too long for any
+// submission, whose windows go up as rows from the host instead. Both memory modes.
+TEST(ChunkedBitonicNetwork, EveryWindowSortedAsStdSortSortsItInSubmissionsABudgetCuts) {
+  constexpr uint32_t kChunk = 8;
+  const std::vector<uint32_t> lengths = {0, 1, 2, 3, 5, 7, 8, 9, 12, 13, 15, 16, 17, 24, 25, 33, 100, 1001, 20000};
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    SCOPED_TRACE(to_string(mode));
+    SegmentLists lists = make_lists(12, 6, 3, 2, lengths, 7);
+    SegmentLists expected = lists;
+    for (std::size_t i = 0; i < expected.list_count(); ++i) {
+      auto l = expected.list(i);
+      for (std::size_t c = 0; c < l.size(); c += kChunk)
+        std::sort(l.begin() + c, l.begin() + std::min<std::size_t>(c + kChunk, l.size()), visibility_before);
+    }
+    auto options = [&](uint64_t budget) {
+      VulkanContext::Options o;
+      o.validation = true;
+      o.memory = to_string(mode);
+      o.budget_bytes = budget;
+      return o;
+    };
+    // What the lists take on the device, measured without a budget; then room for about 4,000 sorting
+    // elements beside them (44 B each, with the rows): the 20,000-segment lists fit no submission.
+    uint64_t lists_bytes = 0;
+    {
+      VulkanContext free_ctx(options(0));
+      DeviceLists dev(free_ctx);
+      Batch b = plan_batches(lists, lists.segments.size()).front();
+      b.device = &dev;
+      dev.upload(b);
+      lists_bytes = free_ctx.kernel_bytes();
+    }
+    VulkanContext ctx(options(lists_bytes + 4000 * 44 + 4096));
+    DeviceLists dev(ctx);
+    std::vector<Batch> batches = plan_batches(lists, lists.segments.size());
+    ASSERT_EQ(batches.size(), 1u);
+    Batch& b = batches.front();
+    b.device = &dev;
+    dev.upload(b);
+    BitonicNetwork network(ctx);
+    GpuSortStats stats;
+    network.sort_windows(b, kChunk, dev, stats);
+    dev.download(b);
+    for (std::size_t i = 0; i < lists.list_count(); ++i) {
+      auto got = lists.list(i), want = expected.list(i);
+      ASSERT_EQ(std::memcmp(got.data(), want.data(), got.size_bytes()), 0) << "list " << i << " of length " << got.size();
+    }
+    EXPECT_GT(network.submissions(), 3u);
+    EXPECT_GT(network.rows_built(), 0u);
+    // Each long list's 2,500 windows, one row each, sent up.
+    std::size_t alone = 0;
+    for (std::size_t i = 0; i < lists.list_count(); ++i) alone += lists.list_size(i) == 20000;
+    EXPECT_EQ(network.rows_sent(), alone * 20000 / kChunk);
+  }
 }
 
 }  // namespace

@@ -133,12 +133,13 @@ TEST_F(DeviceFrame, KBufferInversionsAreCountedOnTheDevice) {
 }
 
 TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
-  // The segmented sort with its classes, and radix with chunks short enough that lists are merged: both
-  // build every table from the offsets on the device.
+  // The segmented sort with its classes, and radix and chunked_bitonic with chunks short enough that
+  // lists are merged: each builds every table from the offsets on the device.
   const std::vector<std::vector<std::string>> sorters = {
       {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\""},
       {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\"", "render.sorter.workgroup_max=4"},
-      {"render.sorter.name=\"radix\"", "render.sorter.chunk=4"}};
+      {"render.sorter.name=\"radix\"", "render.sorter.chunk=4"},
+      {"render.sorter.name=\"chunked_bitonic\"", "render.sorter.chunk=4"}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const auto& sorter : sorters) {
       SCOPED_TRACE(std::string(to_string(mode)) + " " + sorter[0] + (sorter.size() > 2 ? " " + sorter[2] : ""));
@@ -172,7 +173,7 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
       }
       EXPECT_LE(work["sort"]["host_to_device_bytes"].get<uint64_t>(), handed_on_sort * per_hand_back);
       if (!report.contains("classes")) {
-        EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "radix merged nothing";
+        EXPECT_GT(report["merge_passes"].get<uint64_t>(), 0u) << "nothing merged";
       } else if (sorter.size() > 2) {
         EXPECT_GT(report["classes"]["lists_per_class"]["global"].get<uint64_t>(), 0u) << "nothing merged";
       }
