@@ -14,7 +14,8 @@
 #include "projectors/vulkan_projection.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
-layout(std430, binding = 0) readonly buffer Tets { uvec4 tets[]; };
+// The cells, cells_per_part a binding (a device's storage-buffer range may hold fewer than the mesh has).
+layout(std430, binding = 0) readonly buffer Tets0 { uvec4 tets0[]; };
 layout(std430, binding = 1) readonly buffer Scalars { float scalars[]; };
 layout(std430, binding = 2) readonly buffer Screen { dvec4 screen[]; };
 layout(std430, binding = 3) readonly buffer Snapped { i64vec2 snapped[]; };
@@ -28,6 +29,9 @@ layout(std430, binding = 9) writeonly buffer Keys { vec4 keys[]; };
 // [0]: blocks listed, [1]: the first far cell seen in view (or ~0), then (rank, block x, block y) triples.
 layout(std430, binding = 10) buffer Blocks { uint blocks[]; };
 layout(std430, binding = 11) readonly buffer Offsets { uint offsets[]; };  // fill: the batch's, batch-local
+layout(std430, binding = 12) readonly buffer Tets1 { uvec4 tets1[]; };
+layout(std430, binding = 13) readonly buffer Tets2 { uvec4 tets2[]; };
+layout(std430, binding = 14) readonly buffer Tets3 { uvec4 tets3[]; };
 
 layout(push_constant) uniform Push {
   uint count;        // cells (modes 0, 1) or blocks (2, 3)
@@ -38,6 +42,7 @@ layout(push_constant) uniform Push {
   uint list_begin, list_end;  // fill: the batch's lists
   uint block_capacity;        // triples `blocks` holds
   uint keyed;                 // fill: write each segment's visiting-rank key (else the lists stay as filled)
+  uint cells_per_part;        // cells in each of Tets0..Tets3 but the last
   ivec4 batch_box;            // fill: the batch's pixels lie in x in [.x, .y], y in [.z, .w]; counts: the image
 };
 
@@ -87,7 +92,8 @@ void main() {
   const bool per_block = mode >= 2u, filling = mode == 1u || mode == 3u;
   const uint rank = per_block ? blocks[2u + 3u * item] : item;
   const uint c = ordered != 0u ? order[rank] : rank;
-  const uvec4 t = tets[c];
+  const uint part = c / cells_per_part, within = c - part * cells_per_part;
+  const uvec4 t = part == 0u ? tets0[within] : part == 1u ? tets1[within] : part == 2u ? tets2[within] : tets3[within];
   i64vec2 q[4];
   bool far = false;
   for (int k = 0; k < 4; ++k) {

@@ -11,6 +11,7 @@
 // depends on segment values alone (every exact one) gets the lists as filled: the rank sort and gather,
 // and the keys' 16 B a segment, are spared (list_order = as_needed).
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <cstring>
 
@@ -45,7 +46,7 @@ struct CellPush {
   uint32_t count, mode, ordered, point_data;
   int32_t width, height, tiles_x;
   uint32_t list_begin, list_end, block_capacity;
-  uint32_t keyed;
+  uint32_t keyed, cells_per_part;
   alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 48, where the shader's block puts an ivec4
 };
 static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
@@ -58,6 +59,8 @@ struct OffsetsPush {
 // project_offsets.comp: a chunk per invocation, and at most kSerialChunks chunk sums scanned by one.
 constexpr uint32_t kOffsetChunk = 64, kSerialChunks = 4096;
 enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3 };
+// project_cells.comp's bindings of the cells (Tets0..Tets3).
+constexpr std::size_t kCellParts = 4;
 
 // Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
 // sort of cells by depth runs on the host's `threads`), and what a whole-device frame spares.
@@ -90,15 +93,13 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         threads_(static_cast<int>(p.integer("threads"))),
         always_visiting_(p.text("list_order") == "visiting"),
         vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
-        cells_(ctx, project_cells_spv, 12, sizeof(CellPush), "project_cells"),
+        cells_(ctx, project_cells_spv, 12 + kCellParts - 1, sizeof(CellPush), "project_cells"),
         gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
         offsets_(ctx, project_offsets_spv, 3, sizeof(OffsetsPush), "project_offsets"),
         timer_(ctx, 2),
         keys_(ctx),
         out_(ctx),
-        sort_(ctx) {
-    sort_.measure();
-  }
+        sort_(ctx) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
     const std::vector<uint32_t> counts = count(mesh, camera, layout);
@@ -148,7 +149,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
             {"device_seconds_by_pass",
              {{"count", pass_seconds_.count}, {"offsets", pass_seconds_.offsets}, {"fill", pass_seconds_.fill},
               {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
-            {"large_cell_blocks", blocks_listed_},
+            {"large_cell_blocks", blocks_listed_}, {"cell_bindings", cell_bindings()},
             {"batches_in_visiting_order", visiting_batches_}, {"batches_in_arrival_order", arrival_batches_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
@@ -161,13 +162,41 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     TileLayout layout;
   };
 
+  std::size_t cell_bindings() const {
+    return static_cast<std::size_t>(std::count_if(cell_parts_.begin(), cell_parts_.end(), [](const Buffer& b) { return b.size() > 0; }));
+  }
+
   // The mesh once, while the same mesh (same arrays) comes back frame after frame.
   void upload_mesh(const Mesh& mesh) {
     if (&mesh == mesh_ && mesh.tets.size() == mesh_cells_ && mesh.positions.size() == mesh_points_ &&
         mesh.scalars.data() == mesh_scalars_)
       return;
+    // Each array in one binding but the cells, in up to kCellParts: a device whose storage-buffer range is
+    // small (lavapipe's 128 MiB holds 8.4 M cells) still takes a mesh of four times that.
+    const uint64_t range = ctx_.limits().maxStorageBufferRange, points = mesh.positions.size();
+    const uint64_t per_part = range / sizeof(glm::uvec4);
+    auto fits = [&](uint64_t bytes, const std::string& what) {
+      if (bytes > range)
+        throw Error("render.projector (vulkan): the mesh's " + what + " take " + std::to_string(bytes) +
+                    " bytes on the device, more than a storage buffer can hold on this device (maxStorageBufferRange " +
+                    std::to_string(range) + " bytes); use a CPU projector");
+    };
+    if (mesh.tets.size() > kCellParts * per_part)
+      throw Error("render.projector (vulkan): the mesh's " + std::to_string(mesh.tets.size()) + " cells take " +
+                  std::to_string(mesh.tets.size() * sizeof(glm::uvec4)) + " bytes on the device, more than the " +
+                  std::to_string(kCellParts) + " storage buffers it may use for them can hold on this device (" +
+                  std::to_string(kCellParts * per_part) + " cells at maxStorageBufferRange " + std::to_string(range) +
+                  " bytes); use a CPU projector");
+    fits(points * 4 * sizeof(double), std::to_string(points) + " vertices on screen (4 doubles each)");
+    fits(mesh.scalars.size() * sizeof(float), std::to_string(mesh.scalars.size()) + " scalars");
     upload_array<float>(ctx_, positions_, std::span<const float>(&mesh.positions[0].x, mesh.positions.size() * 3), "mesh vertices");
-    upload_array<glm::uvec4>(ctx_, tets_, mesh.tets, "mesh cells");
+    cells_per_part_ = static_cast<uint32_t>(std::min<uint64_t>(per_part, std::max<std::size_t>(mesh.tets.size(), 1)));
+    for (std::size_t part = 0; part < kCellParts; ++part) {
+      const std::size_t first = std::min(part * cells_per_part_, mesh.tets.size());
+      const std::size_t n = std::min<std::size_t>(cells_per_part_, mesh.tets.size() - first);
+      if (part == 0 || n > 0) upload_array<glm::uvec4>(ctx_, cell_parts_[part], std::span(mesh.tets).subspan(first, n), "mesh cells");
+      else cell_parts_[part] = Buffer();
+    }
     upload_array<float>(ctx_, scalars_, mesh.scalars, "mesh scalars");
     ensure_capacity(ctx_, screen_, mesh.positions.size() * 4 * sizeof(double), "vertices on screen");
     ensure_capacity(ctx_, snapped_, mesh.positions.size() * 2 * sizeof(int64_t), "snapped vertices");
@@ -177,14 +206,16 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   CellPush push(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered, uint32_t mode, uint32_t count) const {
     return {count, mode, ordered ? 1u : 0u, mesh.scalar_location == ScalarLocation::point ? 1u : 0u, camera.width, camera.height,
-            layout.tiles_x(), 0, 0, block_capacity_, 0, {0, camera.width - 1, 0, camera.height - 1}};
+            layout.tiles_x(), 0, 0, block_capacity_, 0, cells_per_part_, {0, camera.width - 1, 0, camera.height - 1}};
   }
 
   void bind_cells(VkCommandBuffer cmd, const CellPush& p, uint64_t invocations, const Buffer& counts, const Buffer& out,
                   const Buffer& keys, const Buffer& offsets, Traffic traffic) {
+    // A part the mesh does not reach binds the first in its place.
+    auto part = [&](std::size_t k) { return cell_parts_[k].size() > 0 ? &cell_parts_[k] : &cell_parts_[0]; };
     cells_.dispatch(cmd,
-                    {&tets_, &scalars_, &screen_, &snapped_, &order_buffer_, &row_base_, &tile_col_, &counts, &out, &keys, &blocks_,
-                     &offsets},
+                    {part(0), &scalars_, &screen_, &snapped_, &order_buffer_, &row_base_, &tile_col_, &counts, &out, &keys, &blocks_,
+                     &offsets, part(1), part(2), part(3)},
                     &p, invocations, traffic);
   }
 
@@ -348,6 +379,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     });
     pass_seconds_.fill += timer_.seconds(0, 1);
     if (!visiting) return;
+    // The rank sort's classes, measured when it first runs: a whole-device frame for an exact sorter
+    // never needs it.
+    if (!rank_sort_measured_) sort_.measure(), rank_sort_measured_ = true;
     Batch keyed = b;
     keyed.device = &keys_;
     GpuSortStats stats;
@@ -374,13 +408,14 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   DeviceLists keys_, out_;
   SegmentedSort sort_;
   std::vector<Buffer> scan_sums_, scan_prefix_;
-  Buffer filled_, positions_, tets_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
+  std::array<Buffer, kCellParts> cell_parts_;
+  Buffer filled_, positions_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
   Frame frame_;
-  bool ordered_ = false;
+  bool ordered_ = false, rank_sort_measured_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
   const float* mesh_scalars_ = nullptr;
-  uint32_t block_capacity_ = 4096, blocks_listed_ = 0;
+  uint32_t block_capacity_ = 4096, blocks_listed_ = 0, cells_per_part_ = 1;
   uint64_t mesh_uploads_ = 0, visiting_batches_ = 0, arrival_batches_ = 0;
   struct {
     std::size_t list_count = 0;

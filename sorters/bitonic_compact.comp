@@ -23,6 +23,9 @@ void main() {
   if (e >= total) return;
   const SortRow r = rows[row_of(e, row_count)];
   const uint size = 1u << r.log_size;
+  // A row the device's plan left unwritten (zeros: the host's totals check then fails the sort) maps
+  // nothing, rather than element e of list e.
+  if (((e - r.base) >> r.log_size) >= r.width) return;
   const uvec2 source = row_source(r, e - r.base);
   const uint first = offsets[source.x];
   const uint count = offsets[source.x + 1] - first;

@@ -74,34 +74,34 @@ BitonicNetwork::BitonicNetwork(const VulkanContext& ctx)
       plan_(ctx, bitonic_plan_spv, 4, sizeof(PlanPush), "bitonic_plan"),
       timer_(ctx, 2) {}
 
-// A submission's elements: its two sorting buffers within one binding, and they and its row table (a row
-// has two elements or more: at most 12 B an element) within what the kernels' heap (or the run's budget)
-// leaves after `reserved` bytes, counting the buffers this network holds already, which a larger
-// submission replaces.
-uint64_t BitonicNetwork::capacity(uint64_t reserved) const {
-  const uint64_t binding = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
+// What a submission may take: its sorting buffers' elements within one binding, and the bytes of those two
+// buffers and its row table within what the kernels' heap (or the run's budget) leaves after `reserved`,
+// counting the buffers this network holds already, which a larger submission replaces.
+BitonicNetwork::Room BitonicNetwork::room(uint64_t reserved) const {
   const uint64_t held = ctx_.kernel_heap_available() + sort_a_.size() + sort_b_.size() + rows_.size();
-  return std::min(binding, (held > reserved ? held - reserved : 0) / (2 * sizeof(Segment) + sizeof(SortRow) / 2));
+  return {ctx_.limits().maxStorageBufferRange / sizeof(Segment), held > reserved ? held - reserved : 0};
+}
+
+bool BitonicNetwork::Room::fits(uint64_t elements, uint64_t rows) const {
+  return elements <= elements_max && elements * 2 * sizeof(Segment) + rows * sizeof(SortRow) <= bytes;
 }
 
 void BitonicNetwork::sort(std::vector<BitonicEntry> entries, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats) {
-  const uint64_t binding = ctx_.limits().maxStorageBufferRange / sizeof(Segment);
-  const uint64_t capacity = this->capacity(0);
+  const Room room = this->room(0);
   std::size_t next = 0;
   while (next < entries.size()) {
     uint64_t elements = 0;
     std::size_t end = next;
     while (end < entries.size()) {
       const uint64_t e = uint64_t{entries[end].width} << entries[end].log_size;
-      if (e > capacity)
+      if (!room.fits(e, 1))
         throw Error("bitonic network: one entry (a scanline's lists, or a chunk of a list) needs " + std::to_string(e) +
                     " sorting elements, more than " +
-                    (capacity == binding ? std::string("a storage buffer can hold on this device")
-                                         : "the device memory left (" +
-                                               std::to_string(capacity * (2 * sizeof(Segment) + sizeof(SortRow) / 2) >> 10) +
-                                               " KiB, render.device_budget or the heap) holds twice, with its rows") +
+                    (e > room.elements_max ? std::string("a storage buffer can hold on this device")
+                                           : "the device memory left (" + std::to_string(room.bytes >> 10) +
+                                                 " KiB, render.device_budget or the heap) holds twice") +
                     "; use more tiles (render.tiles) or a smaller chunk");
-      if (elements + e > capacity) break;
+      if (!room.fits(elements + e, end - next + 1)) break;
       elements += e;
       ++end;
     }
@@ -129,7 +129,7 @@ void BitonicNetwork::sort_windows(const Batch& batch, uint32_t chunk, const Devi
   const uint32_t log_chunk = static_cast<uint32_t>(std::countr_zero(chunk));
   const SegmentLists& lists = *batch.lists;
   const uint32_t count = static_cast<uint32_t>(batch.list_count());
-  const uint64_t capacity = this->capacity(plan_bytes(count, log_chunk + 1));
+  const Room room = this->room(plan_bytes(count, log_chunk + 1));
   std::vector<BitonicEntry> alone;
   Layout part;
   uint32_t lo = 0;
@@ -142,14 +142,15 @@ void BitonicNetwork::sort_windows(const Batch& batch, uint32_t chunk, const Devi
     const uint32_t n = static_cast<uint32_t>(lists.list_size(batch.list_begin + i));
     const Windows w = windows_of(n, log_chunk);
     const uint64_t elements = (uint64_t{w.whole} << log_chunk) + (w.last > 0 ? uint64_t{1} << w.last : 0);
-    if (elements > capacity) {
+    const uint32_t rows = (w.whole > 0) + (w.last > 0);
+    if (!room.fits(elements, rows)) {
       flush(i);
       for (uint32_t c = 0; c < n; c += chunk)
         alone.push_back({static_cast<uint32_t>(std::countr_zero(std::bit_ceil(std::min(chunk, n - c)))), i, 1, c});
       lo = i + 1;
       continue;
     }
-    if (part.elements + elements > capacity) flush(i);
+    if (!room.fits(part.elements + elements, part.rows + rows)) flush(i);
     if (w.whole > 0) part.add(log_chunk, w.whole);
     if (w.last > 0) part.add(w.last, 1);
   }

@@ -58,7 +58,11 @@ class BitonicNetwork {
   void sort_chunk(std::vector<BitonicEntry> chunk, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
   void sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
                     GpuSortStats& stats);
-  uint64_t capacity(uint64_t reserved) const;
+  struct Room {
+    uint64_t elements_max, bytes;
+    bool fits(uint64_t elements, uint64_t rows) const;
+  };
+  Room room(uint64_t reserved) const;
   uint64_t plan_bytes(uint32_t lists, uint32_t fields) const;
 
   const VulkanContext& ctx_;

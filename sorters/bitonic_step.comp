@@ -24,7 +24,10 @@ void main() {
   // block's parity is bit phase+1 of the element index.
   const bool reversed = e < final_begin && ((e >> phase_shift) & 1u) != 0u;
   const vec4 a = src[e], b = src[p];
-  const bool b_first = visibility_before(unpack_segment(b), unpack_segment(a));
+  const Segment sa = unpack_segment(a), sb = unpack_segment(b);
+  const bool b_first = visibility_before(sb, sa);
   const bool take_first = (e < p) != reversed;
-  dst[e] = (take_first == b_first) ? b : a;
+  // A tie (values that differ at most in the sign of a zero) keeps each element where it is: taking
+  // the same one on both sides would copy it over the other.
+  dst[e] = (b_first || visibility_before(sa, sb)) && take_first == b_first ? b : a;
 }

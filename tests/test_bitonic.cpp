@@ -162,7 +162,7 @@ TEST(ChunkedBitonicNetwork, EveryWindowSortedAsStdSortSortsItInSubmissionsABudge
       return o;
     };
     // What the lists take on the device, measured without a budget; then room for about 4,000 sorting
-    // elements beside them (44 B each, with the rows): the 20,000-segment lists fit no submission.
+    // elements beside them (32 B each, and 24 B a row): the 20,000-segment lists fit no submission.
     uint64_t lists_bytes = 0;
     {
       VulkanContext free_ctx(options(0));

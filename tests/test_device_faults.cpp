@@ -3,7 +3,8 @@
 // under it; a mesh that cannot fit is an error naming the buffer, its size and the budget; a lost device
 // (VK_ERROR_DEVICE_LOST, injected by render.lose_device_after) ends the frame with an error saying so, and
 // the context refuses every later submission instead of waiting on a device that will not answer; a
-// module that needs a shader feature the device lacks is refused with the feature's name.
+// module that needs a shader feature the device lacks is refused with the feature's name; a storage-buffer
+// range smaller than the mesh's cells binds them in parts.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -90,6 +91,63 @@ TEST(DeviceBudget, AMeshOverTheBudgetIsAnErrorNamingTheSizes) {
   }
   // What failed was given back: nothing stays counted but what the pipeline still holds.
   EXPECT_LE(ctx->kernel_bytes(), uint64_t{1} << 20);
+}
+
+// A device whose storage-buffer range holds fewer cells than the mesh has (lavapipe's 128 MiB: 8.4 M): the
+// vulkan projector binds the cells in parts, the scalar projector's image and counts; a mesh past four
+// parts, or vertices past one binding, is an error naming the array and the range.
+TEST(DeviceBindingRange, CellsOverOneBindingAreBoundInPartsAndPastFourAreAnError) {
+  // 10³ × 6 = 6,000 cells (96,000 B) and 1,331 vertices (42,592 B on screen).
+  const std::string mesh = "[mesh]\ngenerate = \"lattice\"\ncells = 10\nfield = \"marschner_lobb\"\n"
+                           "[image]\nwidth = 48\nheight = 40\n[render]\ntiles = [4, 4]\n";
+  auto limited = [](uint64_t range) {
+    VulkanContext::Options o;
+    o.validation = true;
+    o.binding_limit = range;
+    return std::make_unique<VulkanContext>(o);
+  };
+  for (const char* sorter : {"radix", "bitonic"}) {
+    SCOPED_TRACE(sorter);
+    const std::vector<std::string> m = {"render.sorter.name=\"" + std::string(sorter) + "\"", "render.compositor.name=\"exact\""};
+    std::vector<std::string> device = m, host = m;
+    device.push_back("render.projector.name=\"vulkan\"");
+    host.push_back("render.projector.name=\"scalar\"");
+    auto ctx = limited(80000);  // 5,000 cells a binding: two parts
+    Pipeline parts(scene_of(mesh, device), ctx.get());
+    const FrameResult a = parts.render(1);
+    Pipeline reference(scene_of(mesh, host), &vulkan());
+    const FrameResult b = reference.render(1);
+    EXPECT_EQ(parts.run_record(a)["modules"]["projector"]["report"]["cell_bindings"].get<int>(), 2);
+    EXPECT_GT(a.batches, 1u) << "the range also cuts the batches";
+    EXPECT_EQ(a.stats.segments, b.stats.segments);
+    EXPECT_EQ(a.stats.covered_pixels, b.stats.covered_pixels);
+    double d = 0.0;
+    for (std::size_t k = 0; k < a.image.pixels.size(); ++k)
+      for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(double(a.image.pixels[k][c]) - double(b.image.pixels[k][c])));
+    EXPECT_LE(d, 1e-5);
+    EXPECT_GT(b.stats.segments, 0u);
+    EXPECT_EQ(ctx->validation_messages(), 0u);
+  }
+  const std::vector<std::string> whole = {"render.projector.name=\"vulkan\"", "render.sorter.name=\"radix\"",
+                                          "render.compositor.name=\"exact\""};
+  const std::vector<std::pair<uint64_t, std::string>> refused = {
+      {20000, "6000 cells"},                // 1,250 cells a binding, four parts hold 5,000
+      {40000, "1331 vertices on screen"}};  // the cells fit three parts; the vertices' 42,592 B no binding
+  for (const auto& [range, names] : refused) {
+    SCOPED_TRACE(range);
+    auto ctx = limited(range);
+    try {
+      Pipeline p(scene_of(mesh, whole), ctx.get());
+      p.render(1);
+      FAIL() << "a mesh past the binding range rendered";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("render.projector (vulkan)"), std::string::npos) << m;
+      EXPECT_NE(m.find(names), std::string::npos) << m;
+      EXPECT_NE(m.find("maxStorageBufferRange " + std::to_string(range)), std::string::npos) << m;
+      EXPECT_EQ(m.find("internal"), std::string::npos) << m;
+    }
+  }
 }
 
 TEST(DeviceBudget, ABufferFreedIsNoLongerCounted) {

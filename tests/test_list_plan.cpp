@@ -118,8 +118,9 @@ void check_batch(const VulkanContext& ctx, ListPlan& plan, const Batch& batch, u
     EXPECT_LE(total, chunk);
     EXPECT_GT(total, 1u) << "a tile with nothing to sort";
     const uint32_t next = tile.x + tile.y;
-    if (next < count && next / ListPlan::kBlock == tile.x / ListPlan::kBlock && size(next) <= chunk)
+    if (next < count && next / ListPlan::kBlock == tile.x / ListPlan::kBlock && size(next) <= chunk) {
       EXPECT_GT(total + size(next), chunk) << "the tile could have taken list " << next;
+    }
   }
   for (uint32_t i = 0; i < count; ++i) {
     const uint32_t n = size(i);

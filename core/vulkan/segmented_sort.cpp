@@ -258,7 +258,8 @@ void SegmentedSort::measure() {
   static std::mutex cache_mutex;
   static std::map<std::string, std::pair<ClassBounds, nlohmann::json>> cache;
   const std::string key =
-      ctx_.describe()["name"].get<std::string>() + "/" + std::to_string(emulated_width_) + "/" + std::to_string(required_width_);
+      ctx_.describe()["name"].get<std::string>() + "/" + std::to_string(emulated_width_) + "/" + std::to_string(required_width_) +
+      "/" + std::to_string(ctx_.limits().maxStorageBufferRange);
   {
     std::lock_guard lock(cache_mutex);
     if (auto it = cache.find(key); it != cache.end()) {
@@ -309,6 +310,9 @@ void SegmentedSort::measure_now(const Batch* sample) {
   std::size_t real_rungs = 0;
   const uint64_t handed_on = handed_on_;
   for (uint32_t len : lengths) {
+    // A list longer than a batch holds can come in no frame on this device (a storage-buffer range made
+    // small, for tests): nothing to time.
+    if (len > DeviceLists::max_segments(ctx_)) break;
     std::vector<uint32_t> picked;
     uint64_t picked_segments = 0;
     if (sample)

@@ -225,6 +225,8 @@ VulkanContext::VulkanContext(const Options& options)
                         (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_SHUFFLE_BIT) &&
                         (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_BASIC_BIT);
     properties_ = props2.properties;
+    if (options.binding_limit > 0 && options.binding_limit < properties_.limits.maxStorageBufferRange)
+      properties_.limits.maxStorageBufferRange = static_cast<uint32_t>(options.binding_limit);
     max_allocation_ = maintenance3.maxMemoryAllocationSize;
     if (driver_.driverID == VK_DRIVER_ID_MESA_LLVMPIPE) loop_limit_ = 65535;
     vkGetPhysicalDeviceMemoryProperties(physical_, &memory_props_);

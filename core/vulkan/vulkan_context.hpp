@@ -48,6 +48,9 @@ class VulkanContext {
     // For tests: shader features left off as a device without them would have them ("shaderInt64",
     // "shaderFloat64", "shaderFloat16"), so the errors that name a missing feature run on any driver.
     std::vector<std::string> withhold_features = {};
+    // For tests: a storage-buffer range (maxStorageBufferRange) smaller than the device's (0: the
+    // device's), so that what a small range cuts into parts runs on any driver.
+    uint64_t binding_limit = 0;
   };
 
   explicit VulkanContext(const Options& options);
