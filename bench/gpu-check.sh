@@ -298,7 +298,7 @@ device() {
     cap=$(( budget * 10 / 100 )) step "whole-device-$wd_sorter" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
       --set render.projector.name=vulkan --set render.sorter.name=$wd_sorter "${wd_extra[@]}" \
       --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_sorter"
-    rm -f "$res/whole-device-$wd_sorter.exr"
+    [ "$wd_sorter" = radix ] || rm -f "$res/whole-device-$wd_sorter.exr"
   done
   whole_device_summary
   # Overlapped uploads (render.overlap_uploads) on and off: the same lattice projected on the CPU, sorted by
@@ -310,9 +310,17 @@ device() {
     cap=$(( budget * 6 / 100 )) step "overlap-uploads-$ov" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${ov_sets[@]}" \
       --set render.sorter.name=radix --set render.compositor.name=exact --set render.memory=\"staged\" --set render.overlap_uploads=$ov \
       --set render.warmup=1 -o "$res/overlap-uploads-$ov"
-    rm -f "$res/overlap-uploads-$ov.exr" "$res/overlap-uploads-$ov.png"
+    [ "$ov" = false ] || rm -f "$res/overlap-uploads-$ov.exr"
+    rm -f "$res/overlap-uploads-$ov.png"
   done
   overlap_summary
+  # The same lattice, sorter and compositor projected on the CPU (overlap off) and on the device (the whole
+  # frame there): issue 22's image agreement at the target's size, from frames already rendered.
+  if [ -s "$res/whole-device-radix.exr" ] && [ -s "$res/overlap-uploads-false.exr" ]; then
+    echo "whole device against CPU projection (radix, exact): $("${bx[@]}" "$b/bin/strata" compare "$res/overlap-uploads-false.exr" \
+      "$res/whole-device-radix.exr" 2>&1 | tr -d '\n ' ) (within 1e-5 wanted)" | tee -a "$res/steps.txt"
+  fi
+  rm -f "$res/whole-device-radix.exr" "$res/overlap-uploads-false.exr"
   cap=$(( $(left) - 15 )) step matrix "${bx[@]}" "$b/bin/strata" bench "$b/configs/bench/gpu-check.toml" -o "$work/matrix"
   if [ -s "$work/matrix/results.json" ]; then
     if "$python" -c 'import matplotlib, numpy' 2> /dev/null; then
