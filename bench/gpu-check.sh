@@ -291,14 +291,17 @@ device() {
   # figure.
   local wd_sets=(--set mesh.cells=138 --set image.width=1024 --set image.height=1024)
   grep -q '^0: .*(CPU)' "$res/devices.txt" && wd_sets=(--set mesh.cells=16 --set image.width=256 --set image.height=256)
-  local wd_sorter
-  for wd_sorter in bucketed radix; do
+  # bucketed once more with its lists put in visiting order first (list_order = visiting): what leaving
+  # them as the device filled them (the default for an exact sorter) gains or costs on this device.
+  local wd_run
+  for wd_run in bucketed radix bucketed-visiting; do
     local wd_extra=()
-    [ "$wd_sorter" = bucketed ] && wd_extra=(--set render.sorter.placement=device)
-    cap=$(( budget * 10 / 100 )) step "whole-device-$wd_sorter" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
-      --set render.projector.name=vulkan --set render.sorter.name=$wd_sorter "${wd_extra[@]}" \
-      --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_sorter"
-    [ "$wd_sorter" = radix ] || rm -f "$res/whole-device-$wd_sorter.exr"
+    [ "$wd_run" != radix ] && wd_extra=(--set render.sorter.placement=device)
+    [ "$wd_run" = bucketed-visiting ] && wd_extra+=(--set render.projector.list_order=visiting)
+    cap=$(( budget * 8 / 100 )) step "whole-device-$wd_run" "${bx[@]}" "$b/bin/strata" render "$b/configs/default.toml" "${wd_sets[@]}" \
+      --set render.projector.name=vulkan --set render.sorter.name=${wd_run%-visiting} "${wd_extra[@]}" \
+      --set render.compositor.name=exact --set render.warmup=1 -o "$res/whole-device-$wd_run"
+    [ "$wd_run" = radix ] || rm -f "$res/whole-device-$wd_run.exr"
   done
   whole_device_summary
   # Overlapped uploads (render.overlap_uploads) on and off: the same lattice projected on the CPU, sorted by
@@ -374,6 +377,8 @@ for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     down = sum(w["device_to_host_bytes"] for w in work.values())
     cells = r["stats"]["tets"]
     sorter = r["modules"]["sorter"]["name"]
+    if r["modules"]["projector"]["params"].get("list_order") == "visiting":
+        sorter += " (lists put in visiting order first)"
     rows.append((frame, sorter))
     print(f"whole device {path.rsplit('/', 1)[-1]}: {sorter}, {cells} cells, {r['stats']['segments']:,} segments, "
           f"frame {frame:.3f} s (the one timed frame's phases, which one process runs one after another), "

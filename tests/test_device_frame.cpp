@@ -63,6 +63,8 @@ TEST_F(DeviceFrame, SameImageAndStatisticsAsTheHostProjectedFrame) {
         const Rendered host = render(scene, with("scalar")), device = render(scene, with("vulkan"));
         EXPECT_EQ(device.record["work"]["lists"].get<std::string>().rfind("on the device", 0), 0u) << device.record["work"]["lists"];
         EXPECT_FALSE(host.record["work"].contains("lists"));
+        EXPECT_EQ(device.record["modules"]["projector"]["runs_on"], "device");
+        EXPECT_EQ(host.record["modules"]["projector"]["runs_on"], "host");
         EXPECT_LE(max_difference(host.frame.image, device.frame.image), 1e-5);
         EXPECT_EQ(host.frame.stats.segments, device.frame.stats.segments);
         EXPECT_EQ(host.frame.stats.covered_pixels, device.frame.stats.covered_pixels);

@@ -32,6 +32,7 @@ template <class Module>
 ModuleRecord module_record(const ModuleInstance<Module>& m) {
   ModuleRecord r{m.name, m.params.to_json(), m->report()};
   if constexpr (requires { m->residence(); }) r.runs_on = m->residence() == Residence::device ? "device" : "host";
+  if constexpr (requires { m->on_device(); }) r.runs_on = m->on_device() ? "device" : "host";
   return r;
 }
 
