@@ -102,7 +102,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         sort_(ctx) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> counts = count(mesh, camera, layout);
+    const std::vector<uint32_t> counts = count(mesh, camera, layout, true);
     SegmentLists lists;
     lists.allocate(layout, counts, std::move(spare_), threads_);
     // As the image stage does: the first frame of a size sets the batches, later ones reuse its buffers.
@@ -110,7 +110,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       host_capacity_ = {lists.list_count(), max_batch_segments()};
     for (Batch& b : plan_batches(lists, host_capacity_.segments)) {
       out_.reserve(b);
-      fill_pass(b, out_, true);
+      fill_pass(b, out_);
       out_.download(b);
     }
     return lists;
@@ -118,11 +118,13 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   DeviceProjection* on_device() override { return this; }
 
-  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
+  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
     pass_seconds_ = {};
     visiting_batches_ = arrival_batches_ = 0;
+    visiting_ = arrival_order_read || always_visiting_;
     upload_mesh(mesh);
-    const std::vector<uint32_t> order = cell_order(mesh, camera, order_, threads_);
+    // Lists left as filled keep no visiting order, so the cells need no sort by depth for one.
+    const std::vector<uint32_t> order = visiting_ ? cell_order(mesh, camera, order_, threads_) : std::vector<uint32_t>{};
     ordered_ = !order.empty();
     if (ordered_) upload_array<uint32_t>(ctx_, order_buffer_, order, "cell visiting order");
     else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
@@ -133,9 +135,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     return counts;
   }
 
-  void fill(const Batch& b, DeviceLists& out, bool arrival_order_read) override {
+  void fill(const Batch& b, DeviceLists& out) override {
     if (!frame_.mesh) throw Error("internal: vulkan projector filled before it counted");
-    fill_pass(b, out, arrival_order_read || always_visiting_);
+    fill_pass(b, out);
   }
 
   // A batch's segments three times over on the device (filled, their keys, and in order), each with room
@@ -144,7 +146,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   uint64_t max_batch_segments() const override { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_, 9)); }
 
   nlohmann::json report() const override {
-    return {{"order", to_string(order_)}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
+    return {{"order", to_string(order_)}, {"cells_sorted_by_depth", ordered_}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
             {"device_seconds", pass_seconds_.count + pass_seconds_.offsets + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
             {"device_seconds_by_pass",
              {{"count", pass_seconds_.count}, {"offsets", pass_seconds_.offsets}, {"fill", pass_seconds_.fill},
@@ -328,8 +330,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   }
 
   // The batch's segments into `out` (its offsets first, from the counts): in visiting order, or where
-  // not `visiting`, straight into `out` in the order the atomic cursors hand out places.
-  void fill_pass(const Batch& b, DeviceLists& out, bool visiting) {
+  // the frame needs none, straight into `out` in the order the atomic cursors hand out places.
+  void fill_pass(const Batch& b, DeviceLists& out) {
+    const bool visiting = visiting_;
     ++(visiting ? visiting_batches_ : arrival_batches_);
     offsets_pass(b, out);
     const Mesh& mesh = *frame_.mesh;
@@ -411,7 +414,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   std::array<Buffer, kCellParts> cell_parts_;
   Buffer filled_, positions_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
   Frame frame_;
-  bool ordered_ = false, rank_sort_measured_ = false;
+  bool ordered_ = false, visiting_ = true, rank_sort_measured_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
   const float* mesh_scalars_ = nullptr;

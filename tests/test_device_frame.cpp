@@ -82,14 +82,16 @@ TEST_F(DeviceFrame, SameImageAndStatisticsAsTheHostProjectedFrame) {
 // An exact sorter's result is the one visibility order of the values, so lists left in the order the
 // device filled them (on these scenes not the visiting order, lavapipe's included: a k-buffer fed them
 // counted other inversions when tried) give every exact sorter the image of lists in visiting order, bit for bit, in both memory modes; and
-// they spare the rank sort and gather. Truncating bitonic keeps a window of what arrived: visiting order.
+// they spare the rank sort and gather, and the cells' sort by depth that `order = "centroid"` asks for.
+// Truncating bitonic keeps a window of what arrived: visiting order.
 TEST_F(DeviceFrame, ListsLeftAsFilledGiveEveryExactSorterTheVisitingOrdersImage) {
   const std::vector<std::vector<std::string>> sorters = {
       {"render.sorter.name=\"bitonic\""},
       {"render.sorter.name=\"chunked_bitonic\"", "render.sorter.chunk=8"},
       {"render.sorter.name=\"radix\""},
       {"render.sorter.name=\"radix\"", "render.sorter.chunk=4"},
-      {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\""}};
+      {"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\""},
+      {"render.sorter.name=\"radix\"", "render.projector.order=\"centroid\""}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const auto& sorter : sorters)
       for (const std::string& scene : scenes()) {
@@ -108,6 +110,10 @@ TEST_F(DeviceFrame, ListsLeftAsFilledGiveEveryExactSorterTheVisitingOrdersImage)
         EXPECT_GT(spared["batches_in_arrival_order"].get<uint64_t>(), 0u);
         EXPECT_EQ(spared["device_seconds_by_pass"]["rank_sort"].get<double>(), 0.0);
         EXPECT_EQ(spared["device_seconds_by_pass"]["gather"].get<double>(), 0.0);
+        // The cells are sorted by depth only for a visiting order that is kept.
+        const bool centroid = sorter.back().find("centroid") != std::string::npos;
+        EXPECT_FALSE(spared["cells_sorted_by_depth"].get<bool>());
+        EXPECT_EQ(kept["cells_sorted_by_depth"].get<bool>(), centroid);
         EXPECT_GT(kept["batches_in_visiting_order"].get<uint64_t>(), 0u);
         EXPECT_EQ(kept["batches_in_arrival_order"].get<uint64_t>(), 0u);
         EXPECT_EQ(filled.frame.stats.segments, ordered.frame.stats.segments);

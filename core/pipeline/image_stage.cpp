@@ -170,7 +170,7 @@ std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, S
     batch.device = device_lists_.get();
     clock.timed(phases.project, work.project, [&] {
       device_lists_->reserve(batch);
-      projection.fill(batch, *device_lists_, sorter_->reads_arrival_order());
+      projection.fill(batch, *device_lists_);
     });
     clock.timed(phases.sort, work.sort, [&] { sorter_->sort(batch); });
     clock.counted(work.statistics_copy, [&] { inversions += inversions_->count(*device_lists_); });
@@ -187,7 +187,7 @@ std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection
   // Counts come back to size the lists; segments stay on the device, batch by batch.
   const PhaseClock clock{vulkan_};
   clock.timed(phases.project, work.project, [&] {
-    const std::vector<uint32_t> counts = projection.count(mesh, camera, layout);
+    const std::vector<uint32_t> counts = projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
     SegmentLists fresh;
     fresh.allocate_offsets(layout, counts, std::move(lists), 0);
     lists = std::move(fresh);
