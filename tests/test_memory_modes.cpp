@@ -4,11 +4,14 @@
 // says which mode ran and what crossed between host and device.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "core/config.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/vulkan/device_memory.hpp"
+#include "core/vulkan/transfers.hpp"
+#include "core/vulkan/vulkan_buffer.hpp"
 #include "tests/registered.hpp"
 #include "tests/vulkan_fixture.hpp"
 
@@ -81,6 +84,20 @@ TEST(MemoryMode, AutoMapsUnifiedMemoryAndStagesADiscreteGpusHeap) {
   EXPECT_EQ(pick_memory_type(discrete, 0b011, BufferRole::kernel, MemoryMode::mapped), 1);
   EXPECT_EQ(pick_memory_type(discrete, 0b001, BufferRole::staging, MemoryMode::staged), -1);
   EXPECT_THROW(choose_memory_mode(unified, "pinned"), Error);
+}
+
+// The GPU tests' contexts start every kernel buffer as ones, as a discrete GPU's fresh memory holds
+// what was there before (lavapipe's is often zero), so a kernel reading what nothing wrote shows it; a
+// staging buffer the host fills is left as it comes.
+TEST(NewBuffers, StartAsOnesInBothModes) {
+  for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    const VulkanContext& ctx = vulkan(mode);
+    ASSERT_TRUE(ctx.fills_new_buffers());
+    const Buffer b(ctx, 4096 + 12, "test buffer");
+    std::vector<uint32_t> back(b.size() / 4, 0);
+    download(ctx, b, 0, back.data(), back.size() * 4);
+    EXPECT_EQ(std::count(back.begin(), back.end(), 0xFFFFFFFFu), std::ptrdiff_t(back.size())) << to_string(mode);
+  }
 }
 
 TEST(TransferQueue, ADedicatedCopyFamilyElseASecondComputeQueueElseTheComputeQueue) {

@@ -1,7 +1,7 @@
 #pragma once
 // The Vulkan contexts (validation layer on) shared by every GPU test: one per memory mode, the staged one
 // with the layer's synchronisation checks as well, since its copies and kernels need barriers that one
-// memory type never shows missing. A check after each test that the layer stayed silent in both.
+// memory type never shows missing; new buffers filled with ones, as a GPU's fresh memory is not zero. A check after each test that the layer stayed silent in both.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -17,6 +17,7 @@ inline VulkanContext& vulkan(MemoryMode mode = MemoryMode::mapped) {
     o.validation = true;
     o.memory = memory;
     o.sync_validation = sync;
+    o.fill_new_buffers = true;
     return std::make_unique<VulkanContext>(o);
   };
   if (mode == MemoryMode::staged) {

@@ -36,6 +36,7 @@ VulkanContext::Options vulkan_options(const Scene& scene) {
   VulkanContext::Options o;
   o.device = scene.device;
   o.validation = scene.validation;
+  o.fill_new_buffers = scene.validation;
   o.memory = scene.memory;
   o.budget_bytes = scene.device_budget_mib << 20;
   o.lose_device_after = scene.lose_device_after;

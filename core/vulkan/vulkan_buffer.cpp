@@ -51,6 +51,7 @@ Buffer::Buffer(const VulkanContext& ctx, std::size_t bytes, const char* what, Bu
     // has one memory type), so the mode behaves here as it must on a discrete GPU.
     if (role == BufferRole::staging || ctx.memory_mode() == MemoryMode::mapped)
       vk_check(vkMapMemory(device_, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+    if (role == BufferRole::kernel && ctx.fills_new_buffers()) ctx.fill_with_ones(buffer_);
   } catch (...) {
     release();
     throw;

@@ -329,6 +329,11 @@ VulkanContext::VulkanContext(const Options& options)
     VkFenceCreateInfo fi{};
     fi.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
     vk_check(vkCreateFence(device_, &fi, nullptr, &fence_), "vkCreateFence");
+    fill_new_buffers_ = options.fill_new_buffers;
+    if (fill_new_buffers_) {
+      vk_check(vkCreateCommandPool(device_, &pi, nullptr, &fill_pool_), "vkCreateCommandPool");
+      vk_check(vkCreateFence(device_, &fi, nullptr, &fill_fence_), "vkCreateFence");
+    }
   } catch (...) {
     release();
     throw;
@@ -343,6 +348,8 @@ void VulkanContext::release() {
     staging_.reset();
     if (fence_) vkDestroyFence(device_, fence_, nullptr);
     if (pool_) vkDestroyCommandPool(device_, pool_, nullptr);
+    if (fill_fence_) vkDestroyFence(device_, fill_fence_, nullptr);
+    if (fill_pool_) vkDestroyCommandPool(device_, fill_pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
   }
   if (surface_) vkDestroySurfaceKHR(instance_, surface_, nullptr);
@@ -353,6 +360,7 @@ void VulkanContext::release() {
     if (destroy) destroy(instance_, messenger_, nullptr);
   }
   if (instance_) vkDestroyInstance(instance_, nullptr);
+  fill_fence_ = VK_NULL_HANDLE, fill_pool_ = VK_NULL_HANDLE;
   fence_ = VK_NULL_HANDLE, pool_ = VK_NULL_HANDLE, device_ = VK_NULL_HANDLE, messenger_ = VK_NULL_HANDLE,
   instance_ = VK_NULL_HANDLE;
 }
@@ -486,6 +494,42 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
   submit(queue_, si, fence_, "vkQueueSubmit");
   if (!semaphores.empty()) ++semaphore_waits_;
   wait(fence_, "vkWaitForFences");
+}
+
+void VulkanContext::fill_with_ones(VkBuffer buffer) const {
+  std::lock_guard fill_lock(fill_mutex_);
+  VkCommandBufferAllocateInfo ai{};
+  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+  ai.commandPool = fill_pool_;
+  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  ai.commandBufferCount = 1;
+  VkCommandBuffer cmd = VK_NULL_HANDLE;
+  vk_check(vkAllocateCommandBuffers(device_, &ai, &cmd), "vkAllocateCommandBuffers");
+  struct Free {
+    VkDevice d;
+    VkCommandPool p;
+    VkCommandBuffer c;
+    ~Free() { vkFreeCommandBuffers(d, p, 1, &c); }
+  } free_on_exit{device_, fill_pool_, cmd};
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+  vkCmdFillBuffer(cmd, buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
+  vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+  VkSubmitInfo si{};
+  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &cmd;
+  vk_check(vkResetFences(device_, 1, &fill_fence_), "vkResetFences");
+  {
+    std::lock_guard lock(queue_mutex_);
+    if (lost_) throw Error("the Vulkan device was lost earlier in this run (VK_ERROR_DEVICE_LOST); nothing more can run on it");
+    const VkResult r = vkQueueSubmit(queue_, 1, &si, fill_fence_);
+    if (r == VK_ERROR_DEVICE_LOST) lost_ = true;
+    vk_check(r, "vkQueueSubmit (filling a new buffer)");
+  }
+  wait(fill_fence_, "vkWaitForFences");
 }
 
 void VulkanContext::submit(VkQueue queue, const VkSubmitInfo& si, VkFence fence, const char* what) const {

@@ -51,6 +51,10 @@ class VulkanContext {
     // For tests: a storage-buffer range (maxStorageBufferRange) smaller than the device's (0: the
     // device's), so that what a small range cuts into parts runs on any driver.
     uint64_t binding_limit = 0;
+    // For tests (and runs with `validation`): every new kernel buffer starts as 0xFF bytes (NaN floats,
+    // all-ones counters), since a discrete GPU's fresh allocation holds whatever was there before, where
+    // lavapipe's is often zero; a kernel that reads what nothing wrote then shows it here.
+    bool fill_new_buffers = false;
   };
 
   explicit VulkanContext(const Options& options);
@@ -154,6 +158,11 @@ class VulkanContext {
   void run(const std::function<void(VkCommandBuffer)>& record) const;
   bool lost() const { return lost_.load(); }
 
+  // Options::fill_new_buffers, and the fill itself: `buffer`'s every byte 0xFF, by a copy command of its
+  // own (not one of run()'s, nor counted for render.lose_device_after), waited for.
+  bool fills_new_buffers() const { return fill_new_buffers_; }
+  void fill_with_ones(VkBuffer buffer) const;
+
   // Validation messages seen by this context (tests require zero) and the last few of them (for the
   // failure a test reports).
   std::size_t validation_messages() const { return messages_.load(); }
@@ -191,6 +200,11 @@ class VulkanContext {
   mutable std::vector<std::pair<VkSemaphore, uint64_t>> next_run_waits_;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkFence fence_ = VK_NULL_HANDLE;
+  // fill_with_ones()'s own pool and fence, so a buffer made while a run() records needs neither of run()'s.
+  bool fill_new_buffers_ = false;
+  mutable std::mutex fill_mutex_;
+  VkCommandPool fill_pool_ = VK_NULL_HANDLE;
+  VkFence fill_fence_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
   VkPhysicalDeviceMemoryProperties memory_props_{};
   MemoryChoice memory_{MemoryMode::mapped, ""};
