@@ -11,6 +11,7 @@ add_library(strata_projectors OBJECT
   vulkan_projector.cpp)
 strata_shader(strata_projectors project_vertices.comp)
 strata_shader(strata_projectors project_cells.comp)
+strata_shader(strata_projectors project_bin.comp)
 strata_shader(strata_projectors project_gather.comp)
 strata_shader(strata_projectors project_offsets.comp)
 

@@ -6,7 +6,8 @@
 // planes give the exit and entry. One invocation a cell whose pixel box is small; a larger cell's box is
 // cut into blocks of kBlock × kBlock pixels, listed by the count pass, one invocation a block (so that no
 // invocation runs long: lavapipe stops loops past a budget). Modes: 0 counts (and lists large cells'
-// blocks), 1 fills, 2 counts a block, 3 fills a block. Counting adds one per covered pixel to its list's
+// blocks), 1 fills, 2 counts a block, 3 fills a block, 4 writes each cell's pixel box (for a frame in
+// several batches, whose fills run only the cells project_bin.comp binned for them). Counting adds one per covered pixel to its list's
 // count; filling appends the segment to its list at a place an atomic counter gives, with a key of the
 // cell's visiting rank, by which the lists are then put in visiting order (vulkan_projector.cpp), as the
 // CPU projectors emit them; a fill for a sorter that needs no such order writes no keys.
@@ -32,6 +33,11 @@ layout(std430, binding = 11) readonly buffer Offsets { uint offsets[]; };  // fi
 layout(std430, binding = 12) readonly buffer Tets1 { uvec4 tets1[]; };
 layout(std430, binding = 13) readonly buffer Tets2 { uvec4 tets2[]; };
 layout(std430, binding = 14) readonly buffer Tets3 { uvec4 tets3[]; };
+// Mode 4: per rank, the pixel centres its box holds, x0 | x1 << 16, y0 | y1 << 16 (x0 > x1: none, or a
+// large cell, filled block by block); project_bin.comp reads them.
+layout(std430, binding = 15) writeonly buffer Boxes { uvec2 boxes[]; };
+// Mode 1 with `binned`: [0] the ranks binned for the batch, then the ranks.
+layout(std430, binding = 16) readonly buffer Bin { uint bin[]; };
 
 layout(push_constant) uniform Push {
   uint count;        // cells (modes 0, 1) or blocks (2, 3)
@@ -43,6 +49,7 @@ layout(push_constant) uniform Push {
   uint block_capacity;        // triples `blocks` holds
   uint keyed;                 // fill: write each segment's visiting-rank key (else the lists stay as filled)
   uint cells_per_part;        // cells in each of Tets0..Tets3 but the last
+  uint binned;                // mode 1: item i is the cell of rank bin[1 + i] (else of rank i)
   ivec4 batch_box;            // fill: the batch's pixels lie in x in [.x, .y], y in [.z, .w]; counts: the image
 };
 
@@ -89,8 +96,9 @@ dvec2 interpolate(dvec3 a, dvec3 b, dvec3 d, double sa, double sb, double sd, do
 void main() {
   const uint item = invocation_index();
   if (item >= count) return;
-  const bool per_block = mode >= 2u, filling = mode == 1u || mode == 3u;
-  const uint rank = per_block ? blocks[2u + 3u * item] : item;
+  const bool per_block = mode == 2u || mode == 3u, filling = mode == 1u || mode == 3u, boxing = mode == 4u;
+  const uint rank = per_block ? blocks[2u + 3u * item] : mode == 1u && binned != 0u ? bin[1u + item] : item;
+  const uvec2 no_box = uvec2(0xffffu, 0xffffu);
   const uint c = ordered != 0u ? order[rank] : rank;
   const uint part = c / cells_per_part, within = c - part * cells_per_part;
   const uvec4 t = part == 0u ? tets0[within] : part == 1u ? tets1[within] : part == 2u ? tets2[within] : tets3[within];
@@ -99,6 +107,10 @@ void main() {
   for (int k = 0; k < 4; ++k) {
     q[k] = snapped[t[k]];
     far = far || q[k].x == kFarVertex;
+  }
+  if (far && boxing) {
+    boxes[rank] = no_box;
+    return;
   }
   if (far) {
     // Unsnapped, its box tells a cell that misses the image from one too large for exact arithmetic.
@@ -115,6 +127,11 @@ void main() {
     qx0 = min(qx0, q[k].x), qx1 = max(qx1, q[k].x), qy0 = min(qy0, q[k].y), qy1 = max(qy1, q[k].y);
   }
   const ivec2 xs = centres_within(qx0, qx1, width), ys = centres_within(qy0, qy1, height);
+  if (boxing) {
+    const bool inline_box = xs.x <= xs.y && ys.x <= ys.y && uint(xs.y - xs.x + 1) * uint(ys.y - ys.x + 1) <= kInlinePixels;
+    boxes[rank] = inline_box ? uvec2(uint(xs.x) | uint(xs.y) << 16, uint(ys.x) | uint(ys.y) << 16) : no_box;
+    return;
+  }
   if (xs.x > xs.y || ys.x > ys.y) return;
   ivec2 x_range = xs, y_range = ys;
   if (per_block) {

@@ -6,6 +6,8 @@
 // per list by the segmented sort (core/vulkan/segmented_sort.hpp) and the segments gathered in that order
 // (project_gather.comp), so each list holds what `scalar` emits, in the order `scalar` emits it
 // (DESIGN.md's coverage rule exactly, values in double precision as the CPU projectors compute them).
+// A frame in several batches writes each cell's pixel box once, and each batch's fill runs only the
+// cells whose box meets the batch's (project_bin.comp), not every cell of the mesh again.
 // project() brings the lists back to the host; through DeviceProjection they stay on the device for a
 // device sorter and compositor (the image stage's whole-device frame). There, a sorter whose result
 // depends on segment values alone (every exact one) gets the lists as filled: the rank sort and gather,
@@ -31,6 +33,7 @@
 #include "projectors/coverage.hpp"
 #include "projectors/projection_driver.hpp"
 
+#include "project_bin.spv.h"
 #include "project_cells.spv.h"
 #include "project_gather.spv.h"
 #include "project_offsets.spv.h"
@@ -46,10 +49,15 @@ struct CellPush {
   uint32_t count, mode, ordered, point_data;
   int32_t width, height, tiles_x;
   uint32_t list_begin, list_end, block_capacity;
-  uint32_t keyed, cells_per_part;
-  alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 48, where the shader's block puts an ivec4
+  uint32_t keyed, cells_per_part, binned;
+  alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 64, where the shader's block puts an ivec4
 };
-static_assert(offsetof(CellPush, batch_box) == 48 && sizeof(CellPush) == 64, "project_cells.comp's push block");
+static_assert(offsetof(CellPush, batch_box) == 64 && sizeof(CellPush) == 80, "project_cells.comp's push block");
+struct BinPush {
+  uint32_t count;
+  alignas(16) glm::ivec4 batch_box;
+};
+static_assert(offsetof(BinPush, batch_box) == 16 && sizeof(BinPush) == 32, "project_bin.comp's push block");
 struct GatherPush {
   uint32_t segment_count, list_count;
 };
@@ -58,9 +66,11 @@ struct OffsetsPush {
 };
 // project_offsets.comp: a chunk per invocation, and at most kSerialChunks chunk sums scanned by one.
 constexpr uint32_t kOffsetChunk = 64, kSerialChunks = 4096;
-enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3 };
+enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3, kBoxes = 4 };
 // project_cells.comp's bindings of the cells (Tets0..Tets3).
 constexpr std::size_t kCellParts = 4;
+// A cell's pixel box (two 16-bit pairs) and its place in a batch's bin.
+constexpr uint64_t kBoxBytes = 2 * sizeof(uint32_t), kBinBytes = sizeof(uint32_t);
 
 // Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
 // sort of cells by depth runs on the host's `threads`), and what a whole-device frame spares.
@@ -93,7 +103,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         threads_(static_cast<int>(p.integer("threads"))),
         always_visiting_(p.text("list_order") == "visiting"),
         vertices_(ctx, project_vertices_spv, 4, sizeof(VertexPush), "project_vertices"),
-        cells_(ctx, project_cells_spv, 12 + kCellParts - 1, sizeof(CellPush), "project_cells"),
+        cells_(ctx, project_cells_spv, 12 + kCellParts - 1 + 2, sizeof(CellPush), "project_cells"),
+        bin_(ctx, project_bin_spv, 2, sizeof(BinPush), "project_bin"),
         gather_(ctx, project_gather_spv, 4, sizeof(GatherPush), "project_gather"),
         offsets_(ctx, project_offsets_spv, 3, sizeof(OffsetsPush), "project_offsets"),
         timer_(ctx, 2),
@@ -120,7 +131,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
     pass_seconds_ = {};
-    visiting_batches_ = arrival_batches_ = 0;
+    visiting_batches_ = arrival_batches_ = binned_batches_ = cells_filled_ = 0;
+    boxes_written_ = false;
     visiting_ = arrival_order_read || always_visiting_;
     upload_mesh(mesh);
     // Lists left as filled keep no visiting order, so the cells need no sort by depth for one.
@@ -143,16 +155,22 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   // A batch's segments three times over on the device (filled, their keys, and in order), each with room
   // for a sorter's two copies: nine buffers of the batch within the heap, but each its own binding, so
   // a device whose binding range is the bound (a discrete GPU's 4 GiB) takes whole ranges.
-  uint64_t max_batch_segments() const override { return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_, 9)); }
+  // Room is left for the cells' boxes and bin, which a frame in several batches allocates.
+  uint64_t max_batch_segments() const override {
+    const uint64_t held = boxes_.size() + bins_.size(), binning = can_bin() ? binning_bytes() : 0;
+    return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_, 9, binning > held ? binning - held : 0));
+  }
 
   nlohmann::json report() const override {
     return {{"order", to_string(order_)}, {"cells_sorted_by_depth", ordered_}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
-            {"device_seconds", pass_seconds_.count + pass_seconds_.offsets + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
+            {"device_seconds",
+             pass_seconds_.count + pass_seconds_.offsets + pass_seconds_.bin + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
             {"device_seconds_by_pass",
              {{"count", pass_seconds_.count}, {"offsets", pass_seconds_.offsets}, {"fill", pass_seconds_.fill},
-              {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
+              {"bin", pass_seconds_.bin}, {"rank_sort", pass_seconds_.rank_sort}, {"gather", pass_seconds_.gather}}},
             {"large_cell_blocks", blocks_listed_}, {"cell_bindings", cell_bindings()},
             {"batches_in_visiting_order", visiting_batches_}, {"batches_in_arrival_order", arrival_batches_},
+            {"batches_binned", binned_batches_}, {"cells_filled", cells_filled_},
             {"mesh_uploads", mesh_uploads_}, {"rank_sort", sort_.report()}};
   }
 
@@ -208,7 +226,45 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   CellPush push(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool ordered, uint32_t mode, uint32_t count) const {
     return {count, mode, ordered ? 1u : 0u, mesh.scalar_location == ScalarLocation::point ? 1u : 0u, camera.width, camera.height,
-            layout.tiles_x(), 0, 0, block_capacity_, 0, cells_per_part_, {0, camera.width - 1, 0, camera.height - 1}};
+            layout.tiles_x(), 0, 0, block_capacity_, 0, cells_per_part_, 0, {0, camera.width - 1, 0, camera.height - 1}};
+  }
+
+  // Binning packs box corners in 16 bits and binds a box and a rank per cell.
+  bool can_bin() const {
+    if (!frame_.mesh) return false;
+    const uint64_t cells = frame_.mesh->tets.size(), range = ctx_.limits().maxStorageBufferRange;
+    return frame_.camera.width < 65535 && frame_.camera.height < 65535 && cells > 0 && cells * kBoxBytes <= range &&
+           (cells + 1) * kBinBytes <= range;
+  }
+  uint64_t binning_bytes() const { return frame_.mesh->tets.size() * kBoxBytes + (frame_.mesh->tets.size() + 1) * kBinBytes; }
+
+  // The batch's cells (their ranks) into bins_, the frame's boxes first if this is its first such batch;
+  // how many.
+  uint32_t bin_pass(const glm::ivec4& box) {
+    const Mesh& mesh = *frame_.mesh;
+    const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
+    ensure_capacity(ctx_, boxes_, uint64_t{cells} * kBoxBytes, "cell pixel boxes");
+    ensure_capacity(ctx_, bins_, (uint64_t{cells} + 1) * kBinBytes, "batch cell bin");
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      vkCmdFillBuffer(cmd, bins_.handle(), 0, kBinBytes, 0);
+      compute_barrier(cmd);
+      if (!boxes_written_) {
+        bind_cells(cmd, push(mesh, frame_.camera, frame_.layout, ordered_, kBoxes, cells), cells, dummy_, dummy_, dummy_, dummy_,
+                   {uint64_t{cells} * 16 * 5, uint64_t{cells} * kBoxBytes});
+        compute_barrier(cmd);
+      }
+      const BinPush p{cells, box};
+      bin_.dispatch(cmd, {&boxes_, &bins_}, &p, cells, {uint64_t{cells} * kBoxBytes, uint64_t{cells} * kBinBytes});
+      compute_barrier(cmd);
+      timer_.write(cmd, 1);
+    });
+    boxes_written_ = true;
+    pass_seconds_.bin += timer_.seconds(0, 1);
+    uint32_t binned = 0;
+    download(ctx_, bins_, 0, &binned, sizeof binned);
+    return binned;
   }
 
   void bind_cells(VkCommandBuffer cmd, const CellPush& p, uint64_t invocations, const Buffer& counts, const Buffer& out,
@@ -217,7 +273,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     auto part = [&](std::size_t k) { return cell_parts_[k].size() > 0 ? &cell_parts_[k] : &cell_parts_[0]; };
     cells_.dispatch(cmd,
                     {part(0), &scalars_, &screen_, &snapped_, &order_buffer_, &row_base_, &tile_col_, &counts, &out, &keys, &blocks_,
-                     &offsets, part(1), part(2), part(3)},
+                     &offsets, part(1), part(2), part(3), &boxes_, &bins_},
                     &p, invocations, traffic);
   }
 
@@ -240,6 +296,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     const std::size_t pixels = layout.pixel_count();
     ensure_capacity(ctx_, counts_, pixels * sizeof(uint32_t), "per-pixel list counts");
     ensure_capacity(ctx_, dummy_, sizeof(Segment), "unused binding");
+    // Bound by every cell pass, so they must exist before the first frame in several batches sizes them.
+    ensure_capacity(ctx_, boxes_, kBoxBytes, "cell pixel boxes");
+    ensure_capacity(ctx_, bins_, kBinBytes, "batch cell bin");
     const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
     for (;;) {
       ensure_capacity(ctx_, blocks_, (2 + 3 * std::size_t{block_capacity_}) * sizeof(uint32_t), "large-cell block list");
@@ -347,6 +406,16 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     const Buffer& target = visiting ? filled_ : out.segments();
     const Buffer& keys = visiting ? keys_.segments() : dummy_;
     const Buffer& key_offsets = visiting ? keys_.offsets() : out.offsets();
+    glm::ivec4 box{camera.width, -1, camera.height, -1};
+    for (const TileRow& row : b.rows) {
+      const TileRect t = layout.tile(row.tile);
+      box = {std::min(box.x, t.x0), std::max(box.y, t.x0 + row.width - 1), std::min(box.z, row.y), std::max(box.w, row.y)};
+    }
+    // A batch of part of the frame runs only the cells whose box meets its own.
+    const bool binned = b.list_count() < layout.pixel_count() && can_bin();
+    const uint32_t items = binned ? bin_pass(box) : cells;
+    binned_batches_ += binned;
+    cells_filled_ += items;
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
@@ -362,19 +431,17 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       if (visiting) vkCmdCopyBuffer(cmd, out.offsets().handle(), keys_.offsets().handle(), 1, &offsets);
       if (cursors.size) vkCmdCopyBuffer(cmd, out.offsets().handle(), cursor_.handle(), 1, &cursors);
       compute_barrier(cmd);
-      CellPush p = push(mesh, camera, layout, ordered, kFill, cells);
+      CellPush p = push(mesh, camera, layout, ordered, kFill, items);
       p.list_begin = static_cast<uint32_t>(b.list_begin), p.list_end = static_cast<uint32_t>(b.list_end);
       p.keyed = visiting ? 1u : 0u;
-      p.batch_box = {camera.width, -1, camera.height, -1};
-      for (const TileRow& row : b.rows) {
-        const TileRect t = layout.tile(row.tile);
-        p.batch_box = {std::min(p.batch_box.x, t.x0), std::max(p.batch_box.y, t.x0 + row.width - 1), std::min(p.batch_box.z, row.y),
-                       std::max(p.batch_box.w, row.y)};
-      }
-      bind_cells(cmd, p, cells, cursor_, target, keys, key_offsets, {uint64_t{cells} * 16 * 5, (visiting ? 2 : 1) * bytes});
+      p.binned = binned ? 1u : 0u;
+      p.batch_box = box;
+      if (items > 0)
+        bind_cells(cmd, p, items, cursor_, target, keys, key_offsets,
+                   {uint64_t{items} * (16 * 5 + (binned ? kBinBytes : 0)), (visiting ? 2 : 1) * bytes});
       if (blocks_listed_ > 0) {
         CellPush pb = p;
-        pb.mode = kFillBlocks, pb.count = blocks_listed_;
+        pb.mode = kFillBlocks, pb.count = blocks_listed_, pb.binned = 0;
         bind_cells(cmd, pb, blocks_listed_, cursor_, target, keys, key_offsets, {uint64_t{blocks_listed_} * 16 * 5, 0});
       }
       compute_barrier(cmd);
@@ -406,20 +473,25 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   CellOrder order_;
   int threads_;
   bool always_visiting_;
-  ComputeKernel vertices_, cells_, gather_, offsets_;
+  ComputeKernel vertices_, cells_, bin_, gather_, offsets_;
   TimestampQueries timer_;
   DeviceLists keys_, out_;
   SegmentedSort sort_;
   std::vector<Buffer> scan_sums_, scan_prefix_;
   std::array<Buffer, kCellParts> cell_parts_;
   Buffer filled_, positions_, scalars_, order_buffer_, camera_, screen_, snapped_, row_base_, tile_col_, counts_, blocks_, cursor_, dummy_;
+  // A frame in several batches: each cell's pixel box (written at its first such batch) and a batch's bin.
+  Buffer boxes_, bins_;
+  bool boxes_written_ = false;
   Frame frame_;
   bool ordered_ = false, visiting_ = true, rank_sort_measured_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
   const float* mesh_scalars_ = nullptr;
   uint32_t block_capacity_ = 4096, blocks_listed_ = 0, cells_per_part_ = 1;
-  uint64_t mesh_uploads_ = 0, visiting_batches_ = 0, arrival_batches_ = 0;
+  uint64_t mesh_uploads_ = 0, visiting_batches_ = 0, arrival_batches_ = 0, binned_batches_ = 0;
+  // The cells the frame's fills ran, a cell once a batch (large cells' blocks apart).
+  uint64_t cells_filled_ = 0;
   struct {
     std::size_t list_count = 0;
     uint64_t segments = 0;
@@ -427,7 +499,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
   // The frame's GPU-timestamp seconds in each pass.
   struct PassSeconds {
-    double count = 0.0, offsets = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
+    double count = 0.0, offsets = 0.0, bin = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;
   } pass_seconds_;
 };
 

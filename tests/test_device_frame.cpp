@@ -194,15 +194,40 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
     }
 }
 
-TEST_F(DeviceFrame, BatchesOfAFewTileRowsGiveTheSameImage) {
-  const std::vector<std::string> m = {"render.projector.name=\"vulkan\"", "render.sorter.name=\"bitonic\"",
-                                      "render.compositor.name=\"exact\""};
-  std::vector<std::string> small = m;
-  small.push_back("render.batch_segments=3000");
-  const Rendered whole = render(scenes()[0], m), cut = render(scenes()[0], small);
-  EXPECT_EQ(whole.frame.batches, 1u);
-  EXPECT_GT(cut.frame.batches, 2u);
-  EXPECT_LE(max_difference(whole.frame.image, cut.frame.image), 1e-6);
+// A frame cut into batches of a few tile rows fills each batch from the cells whose pixel box meets it
+// (project_bin.comp), so the fills run far fewer cells than the mesh has times the batches; and yet every
+// list is the host projector's, in its order: the k-buffer (which reads that order, incoming and centroid)
+// gives the host-projected frame's image and inversions bit for bit, as the exact sorters (fed lists as
+// filled) do, in both memory modes.
+TEST_F(DeviceFrame, BatchesOfAFewTileRowsRunOnlyTheirCellsAndGiveTheHostProjectedImage) {
+  const std::vector<std::vector<std::string>> configs = {{"render.sorter.name=\"bitonic\""},
+                                                         {"render.sorter.name=\"kbuffer\""},
+                                                         {"render.sorter.name=\"kbuffer\"", "render.projector.order=\"centroid\""},
+                                                         {"render.sorter.name=\"radix\"", "render.projector.order=\"centroid\""}};
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
+    for (const std::string& scene : scenes())
+      for (const auto& config : configs) {
+        SCOPED_TRACE(config.back() + ", " + to_string(mode) + ": " + scene.substr(0, 40));
+        std::vector<std::string> host_sets = config, cut_sets = config;
+        host_sets.push_back("render.compositor.name=\"exact\"");
+        cut_sets.push_back("render.compositor.name=\"exact\"");
+        cut_sets.push_back("render.batch_segments=3000");
+        // The scalar projector's order parameter is the same as the vulkan projector's.
+        host_sets.push_back("render.projector.name=\"scalar\"");
+        cut_sets.push_back("render.projector.name=\"vulkan\"");
+        const Rendered host = render(scene, host_sets, mode), cut = render(scene, cut_sets, mode);
+        ASSERT_GT(cut.frame.batches, 2u);
+        EXPECT_EQ(max_difference(host.frame.image, cut.frame.image), 0.0);
+        EXPECT_EQ(host.frame.stats.segments, cut.frame.stats.segments);
+        EXPECT_EQ(host.frame.stats.inversions, cut.frame.stats.inversions);
+        const auto& projection = cut.record["modules"]["projector"]["report"];
+        EXPECT_EQ(projection["batches_binned"].get<uint64_t>(), cut.frame.batches);
+        EXPECT_GT(projection["device_seconds_by_pass"]["bin"].get<double>(), 0.0);
+        // What the bins held: a few times fewer cells than every cell once a batch, and each cell at least once.
+        const uint64_t cells = cut.record["stats"]["tets"].get<uint64_t>(), filled = projection["cells_filled"].get<uint64_t>();
+        EXPECT_LT(filled, cells * cut.frame.batches / 2);
+        EXPECT_GT(filled, host.frame.stats.segments > 0 ? cells / 4 : 0);
+      }
 }
 
 // 640 × 480 = 307,200 lists in one batch: more chunk sums (4,800) than one invocation scans, so the offset

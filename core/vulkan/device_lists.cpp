@@ -19,10 +19,11 @@ uint64_t bindable_segments(const VulkanContext& ctx) {
 }
 }  // namespace
 
-uint64_t DeviceLists::max_segments(const VulkanContext& ctx, uint64_t copies) {
+uint64_t DeviceLists::max_segments(const VulkanContext& ctx, uint64_t copies, uint64_t reserved) {
   // What one binding holds, within the kernels' heap (or budget) as it stands; each copy is a buffer of
   // its own, so the binding range bounds each, not their sum.
-  return std::min(bindable_segments(ctx), ctx.kernel_heap_available() / (copies * sizeof(Segment)));
+  const uint64_t available = ctx.kernel_heap_available();
+  return std::min(bindable_segments(ctx), (available - std::min(available, reserved)) / (copies * sizeof(Segment)));
 }
 
 void DeviceLists::upload(const Batch& b) {

@@ -41,8 +41,9 @@ class DeviceLists {
   uint32_t segment_count() const { return segment_count_; }
   // The largest number of segments one batch may hold on this device: its binding range, its largest
   // allocation and what its heap has left for `copies` buffers of the batch's size (the lists and the two
-  // copies a sorter may keep), never a constant.
-  static uint64_t max_segments(const VulkanContext& ctx, uint64_t copies = 3);
+  // copies a sorter may keep), never a constant; `reserved` bytes of the heap left aside for buffers still
+  // to come.
+  static uint64_t max_segments(const VulkanContext& ctx, uint64_t copies = 3, uint64_t reserved = 0);
 
  private:
   const VulkanContext& ctx_;
