@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // A batch's cells, for a frame the vulkan projector fills in several batches: the visiting ranks of the
-// cells whose pixel box (written once a frame by project_cells.comp's box mode) meets the batch's, so
+// cells whose pixel box (written once a frame by project_cells.comp's box mode) meets one of the batch's
+// boxes (the rows it holds of each tile, a box a tile; past kBoxes tiles the last box spans the rest), so
 // that each batch's fill runs one invocation per cell it may hold rather than one per cell of the mesh.
 // Ranks are appended a workgroup at a time (one global atomic a group); their order in the bin is the
 // device's, and the fill keys segments by rank, not by place in the bin.
@@ -13,9 +14,11 @@ layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer Boxes { uvec2 boxes[]; };
 layout(std430, binding = 1) buffer Bin { uint bin[]; };  // [0]: ranks binned; then the ranks
 
+const uint kBoxes = 6u;
 layout(push_constant) uniform Push {
-  uint count;          // ranks (the mesh's cells)
-  ivec4 batch_box;     // x in [.x, .y], y in [.z, .w]; at 16
+  uint count;               // ranks (the mesh's cells)
+  uint box_count;           // 1 .. kBoxes
+  ivec4 batch_box[kBoxes];  // x in [.x, .y], y in [.z, .w]; at 16
 };
 
 shared uint group_hits, group_base;
@@ -28,7 +31,10 @@ void main() {
   if (rank < count) {
     const uvec2 b = boxes[rank];
     const int x0 = int(b.x & 0xffffu), x1 = int(b.x >> 16), y0 = int(b.y & 0xffffu), y1 = int(b.y >> 16);
-    hit = x0 <= x1 && y0 <= y1 && x0 <= batch_box.y && x1 >= batch_box.x && y0 <= batch_box.w && y1 >= batch_box.z;
+    for (uint k = 0u; k < box_count && x0 <= x1 && y0 <= y1; ++k) {
+      const ivec4 q = batch_box[k];
+      hit = hit || (x0 <= q.y && x1 >= q.x && y0 <= q.w && y1 >= q.z);
+    }
   }
   const uint local = hit ? atomicAdd(group_hits, 1u) : 0u;
   barrier();

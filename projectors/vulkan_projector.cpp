@@ -53,11 +53,13 @@ struct CellPush {
   alignas(16) glm::ivec4 batch_box;  // x0, x1, y0, y1 inclusive; at 64, where the shader's block puts an ivec4
 };
 static_assert(offsetof(CellPush, batch_box) == 64 && sizeof(CellPush) == 80, "project_cells.comp's push block");
+// project_bin.comp: a batch's boxes, one a tile it holds rows of, the last spanning any past kBinBoxes.
+constexpr std::size_t kBinBoxes = 6;
 struct BinPush {
-  uint32_t count;
-  alignas(16) glm::ivec4 batch_box;
+  uint32_t count, box_count;
+  alignas(16) std::array<glm::ivec4, kBinBoxes> boxes;
 };
-static_assert(offsetof(BinPush, batch_box) == 16 && sizeof(BinPush) == 32, "project_bin.comp's push block");
+static_assert(offsetof(BinPush, boxes) == 16 && sizeof(BinPush) == 112, "project_bin.comp's push block");
 struct GatherPush {
   uint32_t segment_count, list_count;
 };
@@ -240,7 +242,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   // The batch's cells (their ranks) into bins_, the frame's boxes first if this is its first such batch;
   // how many.
-  uint32_t bin_pass(const glm::ivec4& box) {
+  uint32_t bin_pass(const Batch& b) {
     const Mesh& mesh = *frame_.mesh;
     const uint32_t cells = static_cast<uint32_t>(mesh.tets.size());
     ensure_capacity(ctx_, boxes_, uint64_t{cells} * kBoxBytes, "cell pixel boxes");
@@ -255,7 +257,16 @@ class VulkanProjector final : public Projector, public DeviceProjection {
                    {uint64_t{cells} * 16 * 5, uint64_t{cells} * kBoxBytes});
         compute_barrier(cmd);
       }
-      const BinPush p{cells, box};
+      BinPush p{cells, 0, {}};
+      int last_tile = -1;
+      for (const TileRow& row : b.rows) {
+        const TileRect t = frame_.layout.tile(row.tile);
+        const glm::ivec4 r{t.x0, t.x0 + row.width - 1, row.y, row.y};
+        if (row.tile != last_tile && p.box_count < kBinBoxes) p.boxes[p.box_count++] = r;
+        glm::ivec4& q = p.boxes[p.box_count - 1];
+        q = {std::min(q.x, r.x), std::max(q.y, r.y), std::min(q.z, r.z), std::max(q.w, r.w)};
+        last_tile = row.tile;
+      }
       bin_.dispatch(cmd, {&boxes_, &bins_}, &p, cells, {uint64_t{cells} * kBoxBytes, uint64_t{cells} * kBinBytes});
       compute_barrier(cmd);
       timer_.write(cmd, 1);
@@ -413,7 +424,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     }
     // A batch of part of the frame runs only the cells whose box meets its own.
     const bool binned = b.list_count() < layout.pixel_count() && can_bin();
-    const uint32_t items = binned ? bin_pass(box) : cells;
+    const uint32_t items = binned ? bin_pass(b) : cells;
     binned_batches_ += binned;
     cells_filled_ += items;
     ctx_.run([&](VkCommandBuffer cmd) {

@@ -195,7 +195,8 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
 }
 
 // A frame cut into batches of a few tile rows fills each batch from the cells whose pixel box meets it
-// (project_bin.comp), so the fills run far fewer cells than the mesh has times the batches; and yet every
+// (project_bin.comp: a box a tile, the last one spanning the rest of a batch of many tiles), so the fills
+// run far fewer cells than the mesh has times the batches; and yet every
 // list is the host projector's, in its order: the k-buffer (which reads that order, incoming and centroid)
 // gives the host-projected frame's image and inversions bit for bit, as the exact sorters (fed lists as
 // filled) do, in both memory modes.
@@ -203,7 +204,9 @@ TEST_F(DeviceFrame, BatchesOfAFewTileRowsRunOnlyTheirCellsAndGiveTheHostProjecte
   const std::vector<std::vector<std::string>> configs = {{"render.sorter.name=\"bitonic\""},
                                                          {"render.sorter.name=\"kbuffer\""},
                                                          {"render.sorter.name=\"kbuffer\"", "render.projector.order=\"centroid\""},
-                                                         {"render.sorter.name=\"radix\"", "render.projector.order=\"centroid\""}};
+                                                         {"render.sorter.name=\"radix\"", "render.projector.order=\"centroid\""},
+                                                         // Batches of more tiles than a bin takes boxes.
+                                                         {"render.sorter.name=\"radix\"", "render.tiles=[8, 8]"}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const std::string& scene : scenes())
       for (const auto& config : configs) {
