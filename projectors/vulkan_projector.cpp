@@ -68,7 +68,7 @@ struct OffsetsPush {
 };
 // project_offsets.comp: a chunk per invocation, and at most kSerialChunks chunk sums scanned by one.
 constexpr uint32_t kOffsetChunk = 64, kSerialChunks = 4096;
-enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3, kBoxes = 4 };
+enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3, kWriteBoxes = 4 };
 // project_cells.comp's bindings of the cells (Tets0..Tets3).
 constexpr std::size_t kCellParts = 4;
 // A cell's pixel box (two 16-bit pairs) and its place in a batch's bin.
@@ -157,7 +157,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   // A batch's segments three times over on the device (filled, their keys, and in order), each with room
   // for a sorter's two copies: nine buffers of the batch within the heap, but each its own binding, so
   // a device whose binding range is the bound (a discrete GPU's 4 GiB) takes whole ranges.
-  // Room is left for the cells' boxes and bin, which a frame in several batches allocates.
+  // Room is left for the cells' boxes and bin, which a frame in several batches allocates (12 B a cell;
+  // a frame that would just fit the heap in one batch may so take two).
   uint64_t max_batch_segments() const override {
     const uint64_t held = boxes_.size() + bins_.size(), binning = can_bin() ? binning_bytes() : 0;
     return std::max<uint64_t>(1, DeviceLists::max_segments(ctx_, 9, binning > held ? binning - held : 0));
@@ -250,10 +251,16 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
+      // The batch before binned into and read this bin.
+      VkMemoryBarrier used{};
+      used.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+      used.srcAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+      used.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &used, 0, nullptr, 0, nullptr);
       vkCmdFillBuffer(cmd, bins_.handle(), 0, kBinBytes, 0);
       compute_barrier(cmd);
       if (!boxes_written_) {
-        bind_cells(cmd, push(mesh, frame_.camera, frame_.layout, ordered_, kBoxes, cells), cells, dummy_, dummy_, dummy_, dummy_,
+        bind_cells(cmd, push(mesh, frame_.camera, frame_.layout, ordered_, kWriteBoxes, cells), cells, dummy_, dummy_, dummy_, dummy_,
                    {uint64_t{cells} * 16 * 5, uint64_t{cells} * kBoxBytes});
         compute_barrier(cmd);
       }

@@ -207,8 +207,13 @@ TEST_F(DeviceFrame, BatchesOfAFewTileRowsRunOnlyTheirCellsAndGiveTheHostProjecte
                                                          {"render.sorter.name=\"radix\"", "render.projector.order=\"centroid\""},
                                                          // Batches of more tiles than a bin takes boxes.
                                                          {"render.sorter.name=\"radix\"", "render.tiles=[8, 8]"}};
+  // Beside the two test scenes, a coarse lattice whose cells are all large, filled block by block (never
+  // binned: every batch's block pass runs them).
+  std::vector<std::string> with_blocks = scenes();
+  with_blocks.push_back("[mesh]\ngenerate = \"lattice\"\ncells = 3\nfield = \"marschner_lobb\"\n"
+                        "[image]\nwidth = 140\nheight = 112\n[render]\ntiles = [2, 2]\n");
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
-    for (const std::string& scene : scenes())
+    for (const std::string& scene : with_blocks)
       for (const auto& config : configs) {
         SCOPED_TRACE(config.back() + ", " + to_string(mode) + ": " + scene.substr(0, 40));
         std::vector<std::string> host_sets = config, cut_sets = config;
@@ -228,9 +233,40 @@ TEST_F(DeviceFrame, BatchesOfAFewTileRowsRunOnlyTheirCellsAndGiveTheHostProjecte
         EXPECT_GT(projection["device_seconds_by_pass"]["bin"].get<double>(), 0.0);
         // What the bins held: a few times fewer cells than every cell once a batch, and each cell at least once.
         const uint64_t cells = cut.record["stats"]["tets"].get<uint64_t>(), filled = projection["cells_filled"].get<uint64_t>();
-        EXPECT_LT(filled, cells * cut.frame.batches / 2);
-        EXPECT_GT(filled, host.frame.stats.segments > 0 ? cells / 4 : 0);
+        if (&scene == &with_blocks.back()) {
+          EXPECT_GT(projection["large_cell_blocks"].get<uint64_t>(), cells);
+          EXPECT_EQ(filled, 0u);
+        } else {
+          EXPECT_LT(filled, cells * cut.frame.batches / 2);
+          EXPECT_GT(filled, cells / 4);
+        }
       }
+}
+
+// The boxes a frame bins by are that frame's: after the camera moves, a frame in batches is the host
+// projector's frame from the new camera (the k-buffer, which reads the lists' order, bit for bit).
+TEST_F(DeviceFrame, ABinnedFrameAfterTheCameraMovesIsTheHostFrameFromThere) {
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
+    SCOPED_TRACE(to_string(mode));
+    auto pipeline = [&](const char* projector) {
+      toml::table t = toml::parse(scenes()[0]);
+      for (const std::string& set : {std::string("render.sorter.name=\"kbuffer\""), std::string("render.compositor.name=\"exact\""),
+                                     std::string("render.batch_segments=3000"), std::string("render.projector.name=\"") + projector + "\""})
+        apply_override(t, set);
+      return std::make_unique<Pipeline>(parse_scene(std::move(t), "."), &vulkan(mode));
+    };
+    CameraConfig moved;
+    moved.direction = {0.4, -1.0, -0.3};
+    const auto cut = pipeline("vulkan"), host = pipeline("scalar");
+    const FrameResult before = cut->render(0);
+    cut->set_camera(moved), host->set_camera(moved);
+    const FrameResult after = cut->render(0), expected = host->render(0);
+    ASSERT_GT(after.batches, 2u);
+    EXPECT_GT(max_difference(before.image, after.image), 0.01);
+    EXPECT_EQ(max_difference(expected.image, after.image), 0.0);
+    EXPECT_EQ(expected.stats.segments, after.stats.segments);
+    EXPECT_EQ(expected.stats.inversions, after.stats.inversions);
+  }
 }
 
 // 640 × 480 = 307,200 lists in one batch: more chunk sums (4,800) than one invocation scans, so the offset

@@ -89,7 +89,8 @@ TEST(MemoryMode, AutoMapsUnifiedMemoryAndStagesADiscreteGpusHeap) {
 // The GPU tests' contexts start every kernel buffer as ones, as a discrete GPU's fresh memory holds
 // what was there before (lavapipe's is often zero), so a kernel reading what nothing wrote shows it; a
 // staging buffer the host fills is left as it comes.
-TEST(NewBuffers, StartAsOnesInBothModes) {
+class NewBuffers : public testing_support::VulkanTest {};
+TEST_F(NewBuffers, StartAsOnesInBothModes) {
   for (MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged}) {
     const VulkanContext& ctx = vulkan(mode);
     ASSERT_TRUE(ctx.fills_new_buffers());

@@ -516,6 +516,13 @@ void VulkanContext::fill_with_ones(VkBuffer buffer) const {
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
   vkCmdFillBuffer(cmd, buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
+  // Made visible to every later command and to the host, as a buffer's first use may be either.
+  VkMemoryBarrier filled{};
+  filled.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  filled.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  filled.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT | VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &filled,
+                       0, nullptr, 0, nullptr);
   vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
   VkSubmitInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
