@@ -232,7 +232,11 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
       Pipeline p(scene, context_for(scene));
       std::vector<FrameResult> frames;
       if (r.orbit == 0.0) {
-        for (int rep = 0; rep < r.repetitions; ++rep) frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+        for (int rep = 0; rep < r.repetitions; ++rep) {
+          // Only the last frame's image is scored; the others' memory serves the next frame.
+          if (!frames.empty()) p.recycle(std::move(frames.back().image));
+          frames.push_back(p.render(rep == 0 ? m.warmup : 0));
+        }
       } else {
         // A moving view: frame k of n turned by (k − n + 1)·orbit degrees, so the last, the one scored, is the
         // scene's own view (set from the scene again, bit for bit the truth's camera).
@@ -246,7 +250,12 @@ void run_bench(const Matrix& m, const BenchOptions& o) {
             p.set_camera(scene.camera);
           }
           FrameResult f = p.render(0);
-          if (k >= m.warmup) frames.push_back(std::move(f));
+          if (k < m.warmup) {
+            p.recycle(std::move(f.image));
+            continue;
+          }
+          if (!frames.empty()) p.recycle(std::move(frames.back().image));
+          frames.push_back(std::move(f));
         }
       }
       const FrameResult& last = frames.back();

@@ -19,8 +19,9 @@ class DeviceProjection {
   virtual ~DeviceProjection() = default;
   // Segments per list, in list order (the layout's); the frame's projection starts here. Where
   // `arrival_order_read` is false (the sorter's reads_arrival_order()), the frame's lists may come in
-  // whatever order the device writes them, if the projector is set to spare that work.
-  virtual std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) = 0;
+  // whatever order the device writes them, if the projector is set to spare that work. The counts are the
+  // projector's, kept (their memory reused) until the next count().
+  virtual const std::vector<uint32_t>& count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) = 0;
   // The batch's offsets and segments into `out` (reserved for the batch, nothing written: the offsets
   // come from the counts on the device), for the frame count() last began; each list in incoming order as
   // project() would give them, unless count() was told the order is not read. The batch's host lists hold

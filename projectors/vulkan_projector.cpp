@@ -115,7 +115,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         sort_(ctx) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t> counts = count(mesh, camera, layout, true);
+    const std::vector<uint32_t>& counts = count(mesh, camera, layout, true);
     SegmentLists lists;
     lists.allocate(layout, counts, std::move(spare_), threads_);
     // As the image stage does: the first frame of a size sets the batches, later ones reuse its buffers.
@@ -131,7 +131,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   DeviceProjection* on_device() override { return this; }
 
-  std::vector<uint32_t> count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
+  const std::vector<uint32_t>& count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
     pass_seconds_ = {};
     visiting_batches_ = arrival_batches_ = binned_batches_ = cells_filled_ = 0;
     boxes_written_ = false;
@@ -143,10 +143,10 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     if (ordered_) upload_array<uint32_t>(ctx_, order_buffer_, order, "cell visiting order");
     else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
     frame_ = {&mesh, camera, layout};
-    std::vector<uint32_t> counts = count_pass();
+    count_pass();
     segments_ = covered_ = longest_ = 0;
-    for (const uint32_t n : counts) segments_ += n, covered_ += n > 0, longest_ = std::max<std::size_t>(longest_, n);
-    return counts;
+    for (const uint32_t n : host_counts_) segments_ += n, covered_ += n > 0, longest_ = std::max<std::size_t>(longest_, n);
+    return host_counts_;
   }
 
   void fill(const Batch& b, DeviceLists& out) override {
@@ -295,8 +295,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
                     &p, invocations, traffic);
   }
 
-  // The vertices on screen and every list's count; the large cells' blocks listed for the fill.
-  std::vector<uint32_t> count_pass() {
+  // The vertices on screen and every list's count (into host_counts_); the large cells' blocks listed for
+  // the fill.
+  void count_pass() {
     const Mesh& mesh = *frame_.mesh;
     const Camera& camera = frame_.camera;
     const TileLayout& layout = frame_.layout;
@@ -355,9 +356,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       });
       pass_seconds_.count += timer_.seconds(0, 1);
     }
-    std::vector<uint32_t> counts(pixels);
-    download(ctx_, counts_, 0, counts.data(), pixels * sizeof(uint32_t));
-    return counts;
+    size_buffer(host_counts_, pixels, "the per-pixel list counts of " + frame_name(camera.width, camera.height));
+    download(ctx_, counts_, 0, host_counts_.data(), pixels * sizeof(uint32_t));
   }
 
   // The batch's offsets into `out`: the exclusive scan of its lists' counts, level by level (a level's
@@ -502,6 +502,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   Buffer boxes_, bins_;
   bool boxes_written_ = false;
   Frame frame_;
+  // The frame's counts on the host, their memory kept from frame to frame: a fresh 4 MB a frame at 1024²
+  // costs as much in page faults as a GPU's whole count pass.
+  std::vector<uint32_t> host_counts_;
   bool ordered_ = false, visiting_ = true, rank_sort_measured_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;

@@ -186,3 +186,37 @@ TEST(Batches, CoverEveryRowOnceWithinTheLimit) {
 
 }  // namespace
 }  // namespace strata
+
+#include <cmath>
+#include <limits>
+
+#include "core/pipeline/image_stage.hpp"
+
+namespace strata {
+namespace {
+
+// A frame's image is assembled in the memory of an image handed back (Pipeline::recycle), so every pixel
+// must be written: none of an image full of NaN survives, and each pixel is its list's colour by
+// list_index, for tilings that do and do not divide the image, with several compositors' owners.
+TEST(AssembleImage, WritesEveryPixelOfAReusedImage) {
+  struct Case {
+    int width, height, tiles_x, tiles_y, compositors;
+  };
+  for (const Case c : {Case{37, 23, 4, 3, 1}, Case{64, 64, 1, 1, 1}, Case{10, 7, 3, 5, 2}, Case{33, 17, 5, 2, 3}}) {
+    const TileLayout layout(c.width, c.height, c.tiles_x, c.tiles_y, c.compositors, 7);
+    std::vector<glm::vec4> rgba(layout.pixel_count());
+    for (std::size_t k = 0; k < rgba.size(); ++k) rgba[k] = glm::vec4(float(k), 1.0f, 2.0f, 3.0f);
+    Image reused(c.width, c.height);
+    for (glm::vec4& p : reused.pixels) p = glm::vec4(std::numeric_limits<float>::quiet_NaN());
+    assemble_image(layout, rgba, reused);
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width; ++x) EXPECT_EQ(reused.at(x, y).x, float(layout.list_index(x, y))) << x << ", " << y;
+    // An image whose pixels were moved away keeps its size but has no memory: it gets fresh pixels.
+    Image husk = std::move(reused);
+    assemble_image(layout, rgba, reused);
+    EXPECT_EQ(reused.pixels, husk.pixels);
+  }
+}
+
+}  // namespace
+}  // namespace strata

@@ -135,10 +135,12 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
 }
 
 std::vector<Batch> ImageStage::plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count,
-                                    std::vector<glm::vec4>& rgba) const {
+                                    std::vector<glm::vec4>& rgba) {
   if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
   std::vector<Batch> batches = plan_batches(lists, max_segments);
   batch_count = batches.size();
+  if (rgba.empty()) rgba = std::move(spare_rgba_);
+  rgba.clear();
   size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
               glm::vec4(0.0f));
   return batches;
@@ -188,7 +190,7 @@ std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection
   // Counts come back to size the lists; segments stay on the device, batch by batch.
   const PhaseClock clock{vulkan_};
   clock.timed(phases.project, work.project, [&] {
-    const std::vector<uint32_t> counts = projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
+    const std::vector<uint32_t>& counts = projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
     SegmentLists fresh;
     fresh.allocate_offsets(layout, counts, std::move(lists), 0);
     lists = std::move(fresh);
@@ -196,14 +198,20 @@ std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection
   return run_on_device(projection, lists, tf, phases, batches, work, inversions);
 }
 
-Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba) {
-  Image image(layout.width(), layout.height());
+void assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba, Image& image) {
+  if (image.width != layout.width() || image.height != layout.height() || image.pixels.size() != layout.pixel_count())
+    image = Image(layout.width(), layout.height());
   for (int tile = 0; tile < layout.tile_count(); ++tile) {
     const TileRect rect = layout.tile(tile);
     std::size_t k = layout.tile_begin(tile);
     for (int y = rect.y0; y < rect.y1; ++y)
       for (int x = rect.x0; x < rect.x1; ++x) image.at(x, y) = rgba[k++];
   }
+}
+
+Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba) {
+  Image image;
+  assemble_image(layout, rgba, image);
   return image;
 }
 

@@ -73,12 +73,17 @@ class ImageStage {
                                           SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
                                           PhaseWork& work, uint64_t& inversions);
 
+  // Hands a frame's colours back once they are assembled: the next frame composites into their memory
+  // rather than faulting in fresh pages (16 MB at 1024², tens of milliseconds on a virtual machine).
+  void recycle(std::vector<glm::vec4>&& rgba) { spare_rgba_ = std::move(rgba); }
+
   const ModuleInstance<Sorter>& sorter() const { return sorter_; }
   const ModuleInstance<Compositor>& compositor() const { return compositor_; }
 
  private:
-  // The frame's batches of at most `max_segments` (or the scene's batch_segments), and room for its colours.
-  std::vector<Batch> plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count, std::vector<glm::vec4>& rgba) const;
+  // The frame's batches of at most `max_segments` (or the scene's batch_segments), and room for its colours
+  // (zeros, in the frame before's memory where it was recycled).
+  std::vector<Batch> plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count, std::vector<glm::vec4>& rgba);
   // The most segments a device batch may hold: what the device has left when a frame of this size first
   // comes (`now`), kept for the frames after it, which find the first frame's batch buffers still held
   // and reuse them; a budgeted run (render.device_budget) would otherwise plan ever smaller batches.
@@ -94,6 +99,7 @@ class ImageStage {
   std::unique_ptr<DeviceLists> next_lists_;
   std::unique_ptr<AsyncUpload> uploader_;
   std::unique_ptr<ListInversions> inversions_;
+  std::vector<glm::vec4> spare_rgba_;
   struct Capacity {
     std::size_t list_count = 0;
     bool whole_device = false;
@@ -101,7 +107,9 @@ class ImageStage {
   } capacity_;
 };
 
-// The image from per-list colours in list order (tile by tile).
+// The image from per-list colours in list order (tile by tile); into `image`, whose pixels are all
+// written, in its own memory where its size is the layout's.
+void assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba, Image& image);
 Image assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba);
 
 }  // namespace strata

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -72,7 +73,7 @@ FrameResult Pipeline::render() { return render(scene_.warmup); }
 
 FrameResult Pipeline::render(int warmup) {
   const auto start = Clock::now();
-  for (int i = 0; i < warmup; ++i) render_frame();
+  for (int i = 0; i < warmup; ++i) recycle(std::move(render_frame().image));
   const double warm = seconds_since(start);
   FrameResult r = render_frame();
   r.warmup_seconds = warm;
@@ -121,7 +122,9 @@ FrameResult Pipeline::render_frame() {
   }
 
   t = Clock::now();
-  r.image = assemble_image(layout_, rgba);
+  r.image = std::exchange(spare_image_, Image());
+  assemble_image(layout_, rgba, r.image);
+  stage_->recycle(std::move(rgba));
   r.phases.assemble = seconds_since(t);
   return r;
 }

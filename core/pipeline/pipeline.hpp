@@ -45,6 +45,11 @@ class Pipeline {
   FrameResult render();
   FrameResult render(int warmup);
 
+  // Hands a frame's image back once its caller is done with it: the next frame is assembled in its memory
+  // rather than in fresh pages (16 MB at 1024², tens of milliseconds of page faults on a virtual machine).
+  // Warm-up frames hand theirs back themselves.
+  void recycle(Image&& image) { spare_image_ = std::move(image); }
+
   // DESIGN.md's run record for a frame this pipeline rendered.
   nlohmann::json run_record(const FrameResult& frame) const;
 
@@ -82,6 +87,7 @@ class Pipeline {
   ModuleInstance<Projector> projector_;
   std::unique_ptr<ImageStage> stage_;
   SegmentLists device_lists_;  // a whole-device frame's offsets, their memory kept for the next
+  Image spare_image_;
 };
 
 // The transfer function a scene asks for; missing parts take DESIGN.md's defaults: range = the field's
