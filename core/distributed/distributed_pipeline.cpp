@@ -15,6 +15,7 @@
 #include "core/distributed/mpi_session.hpp"
 #include "core/distributed/tile_exchange.hpp"
 #include "core/error.hpp"
+#include "core/memory.hpp"
 #include "core/pipeline/image_stage.hpp"
 #include "core/pipeline/pipeline.hpp"
 #include "core/pipeline/run_record.hpp"
@@ -298,7 +299,7 @@ class DistributedRun {
       PhaseTimes ph;
       std::size_t batches = 0;
       work_ = PhaseWork{};
-      const std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches, &work_, gather);
+      std::vector<glm::vec4> rgba = stage_->run(lists, *tf_, ph, batches, &work_, gather);
       const double stage_end = now();
       if (!own) exchange_->release(f);
       ft.set(Build, offsets_seconds + ph.build, stage_end);
@@ -308,6 +309,7 @@ class DistributedRun {
       batches_ = batches;
       if (own) projector_->recycle(std::move(lists));
       assemble(f, view, rgba);
+      stage_->recycle(std::move(rgba));
     } catch (const std::exception& e) {
       abort_run(roles_.rank, roles_.name(), e.what());
     }
@@ -324,8 +326,8 @@ class DistributedRun {
       std::size_t batches = 0;
       uint64_t inversions = 0;
       work_ = PhaseWork{};
-      const std::vector<glm::vec4> rgba = stage_->render_on_device(*projector_->on_device(), part_, orbit(camera_, view * cfg_.orbit),
-                                                                   layout_, device_lists_, *tf_, ph, batches, work_, inversions);
+      std::vector<glm::vec4> rgba = stage_->render_on_device(*projector_->on_device(), part_, orbit(camera_, view * cfg_.orbit), layout_,
+                                                             device_lists_, *tf_, ph, batches, work_, inversions);
       const double end = now();
       ft.set(Project, ph.project, end), ft.set(Sort, ph.sort, end), ft.set(Composite, ph.composite, end);
       const ListStats ls = list_stats(device_lists_);
@@ -333,6 +335,7 @@ class DistributedRun {
       batches_ = batches;
       whole_device_ = true;
       assemble(f, view, rgba);
+      stage_->recycle(std::move(rgba));
     } catch (const std::exception& e) {
       abort_run(roles_.rank, roles_.name(), e.what());
     }
@@ -359,7 +362,10 @@ class DistributedRun {
       sizes[k] = static_cast<int>((layout_.group_end(k) - layout_.group_begin(k)) * 4);
       displs[k] = static_cast<int>(layout_.group_begin(k) * 4);
     }
-    std::vector<glm::vec4> ordered(c == 0 ? layout_.pixel_count() : 0);
+    // Compositor 0's gathered colours, their memory kept from frame to frame (fresh pages cost as much as
+    // the copy on a virtual machine).
+    std::vector<glm::vec4>& ordered = gathered_;
+    if (c == 0) size_buffer(ordered, layout_.pixel_count(), "the gathered colours of " + frame_name(layout_.width(), layout_.height()));
     MPI_Gatherv(rgba.data() + layout_.group_begin(c), sizes[c], MPI_FLOAT, ordered.data(), sizes.data(), displs.data(), MPI_FLOAT, 0,
                 comp_comm_);
     if (c != 0) {
@@ -369,7 +375,8 @@ class DistributedRun {
     ft.set(Assemble, now() - s, now());
     if (f < scene_.warmup) return;
     const double w = now();
-    const Image image = assemble_image(layout_, ordered);
+    Image& image = image_;
+    assemble_image(layout_, ordered, image);
     const std::string name = cfg_.frames == 1 ? prefix_.string() : prefix_.string() + "_" + std::to_string(view);
     if (prefix_.has_parent_path()) std::filesystem::create_directories(prefix_.parent_path());
     write_exr(name + ".exr", image);
@@ -501,6 +508,8 @@ class DistributedRun {
   std::unique_ptr<VulkanContext> vulkan_;
   ModuleInstance<Projector> projector_;
   std::unique_ptr<ImageStage> stage_;
+  std::vector<glm::vec4> gathered_;
+  Image image_;
   std::unique_ptr<TileExchange> exchange_;
   SegmentLists received_;  // a compositor's lists, kept from frame to frame
   MPI_Comm comp_comm_ = MPI_COMM_NULL;
