@@ -447,27 +447,48 @@ void VulkanContext::add_work(const WorkCounters& w) const {
   work_ += w;
 }
 
+namespace {
+
+// A primary command buffer of `pool`, recorded once by `record` for one submission, freed with this
+// (an exception in `record` included).
+class OneTimeCommands {
+ public:
+  OneTimeCommands(VkDevice device, VkCommandPool pool, const std::function<void(VkCommandBuffer)>& record) : device_(device), pool_(pool) {
+    VkCommandBufferAllocateInfo ai{};
+    ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+    ai.commandPool = pool;
+    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    ai.commandBufferCount = 1;
+    vk_check(vkAllocateCommandBuffers(device, &ai, &cmd_), "vkAllocateCommandBuffers");
+    try {
+      VkCommandBufferBeginInfo bi{};
+      bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+      bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+      vk_check(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
+      record(cmd_);
+      vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+    } catch (...) {
+      vkFreeCommandBuffers(device_, pool_, 1, &cmd_);
+      throw;
+    }
+  }
+  ~OneTimeCommands() { vkFreeCommandBuffers(device_, pool_, 1, &cmd_); }
+  OneTimeCommands(const OneTimeCommands&) = delete;
+  OneTimeCommands& operator=(const OneTimeCommands&) = delete;
+  VkCommandBuffer handle() const { return cmd_; }
+
+ private:
+  VkDevice device_;
+  VkCommandPool pool_;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
+};
+
+}  // namespace
+
 void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) const {
   std::lock_guard run_lock(run_mutex_);
-  VkCommandBufferAllocateInfo ai{};
-  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
-  ai.commandPool = pool_;
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VkCommandBuffer cmd = VK_NULL_HANDLE;
-  vk_check(vkAllocateCommandBuffers(device_, &ai, &cmd), "vkAllocateCommandBuffers");
-  struct Free {
-    VkDevice d;
-    VkCommandPool p;
-    VkCommandBuffer c;
-    ~Free() { vkFreeCommandBuffers(d, p, 1, &c); }
-  } free_on_exit{device_, pool_, cmd};
-  VkCommandBufferBeginInfo bi{};
-  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
-  record(cmd);
-  vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+  const OneTimeCommands commands(device_, pool_, record);
+  const VkCommandBuffer cmd = commands.handle();
   VkSubmitInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
@@ -498,32 +519,17 @@ void VulkanContext::run(const std::function<void(VkCommandBuffer)>& record) cons
 
 void VulkanContext::fill_with_ones(VkBuffer buffer) const {
   std::lock_guard fill_lock(fill_mutex_);
-  VkCommandBufferAllocateInfo ai{};
-  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
-  ai.commandPool = fill_pool_;
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VkCommandBuffer cmd = VK_NULL_HANDLE;
-  vk_check(vkAllocateCommandBuffers(device_, &ai, &cmd), "vkAllocateCommandBuffers");
-  struct Free {
-    VkDevice d;
-    VkCommandPool p;
-    VkCommandBuffer c;
-    ~Free() { vkFreeCommandBuffers(d, p, 1, &c); }
-  } free_on_exit{device_, fill_pool_, cmd};
-  VkCommandBufferBeginInfo bi{};
-  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
-  vkCmdFillBuffer(cmd, buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
-  // Made visible to every later command and to the host, as a buffer's first use may be either.
-  VkMemoryBarrier filled{};
-  filled.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-  filled.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  filled.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT | VK_ACCESS_HOST_READ_BIT;
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &filled,
-                       0, nullptr, 0, nullptr);
-  vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+  const OneTimeCommands commands(device_, fill_pool_, [buffer](VkCommandBuffer cmd) {
+    vkCmdFillBuffer(cmd, buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
+    // Made visible to every later command and to the host, as a buffer's first use may be either.
+    VkMemoryBarrier filled{};
+    filled.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    filled.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    filled.dstAccessMask = VK_ACCESS_MEMORY_READ_BIT | VK_ACCESS_MEMORY_WRITE_BIT | VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 1,
+                         &filled, 0, nullptr, 0, nullptr);
+  });
+  const VkCommandBuffer cmd = commands.handle();
   VkSubmitInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
