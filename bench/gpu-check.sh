@@ -383,6 +383,13 @@ for path in sorted(glob.glob(sys.argv[1] + "/whole-device-*.json")):
     print(f"whole device {path.rsplit('/', 1)[-1]}: {sorter}, {cells} cells, {r['stats']['segments']:,} segments, "
           f"frame {frame:.3f} s (the one timed frame's phases, which one process runs one after another), "
           f"{up:,} B to the device and {down:,} B back; {r['work'].get('lists', '')}")
+    # Where the frame's time goes: each phase's wall seconds beside its kernels' GPU seconds; what is left is
+    # the host's work and the submissions' latency (bench/host_overhead.py measures it on lavapipe).
+    split = ", ".join(f"{ph} {r['phases'][ph]:.4f} (GPU {work.get(ph, {}).get('gpu_seconds', 0.0):.4f})"
+                      for ph in ("project", "sort", "composite", "assemble") if ph in r["phases"])
+    host = sum(r["phases"][ph] - work.get(ph, {}).get("gpu_seconds", 0.0) for ph in ("project", "sort", "composite", "assemble")
+               if ph in r["phases"])
+    print(f"whole device {path.rsplit('/', 1)[-1]}: phases s {split}; the host's part {1000 * host:.1f} ms")
     # Issue 21's target on these lists: the sort phase's GPU timestamps, the lists never leaving the device.
     sort_s, segments = work["sort"]["gpu_seconds"], r["stats"]["segments"]
     if sort_s > 0:
