@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iterator>
+#include <utility>
 
 #include "core/config.hpp"
 #include "core/mesh/mesh_source.hpp"
@@ -86,11 +87,19 @@ void RenderWorker::loop() {
     }
     {
       std::lock_guard lock(mutex_);
-      if (out) done_ = std::move(*out);
+      if (out) {
+        if (done_) spare_image_ = std::move(done_->frame.image);  // never taken: a newer frame replaces it
+        done_ = std::move(*out);
+      }
       working_ = 0;
     }
     if (out) wake_ui_();
   }
+}
+
+void RenderWorker::recycle(Image&& image) {
+  std::lock_guard lock(mutex_);
+  spare_image_ = std::move(image);
 }
 
 RenderWorker::Result RenderWorker::render(const Request& r) {
@@ -124,6 +133,10 @@ RenderWorker::Result RenderWorker::render(const Request& r) {
     Pipeline& p = *pipelines_.front().pipeline;
     p.set_camera(r.camera);
     p.set_transfer_function(scene_transfer_function(scene, mesh_.stats));
+    {
+      std::lock_guard lock(mutex_);
+      p.recycle(std::exchange(spare_image_, Image()));
+    }
     out.frame = p.render(0);
   } catch (const Cancelled&) {
     throw;

@@ -61,6 +61,9 @@ class RenderWorker {
   void post(Request request);
   // The newest finished frame, if one arrived since the last call.
   std::optional<Result> take();
+  // Hands back a shown frame's image once the UI has replaced it: the next frame is assembled in its memory
+  // (Pipeline::recycle) rather than in fresh pages, which cost tens of ms a frame at full size on a VM.
+  void recycle(Image&& image);
   // A request is pending or being rendered.
   bool busy() const;
   // The id of the request being rendered, 0 when none is.
@@ -88,6 +91,7 @@ class RenderWorker {
   std::condition_variable wake_;
   std::optional<Request> pending_;
   std::optional<Result> done_;
+  Image spare_image_;
   bool working_refine_ = false, stop_ = false;
   uint64_t working_ = 0;
   std::atomic<bool> cancel_{false};

@@ -355,6 +355,8 @@ void ViewerApp::display(RenderWorker::Result a, std::optional<RenderWorker::Resu
     // Until moving frames have been measured, the full frame's cost predicts theirs.
     if (budget_.predict(1.0) == 0.0) budget_.record(1.0, full);
   }
+  first_->recycle(std::move(shown_.first.frame.image));
+  if (second_ && shown_.second.frame.image.width > 0) second_->recycle(std::move(shown_.second.frame.image));
   shown_.first = std::move(a);
   shown_.second = b ? std::move(*b) : RenderWorker::Result{};
   compose_shown();
