@@ -251,12 +251,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
       timer_.write(cmd, 0);
-      // The batch before binned into and read this bin.
-      VkMemoryBarrier used{};
-      used.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-      used.srcAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-      used.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &used, 0, nullptr, 0, nullptr);
+      copy_barrier(cmd);  // the batch before binned into and read this bin
       vkCmdFillBuffer(cmd, bins_.handle(), 0, kBinBytes, 0);
       compute_barrier(cmd);
       if (!boxes_written_) {
@@ -439,12 +434,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       timer_.write(cmd, 0);
       // The keys' lists share the batch's offsets, and each list's fill cursor starts at its offset: both
       // copied on the device from `out`'s, which offsets_pass() has just written.
-      VkMemoryBarrier written{};
-      written.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-      written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-      written.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-      vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
-                           1, &written, 0, nullptr, 0, nullptr);
+      copy_barrier(cmd);
       const VkBufferCopy offsets{0, 0, (b.list_count() + 1) * sizeof(uint32_t)}, cursors{0, 0, b.list_count() * sizeof(uint32_t)};
       if (visiting) vkCmdCopyBuffer(cmd, out.offsets().handle(), keys_.offsets().handle(), 1, &offsets);
       if (cursors.size) vkCmdCopyBuffer(cmd, out.offsets().handle(), cursor_.handle(), 1, &cursors);

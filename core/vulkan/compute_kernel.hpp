@@ -53,5 +53,7 @@ class ComputeKernel {
 
 // Makes every earlier shader write visible to every later shader read or write (and to host reads).
 void compute_barrier(VkCommandBuffer cmd);
+// Orders every earlier shader read or write and copy write before the copies and fills that follow.
+void copy_barrier(VkCommandBuffer cmd);
 
 }  // namespace strata
