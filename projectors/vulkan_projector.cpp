@@ -73,6 +73,8 @@ enum Mode : uint32_t { kCount = 0, kFill = 1, kCountBlocks = 2, kFillBlocks = 3,
 constexpr std::size_t kCellParts = 4;
 // A cell's pixel box (two 16-bit pairs) and its place in a batch's bin.
 constexpr uint64_t kBoxBytes = 2 * sizeof(uint32_t), kBinBytes = sizeof(uint32_t);
+// project_cells.comp's keys hold a segment's place in its list as a float.
+constexpr std::size_t kMaxKeyedList = std::size_t{1} << 24;
 
 // Every projector's parameters but the CPU's screen bins, which the device does not use (its order's
 // sort of cells by depth runs on the host's `threads`), and what a whole-device frame spares.
@@ -146,6 +148,11 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     count_pass();
     segments_ = covered_ = longest_ = 0;
     for (const uint32_t n : host_counts_) segments_ += n, covered_ += n > 0, longest_ = std::max<std::size_t>(longest_, n);
+    // The fill keys each segment with its place in its list as a float, exact up to 2^24.
+    if (visiting_ && longest_ > kMaxKeyedList)
+      throw Error("render.projector (vulkan): a pixel's list holds " + std::to_string(longest_) + " segments, more than the " +
+                  std::to_string(kMaxKeyedList) + " a list in visiting order may hold here; use a CPU projector" +
+                  (arrival_order_read ? "" : ", or list_order = as_needed with an exact device sorter and compositor"));
     return host_counts_;
   }
 
