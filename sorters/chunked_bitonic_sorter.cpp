@@ -35,10 +35,9 @@ class ChunkedBitonicSorter final : public Sorter {
     const auto start = std::chrono::steady_clock::now();
     network_.sort_windows(batch, chunk_, *batch.device, gpu_);
     // The lists longer than a chunk, found on the device.
-    const ListPlanShape shape = ListPlan::long_lists(batch, chunk_, chunk_, RunMerger::span_for(chunk_));
+    const ListPlanShape shape = plan_.measure(*batch.device, chunk_, chunk_, RunMerger::span_for(chunk_), false, gpu_);
     if (shape.long_lists > 0) {
       ctx_.run([&](VkCommandBuffer cmd) { plan_.record(cmd, *batch.device, shape, gpu_); });
-      plan_.check(shape);
       merger_.merge(plan_, shape, chunk_, *batch.device, gpu_);
     }
     long_lists_ += shape.long_lists;

@@ -55,7 +55,7 @@ class RadixSorter final : public Sorter {
     const DeviceLists& dev = *batch.device;
     // Tiles: runs of whole consecutive lists of at most `chunk` segments, or one chunk of a longer list
     // (merged afterwards), the table built on the device from the lists' offsets.
-    const ListPlanShape shape = ListPlan::tiles(batch, chunk_, RunMerger::span_for(chunk_));
+    const ListPlanShape shape = plan_.measure(dev, chunk_, chunk_, RunMerger::span_for(chunk_), true, gpu_);
     ensure_capacity(ctx_, scratch_, uint64_t{dev.segment_count()} * sizeof(Segment), "radix scratch buffer");
     const uint64_t passes = key_bits_ / 4 + 2;
     ctx_.run([&](VkCommandBuffer cmd) {
@@ -71,7 +71,6 @@ class RadixSorter final : public Sorter {
       compute_barrier(cmd);
       timer_.write(cmd, 1);
     });
-    plan_.check(shape);
     gpu_.device_seconds += timer_.seconds(0, 1);
     ++gpu_.dispatches;
     gpu_.passes += passes;

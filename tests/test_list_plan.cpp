@@ -3,7 +3,8 @@
 // exactly one, tiles hold whole consecutive lists of one block and no more than a chunk, and none could
 // have taken the list after it (the greedy packing the host used to do); every chunk of a long list is one
 // tile; the long-list table lists exactly the long lists in order with running sums of their segments and
-// merge spans. Batches that start mid-frame, both memory modes.
+// merge spans; the totals the device measured (which size the tables) are those. Batches that start
+// mid-frame, both memory modes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,7 +16,6 @@
 #include <glm/vec4.hpp>
 
 #include "core/batch.hpp"
-#include "core/error.hpp"
 #include "core/vulkan/device_lists.hpp"
 #include "core/vulkan/list_plan.hpp"
 #include "core/vulkan/transfers.hpp"
@@ -61,12 +61,11 @@ std::vector<T> read(const VulkanContext& ctx, const Buffer& b, std::size_t n) {
 // The tables of one batch against what they must be; `tiles`: radix's plan, else long lists only.
 void check_batch(const VulkanContext& ctx, ListPlan& plan, const Batch& batch, uint32_t chunk, uint32_t long_above, bool tiles) {
   const uint32_t span = 4;
-  const ListPlanShape shape = tiles ? ListPlan::tiles(batch, chunk, span) : ListPlan::long_lists(batch, chunk, long_above, span);
   DeviceLists dev(ctx);
   dev.upload(batch);
   GpuSortStats stats;
+  const ListPlanShape shape = plan.measure(dev, chunk, tiles ? chunk : long_above, span, tiles, stats);
   ctx.run([&](VkCommandBuffer cmd) { plan.record(cmd, dev, shape, stats); });
-  ASSERT_NO_THROW(plan.check(shape));
 
   const SegmentLists& lists = *batch.lists;
   const uint32_t count = static_cast<uint32_t>(batch.list_count());
@@ -89,6 +88,9 @@ void check_batch(const VulkanContext& ctx, ListPlan& plan, const Batch& batch, u
   }
   EXPECT_EQ(shape.long_elements, elements);
   EXPECT_EQ(shape.spans, spans);
+  uint32_t longest = 0;
+  for (const uint32_t i : longs) longest = std::max(longest, size(i));
+  EXPECT_EQ(shape.longest, longest);
   if (!tiles) return;
 
   const auto got = read<glm::uvec4>(ctx, plan.tile_table(), shape.tile_count());
@@ -134,6 +136,7 @@ void check_batch(const VulkanContext& ctx, ListPlan& plan, const Batch& batch, u
   for (uint32_t i = 0; i < count; ++i)
     if (size(i) > chunk) expected_chunks += (size(i) + chunk - 1) / chunk;
   EXPECT_EQ(chunks.size(), expected_chunks);
+  EXPECT_EQ(shape.chunk_tiles, expected_chunks);
 }
 
 class ListPlanTest : public testing_support::VulkanTest, public testing::WithParamInterface<MemoryMode> {};
@@ -163,28 +166,6 @@ TEST_P(ListPlanTest, EdgeBatches) {
   for (const auto& lengths : {std::vector<uint32_t>{0, 0, 1}, std::vector<uint32_t>{2}, std::vector<uint32_t>{1, 150001, 3}}) {
     SegmentLists lists = lists_of(lengths);
     for (const Batch& b : plan_batches(lists, uint64_t{1} << 30)) check_batch(ctx, plan, b, 2, 2, true);
-  }
-}
-
-// Were the device's lists ever other than the host's counts, check() says so (and the shader's writes stayed
-// within the tables the host sized, which the validation layer does not see): a plan made from one batch,
-// recorded on another's offsets.
-TEST_P(ListPlanTest, TotalsThatDifferFromTheHostsAreAnError) {
-  const VulkanContext& ctx = vulkan(GetParam());
-  ListPlan plan(ctx);
-  SegmentLists planned = lists_of(lengths_for(64, 600, 1)), other = lists_of(lengths_for(64, 600, 2));
-  const Batch planned_batch = plan_batches(planned, uint64_t{1} << 30).front();
-  const Batch other_batch = plan_batches(other, uint64_t{1} << 30).front();
-  const ListPlanShape shape = ListPlan::tiles(planned_batch, 64, 4);
-  DeviceLists dev(ctx);
-  dev.upload(other_batch);
-  GpuSortStats stats;
-  ctx.run([&](VkCommandBuffer cmd) { plan.record(cmd, dev, shape, stats); });
-  try {
-    plan.check(shape);
-    ADD_FAILURE() << "no error for a device plan unlike the host's";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("where the host counted"), std::string::npos) << e.what();
   }
 }
 

@@ -10,16 +10,17 @@
 //   write:  one invocation a block writes its entries at its prefixes;
 //   chunks: one invocation a chunk tile of a long list (one long list may have more chunks than a serial
 //           loop could afford on lavapipe) finds its list by a binary search.
-// The host, which has the counts, works out the same totals to size the tables; it compares them with
-// what this found, and no write lands past what it sized.
+// The host reads the totals after the scan (ListPlan::measure) and sizes the tables from them; no write
+// lands past what it sized.
 #include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 
-const uint kFields = 5u;
+const uint kFields = 6u;
 layout(std430, binding = 0) readonly buffer Offsets { uint offsets[]; };  // list_count + 1, batch-local
-// kFields a block: its short tiles, long lists, their segments, their merge spans, their chunk tiles;
-// after the scan, the exclusive prefix of each over the blocks before it.
+// kFields a block: its short tiles, long lists, their segments, their merge spans, their chunk tiles, and
+// its longest long list; after the scan, the exclusive prefix of each but the last over the blocks before
+// it (whose total is the longest of all).
 layout(std430, binding = 1) buffer Blocks { uint blocks[]; };
 layout(std430, binding = 2) buffer Totals { uint totals[kFields]; };
 // first list (batch-local), lists, first segment (batch-local), segments: radix_sort.comp's tiles
@@ -39,7 +40,7 @@ layout(push_constant) uniform Push {
 };
 
 const uint kBlock = 256u;
-const uint kShortTiles = 0u, kLongs = 1u, kElements = 2u, kSpans = 3u, kChunkTiles = 4u;
+const uint kShortTiles = 0u, kLongs = 1u, kElements = 2u, kSpans = 3u, kChunkTiles = 4u, kLongest = 5u;
 const uint kCount = 0u, kScan = 1u, kWrite = 2u, kChunks = 3u;
 
 shared uint partial[kFields][STRATA_LOCAL_SIZE];
@@ -62,6 +63,7 @@ void walk(uint b, bool write) {
       f[kLongs] += 1u;
       f[kElements] += n;
       f[kSpans] += (n + span - 1u) / span;
+      f[kLongest] = max(f[kLongest], n);
       if (tiles_on != 0u) f[kChunkTiles] += (n + chunk - 1u) / chunk;
       ++i;
     } else if (tiles_on == 0u) {
@@ -88,14 +90,14 @@ void walk(uint b, bool write) {
 }
 
 // One workgroup: each invocation sums a run of blocks, invocation 0 scans the sums, each writes its
-// blocks' prefixes.
+// blocks' prefixes; the longest list is a maximum, not a sum, and needs no prefix.
 void scan() {
   const uint t = gl_LocalInvocationID.x;
   const uint per = (block_count + STRATA_LOCAL_SIZE - 1u) / STRATA_LOCAL_SIZE;
   const uint first = min(t * per, block_count), last = min(first + per, block_count);
   for (uint k = 0u; k < kFields; ++k) {
     uint sum = 0u;
-    for (uint b = first; b < last; ++b) sum += blocks[b * kFields + k];
+    for (uint b = first; b < last; ++b) sum = k == kLongest ? max(sum, blocks[b * kFields + k]) : sum + blocks[b * kFields + k];
     partial[k][t] = sum;
   }
   barrier();
@@ -105,13 +107,13 @@ void scan() {
       for (uint j = 0u; j < STRATA_LOCAL_SIZE; ++j) {
         const uint s = partial[k][j];
         partial[k][j] = run;
-        run += s;
+        run = k == kLongest ? max(run, s) : run + s;
       }
       totals[k] = run;
     }
   }
   barrier();
-  for (uint k = 0u; k < kFields; ++k) {
+  for (uint k = 0u; k + 1u < kFields; ++k) {
     uint run = partial[k][t];
     for (uint b = first; b < last; ++b) {
       const uint s = blocks[b * kFields + k];

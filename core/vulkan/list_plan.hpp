@@ -1,8 +1,8 @@
 #pragma once
 // The tables a device sorter's kernels read for a batch, built on the device from the batch's offsets
-// (list_plan.comp), so that a frame whose lists are on the device sends no table up: radix's tiles and
-// RunMerger's table of the lists longer than a chunk. The host, which has every list's count, works out
-// only how many entries each table gets (shape()), and checks afterwards that the device found as many.
+// (list_plan.comp), so that no list size is read on the host and no table goes up: radix's tiles and
+// RunMerger's table of the lists longer than a chunk. measure() counts the entries on the device and reads
+// back their totals, which size the tables record() then writes.
 #include <cstdint>
 #include <vector>
 
@@ -10,11 +10,11 @@
 
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/gpu_sort_stats.hpp"
+#include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
 
 namespace strata {
 
-struct Batch;
 class DeviceLists;
 class VulkanContext;
 
@@ -36,15 +36,13 @@ class ListPlan {
 
   explicit ListPlan(const VulkanContext& ctx);
 
-  // From the host's counts. Radix's tiles and their long lists (longer than `chunk`).
-  static ListPlanShape tiles(const Batch& batch, uint32_t chunk, uint32_t span);
-  // Only the lists longer than `long_above`, made of runs of `chunk`.
-  static ListPlanShape long_lists(const Batch& batch, uint32_t chunk, uint32_t long_above, uint32_t span);
-  // Records the dispatches that build `shape`'s tables from `dev`'s offsets (buffers grown first), then a
-  // barrier.
+  // Counts the entries of `dev`'s tables on the device, in a submission of its own, and reads back their
+  // totals: with `tiles`, radix's tiles and their long lists (longer than `chunk`, which `long_above` must
+  // equal); else only the lists longer than `long_above`, made of runs of `chunk`.
+  ListPlanShape measure(const DeviceLists& dev, uint32_t chunk, uint32_t long_above, uint32_t span, bool tiles, GpuSortStats& stats);
+  // Records the dispatches that write the tables of `shape` (measure()'s, on the same offsets; buffers grown
+  // first), then a barrier.
   void record(VkCommandBuffer cmd, const DeviceLists& dev, const ListPlanShape& shape, GpuSortStats& stats);
-  // Once those commands ran: an error if the device found other totals than the host's counts.
-  void check(const ListPlanShape& shape) const;
   // The long lists' table written from the host instead (lists a kernel handed back, few as a rule), by
   // their count and first segment, in that order.
   ListPlanShape upload_long_lists(const std::vector<uint32_t>& counts, const std::vector<uint32_t>& firsts, uint32_t chunk,
@@ -54,9 +52,9 @@ class ListPlan {
   const Buffer& long_lists() const { return longs_; }
 
  private:
-  static ListPlanShape shape(const Batch& batch, uint32_t chunk, uint32_t long_above, uint32_t span, bool tiles);
   const VulkanContext& ctx_;
   ComputeKernel kernel_;
+  TimestampQueries timer_;
   Buffer blocks_, totals_, tiles_, longs_, long_tiles_;
 };
 

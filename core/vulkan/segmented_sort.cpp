@@ -123,8 +123,8 @@ SortClass SegmentedSort::class_without_thread(std::size_t n) const {
 
 void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   // How many entries each class table gets, from the host's counts; the tables themselves are built on the
-  // device from its offsets (sort_classes.comp, and ListPlan the global class's long lists), so no list
-  // and no table crosses from the host.
+  // device from its offsets (sort_classes.comp, and ListPlan, which also counts, the global class's long
+  // lists), so no list and no table crosses from the host.
   const SegmentLists& lists = *batch.lists;
   const uint32_t chunk = chunk_length();
   ClassLoad load;
@@ -146,8 +146,8 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   // The lists to merge: the global class's (past every other class's bound) longer than a chunk, which the
   // workgroup class sorted in chunks.
   const uint32_t global_above = std::max({bounds_.thread, bounds_.subgroup, bounds_.workgroup});
-  const ListPlanShape global = merges ? ListPlan::long_lists(batch, chunk, global_above, RunMerger::span_for(chunk)) : ListPlanShape{};
   const DeviceLists& dev = *batch.device;
+  const ListPlanShape global = merges ? plan_.measure(dev, chunk, global_above, RunMerger::span_for(chunk), false, stats) : ListPlanShape{};
   const uint64_t runs = load.runs[0] + load.runs[1] + load.runs[2];
   if (runs == 0) return;
   ensure_capacity(ctx_, thread_runs_, std::max<uint64_t>(1, load.runs[kThreadClass]) * sizeof(glm::uvec2), "thread-class run table");
@@ -179,7 +179,6 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     if (filled[c] != load.runs[c])
       throw Error(std::string("internal: the device's ") + kClassNames[c] + "-class table got " + std::to_string(filled[c]) +
                   " lists where the host counted " + std::to_string(load.runs[c]));
-  if (global.long_lists > 0) plan_.check(global);
   finish(load, global, dev, stats);
   const uint32_t failed_count = filled[3];
   if (failed_count == 0) return;
