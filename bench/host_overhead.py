@@ -6,8 +6,8 @@ around the kernels (reading counts back, planning batches, copying colours out, 
 is a share of the frame there that lavapipe's seconds hide. This measures it where it can be measured:
 per phase, the wall seconds less the kernels' GPU-timestamp seconds (what is left is the host's work and
 the submissions' latency), and the assemble phase, which is the host's alone. Frames: the whole frame on
-the device (vulkan projector, bucketed on the device, exact compositor) of a small lattice at 1024² (so
-1 M lists but little GPU work), and a CPU frame (halfspace8, cpu sorter and compositor) of the same scene.
+the device (vulkan projector, bucketed on the device or radix, exact compositor) of a small lattice at 1024²
+(so 1 M lists but little GPU work), and a CPU frame (halfspace8, cpu sorter and compositor) of the same scene.
 The timed frame after one warm-up; medians of interleaved repetitions; lavapipe is the device.
 
 usage: bench/host_overhead.py OLD_STRATA NEW_STRATA OUT_DIR [--reps N]
@@ -24,6 +24,8 @@ SCENE = ["mesh.cells=8", "image.width=1024", "image.height=1024", "render.warmup
 FRAMES = {
     "whole device (vulkan, bucketed on the device, exact)": ['render.projector.name="vulkan"', 'render.sorter.name="bucketed"',
                                                              'render.sorter.placement="device"', 'render.compositor.name="exact"'],
+    "whole device (vulkan, radix, exact)": ['render.projector.name="vulkan"', 'render.sorter.name="radix"',
+                                            'render.compositor.name="exact"'],
     "CPU (halfspace8, cpu, cpu)": ['render.projector.name="halfspace8"', 'render.sorter.name="cpu"', 'render.compositor.name="cpu"'],
 }
 PHASES = ["project", "sort", "composite", "assemble"]
@@ -43,6 +45,9 @@ def run(strata, sets, out):
         gpu = work.get(ph, {}).get("gpu_seconds", 0.0)
         row[ph] = {"wall": wall, "gpu": gpu, "host": wall - gpu}
     row["host_total"] = sum(row[ph]["host"] for ph in PHASES)
+    # Every byte the frame brought back from the device, the statistics' copy included.
+    row["back_bytes"] = sum(w.get("device_to_host_bytes", 0) for w in work.values()) + \
+        rec.get("work", {}).get("statistics_copy", {}).get("device_to_host_bytes", 0)
     return row
 
 
@@ -67,7 +72,8 @@ def main():
                 print(f"[{rep + 1}/{reps}] {name} {label}: host {1000 * r['host_total']:.1f} ms, assemble "
                       f"{1000 * r['assemble']['wall']:.1f} ms", flush=True)
     for (name, label), rs in samples.items():
-        row = {"frame": name, "build": label, "host_total_ms": 1000 * statistics.median(r["host_total"] for r in rs)}
+        row = {"frame": name, "build": label, "host_total_ms": 1000 * statistics.median(r["host_total"] for r in rs),
+               "back_bytes": statistics.median(r["back_bytes"] for r in rs)}
         for ph in PHASES:
             row[ph] = {k: 1000 * statistics.median(r[ph][k] for r in rs) for k in ("wall", "gpu", "host")}
         result["rows"].append(row)
@@ -82,11 +88,13 @@ def main():
              "`bench/host_overhead.py`",
              "- per phase: wall ms less GPU-timestamp ms (the host's work and the submissions' latency); lavapipe is the device, so the "
              "GPU ms are a CPU emulation's and only the host's part is a figure", "",
-             "| frame | build | project host ms | sort host ms | composite host ms | assemble ms | host ms in all | project GPU ms |",
-             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "- bytes back: every byte of the frame from the device to the host (the image's colours are 16 B a pixel, 16,777,216 B)", "",
+             "| frame | build | project host ms | sort host ms | composite host ms | assemble ms | host ms in all | project GPU ms | bytes back |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for row in result["rows"]:
         lines.append(f"| {row['frame']} | {row['build']} | {row['project']['host']:.1f} | {row['sort']['host']:.1f} | "
-                     f"{row['composite']['host']:.1f} | {row['assemble']['wall']:.1f} | {row['host_total_ms']:.1f} | {row['project']['gpu']:.1f} |")
+                     f"{row['composite']['host']:.1f} | {row['assemble']['wall']:.1f} | {row['host_total_ms']:.1f} | {row['project']['gpu']:.1f} | "
+                     f"{row['back_bytes']:,.0f} |")
     with open(f"{out_dir}/host-overhead.md", "w") as f:
         f.write("\n".join(lines) + "\n")
     print(f"wrote {out_dir}/host-overhead.md and .json")

@@ -18,9 +18,14 @@ struct LongLists {
   std::size_t longest = 0;
 };
 
-// Finds them and writes their indices into `table`, grown to fit.
+// Finds them and writes their indices into `table`, grown to fit. A batch known to hold none (its
+// longest_list) is not walked: its host lists may not be there.
 inline LongLists upload_long_lists(const VulkanContext& ctx, Buffer& table, const Batch& batch, std::size_t window) {
   LongLists longs;
+  if (batch.longest_list <= window) {
+    ensure_capacity(ctx, table, sizeof(uint32_t), "long-list table");
+    return longs;
+  }
   const SegmentLists& lists = *batch.lists;
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i)
     if (lists.list_size(i) > window) {
@@ -36,6 +41,7 @@ inline LongLists upload_long_lists(const VulkanContext& ctx, Buffer& table, cons
 // [from, from + window) of each such list.
 inline uint64_t windowed_segments(const Batch& batch, std::size_t window, std::size_t from = SIZE_MAX) {
   uint64_t n = 0;
+  if (batch.longest_list <= window) return n;
   for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
     const std::size_t len = batch.lists->list_size(i);
     if (len <= window) continue;

@@ -23,6 +23,8 @@ class PiecewiseGpuCompositor : public Compositor {
 
   Residence residence() const override { return Residence::device; }
   void begin_frame(const TransferFunction& tf) override;
+  // Only the lists longer than a window (long_lists.hpp) are looked for on the host.
+  bool reads_list_sizes(std::size_t longest) const override { return longest > window_; }
   void composite(const Batch& batch, std::span<glm::vec4> rgba) override;
   nlohmann::json report() const override;
 

@@ -67,6 +67,9 @@ class SampledCompositor final : public Compositor {
     windowed_ = 0;
   }
 
+  // Only the lists longer than a window (long_lists.hpp) are looked for on the host.
+  bool reads_list_sizes(std::size_t longest) const override { return longest > window_; }
+
   void composite(const Batch& batch, std::span<glm::vec4> rgba) override {
     const DeviceLists& dev = *batch.device;
     const LongLists longs = upload_long_lists(ctx_, longs_, batch, window_);

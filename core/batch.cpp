@@ -6,25 +6,25 @@
 
 namespace strata {
 
-std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments) {
-  const TileLayout& layout = lists.layout;
+namespace {
+
+// `first_segment(r)`: row r's first segment, the frame's total at r = rows().size().
+template <class FirstSegment>
+std::vector<Batch> plan_rows(const TileLayout& layout, SegmentLists* lists, std::size_t list_count, FirstSegment first_segment,
+                             uint64_t max_segments) {
   const auto& rows = layout.rows();
   std::vector<Batch> out;
   std::size_t first = 0;  // first row of the batch being gathered
-  auto segments_of = [&](std::size_t r0, std::size_t r1) {
-    const std::size_t a = rows[r0].list_begin;
-    const std::size_t b = r1 < rows.size() ? rows[r1].list_begin : lists.list_count();
-    return lists.offsets[b] - lists.offsets[a];
-  };
+  auto segments_of = [&](std::size_t r0, std::size_t r1) { return first_segment(r1) - first_segment(r0); };
   auto flush = [&](std::size_t end) {
     if (end == first) return;
     Batch b;
-    b.lists = &lists;
+    b.lists = lists;
     b.rows = std::span<const TileRow>(rows.data() + first, end - first);
     b.list_begin = rows[first].list_begin;
-    b.list_end = end < rows.size() ? rows[end].list_begin : lists.list_count();
-    b.segment_begin = lists.offsets[b.list_begin];
-    b.segment_end = lists.offsets[b.list_end];
+    b.list_end = end < rows.size() ? rows[end].list_begin : list_count;
+    b.segment_begin = first_segment(first);
+    b.segment_end = first_segment(end);
     out.push_back(b);
     first = end;
   };
@@ -47,6 +47,19 @@ std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments) {
   }
   flush(rows.size());
   return out;
+}
+
+}  // namespace
+
+std::vector<Batch> plan_batches(SegmentLists& lists, uint64_t max_segments) {
+  const auto& rows = lists.layout.rows();
+  return plan_rows(lists.layout, &lists, lists.list_count(),
+                   [&](std::size_t r) { return lists.offsets[r < rows.size() ? rows[r].list_begin : lists.list_count()]; }, max_segments);
+}
+
+std::vector<Batch> plan_batches(const TileLayout& layout, std::span<const uint64_t> row_starts, uint64_t max_segments) {
+  if (row_starts.size() != layout.rows().size() + 1) throw Error("internal: row starts for another layout");
+  return plan_rows(layout, nullptr, layout.pixel_count(), [&](std::size_t r) { return row_starts[r]; }, max_segments);
 }
 
 }  // namespace strata

@@ -8,13 +8,17 @@
 //     projector's kSerialChunks);
 //   mode 2 (distribute): out[j] = sums[i] + the sum of in[first + i·kChunk, first + j), for every j of
 //     chunk i (sums holding the chunks' exclusive prefix by now), and out[count] = the total.
+//   mode 3 (rows): the frame's shape (DeviceFrameShape) from its counts in[0, count): sums holds the first
+//     list of each of the layout's `first` rows, in list order; each invocation adds its chunk's counts to
+//     out[row] for the rows the chunk meets, the covered lists to out[first] and their longest into
+//     out[first + 1] (out zeroed before), and sets out[first + 2] where a row's sum wrapped.
 // The counts of a batch total less than 2³² segments (the batch planner's bound), so uint sums do not wrap.
 #include "core/vulkan/segment.glsl"
 
 layout(local_size_x = STRATA_LOCAL_SIZE) in;
 layout(std430, binding = 0) readonly buffer In { uint values[]; };
 layout(std430, binding = 1) buffer Sums { uint sums[]; };   // mode 0: out; 1: in place; 2: each chunk's base
-layout(std430, binding = 2) writeonly buffer Out { uint out_values[]; };  // mode 2
+layout(std430, binding = 2) buffer Out { uint out_values[]; };  // modes 2 and 3
 
 layout(push_constant) uniform Push {
   uint mode, first, count;
@@ -37,6 +41,35 @@ void main() {
   const uint begin = i * kChunk;
   if (begin >= count) return;
   const uint end = min(begin + kChunk, count);
+  if (mode == 3u) {
+    const uint rows = first;
+    // The last row starting at or before the chunk.
+    uint lo = 0u, hi = rows;
+    while (hi - lo > 1u) {
+      const uint mid = (lo + hi) / 2u;
+      if (sums[mid] <= begin) lo = mid; else hi = mid;
+    }
+    uint row = lo, next = row + 1u < rows ? sums[row + 1u] : count, sum = 0u, covered = 0u, longest = 0u;
+    bool wrapped = false;
+    for (uint k = begin; k < end; ++k) {
+      if (k == next) {
+        wrapped = wrapped || atomicAdd(out_values[row], sum) > 0xffffffffu - sum;
+        sum = 0u;
+        ++row;
+        next = row + 1u < rows ? sums[row + 1u] : count;
+      }
+      const uint n = values[k];
+      wrapped = wrapped || sum > 0xffffffffu - n;
+      sum += n;
+      covered += n > 0u ? 1u : 0u;
+      longest = max(longest, n);
+    }
+    wrapped = wrapped || atomicAdd(out_values[row], sum) > 0xffffffffu - sum;
+    atomicAdd(out_values[rows], covered);
+    atomicMax(out_values[rows + 1u], longest);
+    if (wrapped) atomicOr(out_values[rows + 2u], 1u);
+    return;
+  }
   if (mode == 0u) {
     uint total = 0u;
     for (uint k = begin; k < end; ++k) total += values[first + k];

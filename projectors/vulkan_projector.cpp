@@ -9,11 +9,14 @@
 // A frame in several batches writes each cell's pixel box once, and each batch's fill runs only the
 // cells whose box meets the batch's (project_bin.comp), not every cell of the mesh again.
 // project() brings the lists back to the host; through DeviceProjection they stay on the device for a
-// device sorter and compositor (the image stage's whole-device frame). There, a sorter whose result
+// device sorter and compositor (the image stage's whole-device frame), and so do their sizes, unless a module
+// reads them on the host: the counts are summed per tile row there (project_offsets.comp's rows mode), and
+// only the rows' sums, the covered lists and the longest come back. There, a sorter whose result
 // depends on segment values alone (every exact one) gets the lists as filled: the rank sort and gather,
 // and the keys' 16 B a segment, are spared (list_order = as_needed).
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstring>
 
@@ -117,7 +120,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
         sort_(ctx) {}
 
   SegmentLists project(const Mesh& mesh, const Camera& camera, const TileLayout& layout) override {
-    const std::vector<uint32_t>& counts = count(mesh, camera, layout, true);
+    count(mesh, camera, layout, true);
+    const std::vector<uint32_t>& counts = list_sizes();
     SegmentLists lists;
     lists.allocate(layout, counts, std::move(spare_), threads_);
     // As the image stage does: the first frame of a size sets the batches, later ones reuse its buffers.
@@ -133,8 +137,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
 
   DeviceProjection* on_device() override { return this; }
 
-  const std::vector<uint32_t>& count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
+  const DeviceFrameShape& count(const Mesh& mesh, const Camera& camera, const TileLayout& layout, bool arrival_order_read) override {
     pass_seconds_ = {};
+    sizes_read_ = false;
     visiting_batches_ = arrival_batches_ = binned_batches_ = cells_filled_ = 0;
     boxes_written_ = false;
     visiting_ = arrival_order_read || always_visiting_;
@@ -146,13 +151,24 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     else ensure_capacity(ctx_, order_buffer_, sizeof(uint32_t), "cell visiting order");
     frame_ = {&mesh, camera, layout};
     count_pass();
-    segments_ = covered_ = longest_ = 0;
-    for (const uint32_t n : host_counts_) segments_ += n, covered_ += n > 0, longest_ = std::max<std::size_t>(longest_, n);
+    shape_pass();
     // The fill keys each segment with its place in its list as a float, exact up to 2^24.
-    if (visiting_ && longest_ > kMaxKeyedList)
-      throw Error("render.projector (vulkan): a pixel's list holds " + std::to_string(longest_) + " segments, more than the " +
-                  std::to_string(kMaxKeyedList) + " a list in visiting order may hold here; use a CPU projector" +
+    if (visiting_ && shape_.stats.longest_list > kMaxKeyedList)
+      throw Error("render.projector (vulkan): a pixel's list holds " + std::to_string(shape_.stats.longest_list) +
+                  " segments, more than the " + std::to_string(kMaxKeyedList) +
+                  " a list in visiting order may hold here; use a CPU projector" +
                   (arrival_order_read ? "" : ", or list_order = as_needed with an exact device sorter and compositor"));
+    return shape_;
+  }
+
+  const std::vector<uint32_t>& list_sizes() override {
+    if (!frame_.mesh) throw Error("internal: vulkan projector's list sizes read before it counted");
+    if (!sizes_read_) {
+      const std::size_t pixels = frame_.layout.pixel_count();
+      size_buffer(host_counts_, pixels, "the per-pixel list counts of " + frame_name(frame_.camera.width, frame_.camera.height));
+      download(ctx_, counts_, 0, host_counts_.data(), pixels * sizeof(uint32_t));
+      sizes_read_ = true;
+    }
     return host_counts_;
   }
 
@@ -172,7 +188,9 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   }
 
   nlohmann::json report() const override {
-    return {{"order", to_string(order_)}, {"cells_sorted_by_depth", ordered_}, {"segments", segments_}, {"covered_pixels", covered_}, {"longest_list", longest_},
+    return {{"order", to_string(order_)}, {"cells_sorted_by_depth", ordered_}, {"segments", shape_.stats.segments},
+            {"covered_pixels", shape_.stats.covered_pixels}, {"longest_list", shape_.stats.longest_list},
+            {"list_sizes_downloaded", sizes_read_},
             {"device_seconds",
              pass_seconds_.count + pass_seconds_.offsets + pass_seconds_.bin + pass_seconds_.fill + pass_seconds_.rank_sort + pass_seconds_.gather},
             {"device_seconds_by_pass",
@@ -297,8 +315,8 @@ class VulkanProjector final : public Projector, public DeviceProjection {
                     &p, invocations, traffic);
   }
 
-  // The vertices on screen and every list's count (into host_counts_); the large cells' blocks listed for
-  // the fill.
+  // The vertices on screen and every list's count (in counts_, on the device); the large cells' blocks
+  // listed for the fill.
   void count_pass() {
     const Mesh& mesh = *frame_.mesh;
     const Camera& camera = frame_.camera;
@@ -358,8 +376,46 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       });
       pass_seconds_.count += timer_.seconds(0, 1);
     }
-    size_buffer(host_counts_, pixels, "the per-pixel list counts of " + frame_name(camera.width, camera.height));
-    download(ctx_, counts_, 0, host_counts_.data(), pixels * sizeof(uint32_t));
+  }
+
+  // The frame's shape from its counts on the device (project_offsets.comp's rows mode): each row's
+  // segments, the covered lists and the longest, 4 B a row back rather than 4 B a list.
+  void shape_pass() {
+    const TileLayout& layout = frame_.layout;
+    const auto& rows = layout.rows();
+    const uint32_t row_count = static_cast<uint32_t>(rows.size()), pixels = static_cast<uint32_t>(layout.pixel_count());
+    row_firsts_.resize(rows.size());
+    for (std::size_t r = 0; r < rows.size(); ++r) row_firsts_[r] = static_cast<uint32_t>(rows[r].list_begin);
+    if (row_firsts_ != row_firsts_on_device_) {
+      upload_array<uint32_t>(ctx_, row_table_, row_firsts_, "layout row table");
+      row_firsts_on_device_ = row_firsts_;
+    }
+    const uint64_t out_bytes = (uint64_t{row_count} + 3) * sizeof(uint32_t);
+    ensure_capacity(ctx_, row_sums_, out_bytes, "per-row segment sums");
+    ctx_.run([&](VkCommandBuffer cmd) {
+      timer_.reset(cmd);
+      timer_.write(cmd, 0);
+      vkCmdFillBuffer(cmd, row_sums_.handle(), 0, out_bytes, 0);
+      compute_barrier(cmd);
+      const OffsetsPush p{3, row_count, pixels};
+      const uint32_t chunks = (pixels + kOffsetChunk - 1) / kOffsetChunk;
+      // Each chunk's counts, its binary search of the row table and the rows it crosses.
+      const uint64_t table_reads = uint64_t{chunks} * (std::bit_width(row_count) + 1) + row_count;
+      offsets_.dispatch(cmd, {&counts_, &row_table_, &row_sums_}, &p, chunks, {uint64_t{pixels} * 4 + table_reads * 4, out_bytes});
+      compute_barrier(cmd);
+      timer_.write(cmd, 1);
+    });
+    pass_seconds_.count += timer_.seconds(0, 1);
+    row_sums_host_.resize(row_count + 3);
+    download(ctx_, row_sums_, 0, row_sums_host_.data(), out_bytes);
+    if (row_sums_host_[row_count + 2] != 0)
+      throw Error("render.projector (vulkan): a row of a tile of " + frame_name(frame_.camera.width, frame_.camera.height) +
+                  " holds 2^32 segments or more, more than a batch can; use more tiles (render.tiles)");
+    shape_.row_starts.resize(rows.size() + 1);
+    uint64_t at = 0;
+    for (std::size_t r = 0; r < rows.size(); ++r) shape_.row_starts[r] = at, at += row_sums_host_[r];
+    shape_.row_starts[rows.size()] = at;
+    shape_.stats = {at, row_sums_host_[row_count], row_sums_host_[row_count + 1]};
   }
 
   // The batch's offsets into `out`: the exclusive scan of its lists' counts, level by level (a level's
@@ -499,9 +555,15 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   Buffer boxes_, bins_;
   bool boxes_written_ = false;
   Frame frame_;
-  // The frame's counts on the host, their memory kept from frame to frame: a fresh 4 MB a frame at 1024²
-  // costs as much in page faults as a GPU's whole count pass.
+  // The frame's counts on the host where a module reads them (list_sizes()), their memory kept from frame
+  // to frame: a fresh 4 MB a frame at 1024² costs as much in page faults as a GPU's whole count pass.
   std::vector<uint32_t> host_counts_;
+  bool sizes_read_ = false;
+  // The frame's shape, and what makes it: the layout's rows' first lists (the device's copy kept while the
+  // layout stays), each row's sum.
+  DeviceFrameShape shape_;
+  std::vector<uint32_t> row_firsts_, row_firsts_on_device_, row_sums_host_;
+  Buffer row_table_, row_sums_;
   bool ordered_ = false, visiting_ = true, rank_sort_measured_ = false;
   const Mesh* mesh_ = nullptr;
   std::size_t mesh_cells_ = 0, mesh_points_ = 0;
@@ -514,7 +576,6 @@ class VulkanProjector final : public Projector, public DeviceProjection {
     std::size_t list_count = 0;
     uint64_t segments = 0;
   } host_capacity_;
-  std::size_t segments_ = 0, covered_ = 0, longest_ = 0;
   // The frame's GPU-timestamp seconds in each pass.
   struct PassSeconds {
     double count = 0.0, offsets = 0.0, bin = 0.0, fill = 0.0, rank_sort = 0.0, gather = 0.0;

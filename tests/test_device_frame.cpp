@@ -2,7 +2,8 @@
 // and a device compositor, the image, the statistics and the inversions equal those of the same sorter
 // and compositor fed by the `scalar` projector on the host (lists uploaded), within 1e-5; the run record
 // says the lists stayed on the device, and after the first frame only the sorts' class lists and the
-// camera cross to the device (the offsets are scanned there) and only the counts and the colours come back.
+// camera cross to the device (the offsets are scanned there) and only the counts (or the rows' sums alone,
+// where no module reads a list's size on the host) and the colours come back.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -192,6 +193,73 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
       EXPECT_LE(to_host, pixels * (sizeof(uint32_t) + sizeof(glm::vec4)) + (handed_on_rank + handed_on_sort) * 2 * sizeof(uint32_t) + 4096);
       EXPECT_LT(to_device + to_host, segments * sizeof(Segment) / 2) << "fewer bytes crossed than half the segments' size";
     }
+}
+
+// A frame whose modules all work out the lists' sizes on the device (radix and bucketed count their tables
+// there, the rank sort of lists put in visiting order too, the compositors look for lists longer than their
+// window only where the frame's longest is) brings back only the rows' sums, 4 B a row, not a list's count
+// each: and yet it is the host-projected frame's image, statistics and batches, bit for bit, in one batch and
+// in many, in both memory modes. bucketed measuring its bounds on a frame's own lists reads them on the
+// host in that frame alone; the k-buffer reads them in every frame; the record says which a frame was.
+TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
+  struct Config {
+    std::vector<std::string> set;
+    bool sizes_read;
+  };
+  const std::string given_bounds = "render.sorter.thread_max=16", subgroup = "render.sorter.subgroup_max=64";
+  const std::vector<Config> configs = {
+      {{"render.sorter.name=\"radix\"", "render.compositor.name=\"exact\""}, false},
+      {{"render.sorter.name=\"radix\"", "render.sorter.chunk=4", "render.compositor.name=\"sampled\""}, false},
+      {{"render.sorter.name=\"radix\"", "render.compositor.name=\"preintegrated\"", "render.batch_segments=3000"}, false},
+      {{"render.sorter.name=\"radix\"", "render.compositor.name=\"exact\"", "render.projector.list_order=\"visiting\""}, false},
+      {{"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\"", "render.compositor.name=\"exact\"", given_bounds,
+        subgroup, "render.sorter.workgroup_max=4", "render.batch_segments=3000"},
+       false},
+      // Its bounds measured on the warm-up frame's own lists, which that frame read on the host.
+      {{"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\"", "render.compositor.name=\"exact\""}, false},
+      {{"render.sorter.name=\"kbuffer\"", "render.compositor.name=\"exact\""}, true}};
+  for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
+    for (const Config& config : configs)
+      for (const std::string& scene : scenes()) {
+        std::string name;
+        for (const std::string& s : config.set) name += s + " ";
+        SCOPED_TRACE(std::string(to_string(mode)) + " " + name + ": " + scene.substr(0, 40));
+        std::vector<std::string> device_set = config.set, host_set;
+        for (const std::string& s : config.set)
+          if (s.rfind("render.projector.", 0) != 0) host_set.push_back(s);  // the vulkan projector's own
+        device_set.push_back("render.projector.name=\"vulkan\"");
+        host_set.push_back("render.projector.name=\"scalar\"");
+        const Rendered device = render(scene, device_set, mode), host = render(scene, host_set, mode);
+        const auto& projection = device.record["modules"]["projector"]["report"];
+        EXPECT_EQ(projection["list_sizes_downloaded"].get<bool>(), config.sizes_read);
+        const std::string lists = device.record["work"]["lists"].get<std::string>();
+        EXPECT_NE(lists.find(config.sizes_read ? "the list sizes came back" : "only the rows' sizes came back"), std::string::npos) << lists;
+        ASSERT_EQ(host.frame.image.pixels.size(), device.frame.image.pixels.size());
+        for (std::size_t k = 0; k < host.frame.image.pixels.size(); ++k)
+          ASSERT_EQ(host.frame.image.pixels[k], device.frame.image.pixels[k]) << "pixel " << k;
+        EXPECT_EQ(host.frame.stats.segments, device.frame.stats.segments);
+        EXPECT_EQ(host.frame.stats.covered_pixels, device.frame.stats.covered_pixels);
+        EXPECT_EQ(host.frame.stats.longest_list, device.frame.stats.longest_list);
+        EXPECT_EQ(host.frame.stats.inversions, device.frame.stats.inversions);
+        EXPECT_EQ(host.frame.batches, device.frame.batches);
+        if (name.find("batch_segments") != std::string::npos) {
+          EXPECT_GT(device.frame.batches, 2u);
+        }
+        // Back in the projection: the rows' sums and three words (the image's rows, two tiles a row), the
+        // large-cell blocks' header, a word a binned batch, the rank sort's loads and totals where lists are
+        // put in visiting order; where read on the host, every list's count besides.
+        const uint64_t pixels = 48 * 40, rows = 40 * 2;
+        const uint64_t back = device.record["work"]["phases"]["project"]["device_to_host_bytes"].get<uint64_t>();
+        const uint64_t shape_bytes = (rows + 3) * sizeof(uint32_t) + 2 * sizeof(uint32_t) +
+                                     projection["batches_binned"].get<uint64_t>() * sizeof(uint32_t);
+        const uint64_t counts = config.sizes_read ? pixels * sizeof(uint32_t) : 0;
+        if (projection["batches_in_visiting_order"].get<uint64_t>() == 0) {
+          EXPECT_EQ(back, shape_bytes + counts);
+        } else {
+          EXPECT_GT(back, shape_bytes + counts);
+          EXPECT_LT(back, shape_bytes + counts + 1024);
+        }
+      }
 }
 
 // A frame cut into batches of a few tile rows fills each batch from the cells whose pixel box meets it

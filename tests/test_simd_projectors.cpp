@@ -117,6 +117,37 @@ TEST(VulkanProjector, SubnormalScalarsHaveTheReferencesBits) {
   }
 }
 
+// What the vulkan projector counts of a frame on the device (DeviceProjection::count), against `scalar`'s
+// lists: each row's first segment, the segments, covered pixels and longest list; and the list sizes it
+// brings back on demand are the reference's.
+TEST(VulkanProjector, FrameShapeCountedOnTheDeviceIsTheReferencesLists) {
+  for (const MemoryMode mode : projector_memory_modes("vulkan"))
+    for (const Case& c : cases()) {
+      SCOPED_TRACE(c.name + " in " + to_string(mode) + " memory");
+      const Projected ref = project(c, "scalar");
+      const Scene scene = parse_scene(toml::parse(c.toml), ".");
+      const Mesh mesh = load_mesh(scene.mesh);
+      const Camera cam = make_camera(scene.camera, scene.width, scene.height, compute_stats(mesh));
+      const TileLayout layout(scene.width, scene.height, 3, 2);
+      auto p = make_test_projector("vulkan", toml::table{}, mode);
+      DeviceProjection& device = *p->on_device();
+      const DeviceFrameShape& shape = device.count(mesh, cam, layout, false);
+      const auto& rows = layout.rows();
+      ASSERT_EQ(shape.row_starts.size(), rows.size() + 1);
+      for (std::size_t r = 0; r < rows.size(); ++r) ASSERT_EQ(shape.row_starts[r], ref.lists.offsets[rows[r].list_begin]) << "row " << r;
+      EXPECT_EQ(shape.row_starts.back(), ref.lists.segment_total());
+      const ListStats want = list_stats(ref.lists);
+      EXPECT_EQ(shape.stats.segments, want.segments);
+      EXPECT_EQ(shape.stats.covered_pixels, want.covered_pixels);
+      EXPECT_EQ(shape.stats.longest_list, want.longest_list);
+      EXPECT_GT(want.longest_list, 1u);
+      const std::vector<uint32_t>& sizes = device.list_sizes();
+      ASSERT_EQ(sizes.size(), ref.lists.list_count());
+      for (std::size_t i = 0; i < sizes.size(); ++i) ASSERT_EQ(sizes[i], ref.lists.list_size(i)) << "list " << i;
+      EXPECT_TRUE(p->report()["list_sizes_downloaded"].get<bool>());
+    }
+}
+
 class AnyProjector : public ProjectorTest {};
 
 TEST_P(AnyProjector, ThreadCountDoesNotChangeABit) {

@@ -184,6 +184,40 @@ TEST(Batches, CoverEveryRowOnceWithinTheLimit) {
   EXPECT_THROW(plan_batches(lists, 50), Error);
 }
 
+// Batches planned from each row's first segment alone (a frame whose list sizes stayed on the device) are
+// those planned from every list's offset, with no host lists; the rows' starts summed here from the counts.
+TEST(Batches, FromTheRowsStartsAreThoseFromTheOffsets) {
+  for (int p : {1, 3}) {
+    const TileLayout layout(30, 20, 3, 2, p, 4);
+    std::vector<uint32_t> counts(layout.pixel_count());
+    for (std::size_t i = 0; i < counts.size(); ++i) counts[i] = static_cast<uint32_t>((i * 11) % 17);
+    SegmentLists lists;
+    lists.allocate(layout, counts);
+    std::vector<uint64_t> starts;
+    uint64_t total = 0;
+    for (const TileRow& r : layout.rows()) {
+      starts.push_back(total);
+      for (int x = 0; x < r.width; ++x) total += counts[r.list_begin + static_cast<std::size_t>(x)];
+    }
+    starts.push_back(total);
+    for (uint64_t limit : {uint64_t{200}, uint64_t{1000}, uint64_t{5000}, UINT64_MAX}) {
+      const auto from_offsets = plan_batches(lists, limit), from_rows = plan_batches(layout, starts, limit);
+      ASSERT_EQ(from_offsets.size(), from_rows.size()) << "limit " << limit;
+      for (std::size_t k = 0; k < from_rows.size(); ++k) {
+        const Batch &a = from_offsets[k], &b = from_rows[k];
+        EXPECT_EQ(b.lists, nullptr);
+        EXPECT_EQ(a.rows.data() - lists.layout.rows().data(), b.rows.data() - layout.rows().data());
+        EXPECT_EQ(a.rows.size(), b.rows.size());
+        EXPECT_EQ(a.list_begin, b.list_begin);
+        EXPECT_EQ(a.list_end, b.list_end);
+        EXPECT_EQ(a.segment_begin, b.segment_begin);
+        EXPECT_EQ(a.segment_end, b.segment_end);
+      }
+    }
+    EXPECT_THROW(plan_batches(layout, std::span(starts).first(starts.size() - 1), 1000), Error);
+  }
+}
+
 }  // namespace
 }  // namespace strata
 

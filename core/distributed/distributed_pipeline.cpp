@@ -324,14 +324,13 @@ class DistributedRun {
       injected("composite");
       PhaseTimes ph;
       std::size_t batches = 0;
-      uint64_t inversions = 0;
+      DeviceFrameStats frame;
       work_ = PhaseWork{};
       std::vector<glm::vec4> rgba = stage_->render_on_device(*projector_->on_device(), part_, orbit(camera_, view * cfg_.orbit), layout_,
-                                                             device_lists_, *tf_, ph, batches, work_, inversions);
+                                                             device_lists_, *tf_, ph, batches, work_, frame);
       const double end = now();
       ft.set(Project, ph.project, end), ft.set(Sort, ph.sort, end), ft.set(Composite, ph.composite, end);
-      const ListStats ls = list_stats(device_lists_);
-      counts_[f] = {ls.segments, ls.covered_pixels, ls.longest_list, inversions};
+      counts_[f] = {frame.stats.segments, frame.stats.covered_pixels, frame.stats.longest_list, frame.inversions};
       batches_ = batches;
       whole_device_ = true;
       assemble(f, view, rgba);

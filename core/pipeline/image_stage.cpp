@@ -136,13 +136,18 @@ std::vector<glm::vec4> ImageStage::run(SegmentLists& lists, const TransferFuncti
 
 std::vector<Batch> ImageStage::plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count,
                                     std::vector<glm::vec4>& rgba) {
+  return plan(lists.layout, [&](uint64_t max) { return plan_batches(lists, max); }, max_segments, batch_count, rgba);
+}
+
+template <class Planner>
+std::vector<Batch> ImageStage::plan(const TileLayout& layout, Planner planner, uint64_t max_segments, std::size_t& batch_count,
+                                    std::vector<glm::vec4>& rgba) {
   if (scene_.batch_segments) max_segments = std::min(max_segments, scene_.batch_segments);
-  std::vector<Batch> batches = plan_batches(lists, max_segments);
+  std::vector<Batch> batches = planner(max_segments);
   batch_count = batches.size();
   if (rgba.empty()) rgba = std::move(spare_rgba_);
   rgba.clear();
-  size_buffer(rgba, lists.list_count(), "the composited colours of " + frame_name(lists.layout.width(), lists.layout.height()),
-              glm::vec4(0.0f));
+  size_buffer(rgba, layout.pixel_count(), "the composited colours of " + frame_name(layout.width(), layout.height()), glm::vec4(0.0f));
   return batches;
 }
 
@@ -157,45 +162,53 @@ bool ImageStage::whole_frame_on_device(Projector& projector) const {
          !compositor_->sorts_lists();
 }
 
-std::vector<glm::vec4> ImageStage::run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
-                                                 PhaseTimes& phases, std::size_t& batch_count, PhaseWork& work,
-                                                 uint64_t& inversions) {
-  std::vector<glm::vec4> rgba;
-  std::vector<Batch> batches =
-      plan(lists, device_capacity(std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments()), lists.list_count(), true),
-           batch_count, rgba);
-  if (!inversions_) inversions_ = std::make_unique<ListInversions>(*vulkan_);
+std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection, const Mesh& mesh, const Camera& camera,
+                                                    const TileLayout& layout, SegmentLists& lists, const TransferFunction& tf,
+                                                    PhaseTimes& phases, std::size_t& batch_count, PhaseWork& work, DeviceFrameStats& frame,
+                                                    bool list_sizes_wanted) {
   const PhaseClock clock{vulkan_};
-  inversions = 0;
   sorter_->begin_frame();
   compositor_->begin_frame(tf);
+  // The frame counted on the device; its list sizes come back only for a module that reads them on the
+  // host, and then size `lists` (the frame's offsets); else the batches are planned from its rows alone.
+  const DeviceFrameShape* shape = nullptr;
+  clock.timed(phases.project, work.project, [&] {
+    shape = &projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
+    frame.list_sizes_read = list_sizes_wanted || sorter_->reads_list_sizes() ||
+                            compositor_->reads_list_sizes(shape->stats.longest_list);
+    if (frame.list_sizes_read) {
+      SegmentLists fresh;
+      fresh.allocate_offsets(layout, projection.list_sizes(), std::move(lists), 0);
+      lists = std::move(fresh);
+    } else {
+      lists.layout = layout;
+      lists.offsets.clear();
+    }
+  });
+  frame.stats = shape->stats;
+  const uint64_t capacity =
+      device_capacity(std::min(DeviceLists::max_segments(*vulkan_), projection.max_batch_segments()), layout.pixel_count(), true);
+  std::vector<glm::vec4> rgba;
+  std::vector<Batch> batches =
+      frame.list_sizes_read
+          ? plan(lists, capacity, batch_count, rgba)
+          : plan(layout, [&](uint64_t max) { return plan_batches(layout, shape->row_starts, max); }, capacity, batch_count, rgba);
+  if (!inversions_) inversions_ = std::make_unique<ListInversions>(*vulkan_);
+  frame.inversions = 0;
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
+    batch.longest_list = shape->stats.longest_list;
     clock.timed(phases.project, work.project, [&] {
       device_lists_->reserve(batch);
       projection.fill(batch, *device_lists_);
     });
     clock.timed(phases.sort, work.sort, [&] { sorter_->sort(batch); });
-    clock.counted(work.statistics_copy, [&] { inversions += inversions_->count(*device_lists_); });
+    clock.counted(work.statistics_copy, [&] { frame.inversions += inversions_->count(*device_lists_); });
     clock.timed(phases.composite, work.composite, [&] {
       compositor_->composite(batch, std::span<glm::vec4>(rgba.data() + batch.list_begin, batch.list_count()));
     });
   }
   return rgba;
-}
-
-std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection, const Mesh& mesh, const Camera& camera,
-                                                    const TileLayout& layout, SegmentLists& lists, const TransferFunction& tf,
-                                                    PhaseTimes& phases, std::size_t& batches, PhaseWork& work, uint64_t& inversions) {
-  // Counts come back to size the lists; segments stay on the device, batch by batch.
-  const PhaseClock clock{vulkan_};
-  clock.timed(phases.project, work.project, [&] {
-    const std::vector<uint32_t>& counts = projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
-    SegmentLists fresh;
-    fresh.allocate_offsets(layout, counts, std::move(lists), 0);
-    lists = std::move(fresh);
-  });
-  return run_on_device(projection, lists, tf, phases, batches, work, inversions);
 }
 
 void assemble_image(const TileLayout& layout, const std::vector<glm::vec4>& rgba, Image& image) {

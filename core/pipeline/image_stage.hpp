@@ -39,6 +39,14 @@ struct PhaseWork {
   uint64_t upload_waits = 0;
 };
 
+// A whole-device frame's statistics (ImageStage::render_on_device), counted on the device, and whether its
+// list sizes came to the host.
+struct DeviceFrameStats {
+  ListStats stats;
+  uint64_t inversions = 0;
+  bool list_sizes_read = false;
+};
+
 // Whether any module the scene names needs a Vulkan device.
 bool scene_needs_vulkan(const Scene& scene);
 // The Vulkan context a scene asks for: its device, validation and memory mode.
@@ -61,17 +69,14 @@ class ImageStage {
   // Whether a frame from `projector` can stay on the device from projection to colours: a projector that
   // keeps its lists there, a device sorter and a device compositor that does not sort for itself.
   bool whole_frame_on_device(Projector& projector) const;
-  // That frame: `lists` holds the frame's offsets (from `projection`'s counts) and no segments; each batch
-  // is projected into the device's lists, sorted and composited there. Adds the fills to `phases.project`
-  // (and `work.project`); `inversions` counted on the device.
-  std::vector<glm::vec4> run_on_device(DeviceProjection& projection, SegmentLists& lists, const TransferFunction& tf,
-                                       PhaseTimes& phases, std::size_t& batches, PhaseWork& work, uint64_t& inversions);
-  // The whole frame of `mesh` seen by `camera`: the projection's counts size `lists` (the frame's offsets,
-  // in the memory of the frame before), then run_on_device. The count is part of `phases.project` and
-  // `work.project`; the lists end holding the frame's offsets.
+  // The whole frame of `mesh` seen by `camera` (whole_frame_on_device()): counted on the device, then each
+  // batch projected into the device's lists, sorted and composited there. The list sizes come to the host
+  // only where a module reads them there or `list_sizes_wanted`; then `lists` ends holding the frame's
+  // offsets (in the memory of the frame before), else its layout and no offsets. The count and the fills
+  // are `phases.project` and `work.project`; `frame` gets the frame's statistics, counted on the device.
   std::vector<glm::vec4> render_on_device(DeviceProjection& projection, const Mesh& mesh, const Camera& camera, const TileLayout& layout,
                                           SegmentLists& lists, const TransferFunction& tf, PhaseTimes& phases, std::size_t& batches,
-                                          PhaseWork& work, uint64_t& inversions);
+                                          PhaseWork& work, DeviceFrameStats& frame, bool list_sizes_wanted = false);
 
   // Hands a frame's colours back once they are assembled: the next frame composites into their memory
   // rather than faulting in fresh pages (16 MB at 1024², tens of milliseconds on a virtual machine).
@@ -84,6 +89,10 @@ class ImageStage {
   // The frame's batches of at most `max_segments` (or the scene's batch_segments), and room for its colours
   // (zeros, in the frame before's memory where it was recycled).
   std::vector<Batch> plan(SegmentLists& lists, uint64_t max_segments, std::size_t& batch_count, std::vector<glm::vec4>& rgba);
+  // The same, the batches from `planner(max_segments)`.
+  template <class Planner>
+  std::vector<Batch> plan(const TileLayout& layout, Planner planner, uint64_t max_segments, std::size_t& batch_count,
+                          std::vector<glm::vec4>& rgba);
   // The most segments a device batch may hold: what the device has left when a frame of this size first
   // comes (`now`), kept for the frames after it, which find the first frame's batch buffers still held
   // and reuse them; a budgeted run (render.device_budget) would otherwise plan ever smaller batches.

@@ -80,18 +80,17 @@ FrameResult Pipeline::render(int warmup) {
   return r;
 }
 
-void Pipeline::record_lists(const SegmentLists& lists, FrameResult& r) const {
-  const ListStats ls = list_stats(lists);
+void Pipeline::record_lists(const ListStats& ls, const SegmentLists* lists, FrameResult& r) const {
   r.stats.tets = mesh_->tets.size();
   r.stats.segments = ls.segments;
   r.stats.covered_pixels = ls.covered_pixels;
   r.stats.longest_list = ls.longest_list;
-  if (record_lengths_) {
+  if (record_lengths_ && lists) {
     size_buffer(r.list_lengths, layout_.pixel_count(), "the list lengths of " + frame_name(layout_.width(), layout_.height()));
     for (int y = 0; y < layout_.height(); ++y)
       for (int x = 0; x < layout_.width(); ++x)
         r.list_lengths[static_cast<std::size_t>(y) * layout_.width() + x] =
-            static_cast<uint32_t>(lists.list_size(layout_.list_index(x, y)));
+            static_cast<uint32_t>(lists->list_size(layout_.list_index(x, y)));
   }
 }
 
@@ -100,18 +99,19 @@ FrameResult Pipeline::render_frame() {
   auto t = Clock::now();
   std::vector<glm::vec4> rgba;
   if (stage_->whole_frame_on_device(*projector_.impl)) {
-    uint64_t inversions = 0;
+    DeviceFrameStats frame;
     rgba = stage_->render_on_device(*projector_->on_device(), *mesh_, camera_, layout_, device_lists_, *tf_, r.phases, r.batches, r.work,
-                                    inversions);
-    record_lists(device_lists_, r);
-    r.stats.inversions = inversions;
-    r.lists = "on the device: projected, sorted and composited there, batch by batch";
+                                    frame, record_lengths_);
+    record_lists(frame.stats, record_lengths_ ? &device_lists_ : nullptr, r);
+    r.stats.inversions = frame.inversions;
+    r.lists = std::string("on the device: projected, sorted and composited there, batch by batch; ") +
+              (frame.list_sizes_read ? "the list sizes came back for the host to plan by" : "only the rows' sizes came back");
   } else {
     const WorkCounters w0 = vulkan_ ? vulkan_->work() : WorkCounters{};
     SegmentLists lists = projector_->project(*mesh_, camera_, layout_);
     if (vulkan_) r.work.project += vulkan_->work() - w0;
     r.phases.project = seconds_since(t);
-    record_lists(lists, r);
+    record_lists(list_stats(lists), &lists, r);
     rgba = stage_->run(lists, *tf_, r.phases, r.batches, &r.work);
     r.stats.inversions = count_inversions(lists);
     if (projector_->on_device())

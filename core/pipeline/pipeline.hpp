@@ -69,8 +69,9 @@ class Pipeline {
 
  private:
   FrameResult render_frame();
-  // The frame's statistics and list lengths from its offsets (its segments may be on the device).
-  void record_lists(const SegmentLists& lists, FrameResult& r) const;
+  // The frame's statistics, and its list lengths from `lists`' offsets where they are wanted (its segments
+  // may be on the device).
+  void record_lists(const ListStats& stats, const SegmentLists* lists, FrameResult& r) const;
   void attach_vulkan();
   void init();
 

@@ -35,8 +35,10 @@ struct ThreadPush {
   uint32_t count, loop_budget, shift_factor;
 };
 struct ClassesPush {
-  uint32_t list_count, thread_max, subgroup_max, workgroup_max, chunk, capacity[3];
+  uint32_t list_count, thread_max, subgroup_max, workgroup_max, chunk, capacity[3], mode;
 };
+// sort_classes.comp's load: entries and segments of each table, lists of each class, global lists to merge.
+constexpr uint32_t kLoadFields = 11;
 // Without a loop limit, the shifts the thread class may spend on a list, per segment, before it hands the
 // list on: what a far-from-ordered list can waste there.
 constexpr uint32_t kShiftFactor = 16;
@@ -67,7 +69,7 @@ SegmentedSort::SegmentedSort(const VulkanContext& ctx, uint32_t emulate_width, u
     : ctx_(ctx), plan_(ctx), merger_(ctx), timer_(ctx, 2) {
   thread_ = std::make_unique<ComputeKernel>(ctx, sort_thread_spv, 4, sizeof(ThreadPush), "sort_thread");
   workgroup_ = std::make_unique<ComputeKernel>(ctx, sort_workgroup_spv, 2, sizeof(RunsPush), "sort_workgroup");
-  classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 5, sizeof(ClassesPush), "sort_classes");
+  classes_ = std::make_unique<ComputeKernel>(ctx, sort_classes_spv, 6, sizeof(ClassesPush), "sort_classes");
   if (emulate_width) {
     std::span<const uint32_t> spv;
     if (emulate_width == 16) spv = sort_subgroup_w16_spv;
@@ -122,47 +124,56 @@ SortClass SegmentedSort::class_without_thread(std::size_t n) const {
 }
 
 void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
-  // How many entries each class table gets, from the host's counts; the tables themselves are built on the
-  // device from its offsets (sort_classes.comp, and ListPlan, which also counts, the global class's long
-  // lists), so no list and no table crosses from the host.
-  const SegmentLists& lists = *batch.lists;
+  // How many entries each class table gets, counted on the device from its offsets, then the tables
+  // built there (sort_classes.comp, and ListPlan the global class's long lists), so no list size is read
+  // on the host and no table crosses from it.
+  const DeviceLists& dev = *batch.device;
   const uint32_t chunk = chunk_length();
+  const uint32_t lists = dev.list_count();
+  ensure_capacity(ctx_, load_, kLoadFields * sizeof(uint32_t), "class loads");
+  // Bound by the count, written only once sized.
+  ensure_capacity(ctx_, thread_runs_, sizeof(glm::uvec2), "thread-class run table");
+  ensure_capacity(ctx_, subgroup_runs_, sizeof(glm::uvec2), "subgroup-class run table");
+  ensure_capacity(ctx_, workgroup_runs_, sizeof(glm::uvec2), "workgroup-class run table");
+  ensure_capacity(ctx_, filled_, 4 * sizeof(uint32_t), "class table fill counters");
+  const ClassesPush count{lists, bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk, {0, 0, 0}, 0};
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    vkCmdFillBuffer(cmd, load_.handle(), 0, kLoadFields * sizeof(uint32_t), 0);
+    compute_barrier(cmd);
+    if (lists > 0)
+      classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_, &load_}, &count, lists,
+                         Traffic{(uint64_t{lists} + 1) * sizeof(uint32_t), kLoadFields * sizeof(uint32_t)});
+    compute_barrier(cmd);
+    timer_.write(cmd, 1);
+  });
+  stats.device_seconds += timer_.seconds(0, 1);
+  ++stats.dispatches;
+  uint32_t found[kLoadFields] = {};
+  download(ctx_, load_, 0, found, sizeof found);
   ClassLoad load;
-  bool merges = false;
-  for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
-    const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
-    const SortClass c = class_of(n);
-    ++counts_[c];
-    if (n < 2) continue;
-    if (c == kGlobalClass) {
-      load.runs[kWorkgroupClass] += (n + chunk - 1) / chunk;
-      load.segments[kWorkgroupClass] += n;
-      merges |= n > chunk;
-    } else {
-      ++load.runs[c];
-      load.segments[c] += n;
-    }
-  }
+  for (int c = 0; c < 3; ++c) load.runs[c] = found[c], load.segments[c] = found[3 + c];
+  for (int c = 0; c < kClassCount; ++c) counts_[c] += found[6 + c];
   // The lists to merge: the global class's (past every other class's bound) longer than a chunk, which the
   // workgroup class sorted in chunks.
+  const bool merges = found[10] > 0;
   const uint32_t global_above = std::max({bounds_.thread, bounds_.subgroup, bounds_.workgroup});
-  const DeviceLists& dev = *batch.device;
   const ListPlanShape global = merges ? plan_.measure(dev, chunk, global_above, RunMerger::span_for(chunk), false, stats) : ListPlanShape{};
   const uint64_t runs = load.runs[0] + load.runs[1] + load.runs[2];
   if (runs == 0) return;
   ensure_capacity(ctx_, thread_runs_, std::max<uint64_t>(1, load.runs[kThreadClass]) * sizeof(glm::uvec2), "thread-class run table");
   ensure_capacity(ctx_, subgroup_runs_, std::max<uint64_t>(1, load.runs[kSubgroupClass]) * sizeof(glm::uvec2), "subgroup-class run table");
   ensure_capacity(ctx_, workgroup_runs_, std::max<uint64_t>(1, load.runs[kWorkgroupClass]) * sizeof(glm::uvec2), "workgroup-class run table");
-  ensure_capacity(ctx_, filled_, 4 * sizeof(uint32_t), "class table fill counters");
   ensure_capacity(ctx_, failed_, std::max<uint64_t>(1, load.runs[kThreadClass]) * sizeof(glm::uvec2), "thread-class hand-back list");
   ctx_.run([&](VkCommandBuffer cmd) {
     timer_.reset(cmd);
     timer_.write(cmd, 0);
     vkCmdFillBuffer(cmd, filled_.handle(), 0, 4 * sizeof(uint32_t), 0);
     compute_barrier(cmd);
-    const ClassesPush p{dev.list_count(), bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk,
-                        {static_cast<uint32_t>(load.runs[0]), static_cast<uint32_t>(load.runs[1]), static_cast<uint32_t>(load.runs[2])}};
-    classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_}, &p, p.list_count,
+    const ClassesPush p{lists, bounds_.thread, bounds_.subgroup, bounds_.workgroup, chunk,
+                        {static_cast<uint32_t>(load.runs[0]), static_cast<uint32_t>(load.runs[1]), static_cast<uint32_t>(load.runs[2])}, 1};
+    classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_, &load_}, &p, p.list_count,
                        Traffic{(uint64_t{p.list_count} + 1) * sizeof(uint32_t), runs * sizeof(glm::uvec2)});
     ++stats.dispatches;
     if (global.long_lists > 0) plan_.record(cmd, dev, global, stats);
@@ -170,7 +181,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     record_classes(cmd, load, dev, stats);
     timer_.write(cmd, 1);
   });
-  // What the device put in each table must be what the host counted (a table's writes past that were
+  // What the device put in each table must be what its count found (a table's writes past that were
   // dropped); then the thread class's hand-backs (lists too far from ordered for its budget) go on to their
   // length's class.
   uint32_t filled[4] = {0, 0, 0, 0};
@@ -178,7 +189,7 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
   for (int c = 0; c < 3; ++c)
     if (filled[c] != load.runs[c])
       throw Error(std::string("internal: the device's ") + kClassNames[c] + "-class table got " + std::to_string(filled[c]) +
-                  " lists where the host counted " + std::to_string(load.runs[c]));
+                  " lists where its count found " + std::to_string(load.runs[c]));
   finish(load, global, dev, stats);
   const uint32_t failed_count = filled[3];
   if (failed_count == 0) return;

@@ -114,7 +114,7 @@ class SegmentedSort {
   ListPlan plan_;
   RunMerger merger_;
   TimestampQueries timer_;
-  Buffer thread_runs_, subgroup_runs_, workgroup_runs_, filled_, failed_;
+  Buffer thread_runs_, subgroup_runs_, workgroup_runs_, filled_, failed_, load_;
   uint64_t handed_on_ = 0;
   ClassBounds bounds_;
   nlohmann::json measured_ = nullptr;
