@@ -87,7 +87,7 @@ def main():
              f"- the default scene with {', '.join(SCENE)}; medians of {reps} interleaved repetitions of the timed frame; "
              "`bench/host_overhead.py`",
              "- per phase: wall ms less GPU-timestamp ms (the host's work and the submissions' latency); lavapipe is the device, so the "
-             "GPU ms are a CPU emulation's and only the host's part is a figure", "",
+             "GPU ms are a CPU emulation's and only the host's part is a figure",
              "- bytes back: every byte of the frame from the device to the host (the image's colours are 16 B a pixel, 16,777,216 B)", "",
              "| frame | build | project host ms | sort host ms | composite host ms | assemble ms | host ms in all | project GPU ms | bytes back |",
              "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
