@@ -26,8 +26,7 @@ class Compositor {
   virtual bool gathers_lists() const { return false; }
   // Called once per frame before the first batch, with the frame's transfer function.
   virtual void begin_frame(const TransferFunction& tf) = 0;
-  // Whether composite() reads the batch's list sizes on the host (batch.lists) when no list is longer than
-  // `longest`, as Sorter's; asked after begin_frame().
+  // Whether composite() reads the batch's list sizes on the host, as Sorter's; asked after begin_frame().
   virtual bool reads_list_sizes([[maybe_unused]] std::size_t longest) const { return true; }
   // `rgba` has one entry per list of the batch, in list order.
   virtual void composite(const Batch& batch, std::span<glm::vec4> rgba) = 0;

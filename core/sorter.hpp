@@ -24,9 +24,10 @@ class Sorter {
   virtual bool reads_arrival_order() const { return !exact(); }
   // The longest list it handles; a longer one is its documented failure (an error or a reported drop).
   virtual std::size_t max_list() const { return SIZE_MAX; }
-  // Whether sort() reads the batch's list sizes on the host (batch.lists); a device sorter that works them
-  // out where the lists are says no, and a frame whose lists stay on the device then leaves them there.
-  virtual bool reads_list_sizes() const { return true; }
+  // Whether sort() reads the batch's list sizes on the host (batch.lists) when no list is longer than
+  // `longest`; a device sorter that works them out where the lists are says no, and a frame whose lists stay
+  // on the device then leaves them there.
+  virtual bool reads_list_sizes([[maybe_unused]] std::size_t longest) const { return true; }
   // Called once per frame before the first batch; clears the per-frame report.
   virtual void begin_frame() {}
   // A host sorter that copies each list in from the received shares itself (batch.gather, an MPI

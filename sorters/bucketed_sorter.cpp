@@ -43,7 +43,7 @@ class BucketedSorter final : public Sorter {
   bool exact() const override { return true; }
   // On the device its classes are counted there; only the first batch, its bounds measured on that
   // batch's own lists, reads them on the host.
-  bool reads_list_sizes() const override { return placement_ != "device" || measure_on_first_batch_; }
+  bool reads_list_sizes(std::size_t) const override { return placement_ != "device" || measure_on_first_batch_; }
   void begin_frame() override {
     gpu_ = {}, seconds_ = 0.0;
     if (classes_) classes_->reset_counts();

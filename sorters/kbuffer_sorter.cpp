@@ -52,20 +52,25 @@ class KBufferSorter final : public Sorter {
 
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return false; }
+  // Only the lists longer than a window are looked for on the host.
+  bool reads_list_sizes(std::size_t longest) const override { return longest > window_; }
   void begin_frame() override { gpu_ = {}, seconds_ = 0.0, windowed_ = 0; }
 
   void sort(Batch& batch) override {
     const auto start = std::chrono::steady_clock::now();
     const DeviceLists& dev = *batch.device;
-    const SegmentLists& lists = *batch.lists;
     std::vector<State> longs;
     uint32_t longest = 0;
-    for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
-      const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
-      if (n <= window_) continue;
-      const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
-      longs.push_back({first, n, 0, first, {}});
-      longest = std::max(longest, n);
+    // A batch known to hold no list past the window is not walked: its host lists may not be there.
+    if (batch.longest_list > window_) {
+      const SegmentLists& lists = *batch.lists;
+      for (std::size_t i = batch.list_begin; i < batch.list_end; ++i) {
+        const uint32_t n = static_cast<uint32_t>(lists.list_size(i));
+        if (n <= window_) continue;
+        const uint32_t first = static_cast<uint32_t>(lists.offsets[i] - batch.segment_begin);
+        longs.push_back({first, n, 0, first, {}});
+        longest = std::max(longest, n);
+      }
     }
     windowed_ += longs.size();
     upload_array<State>(ctx_, states_, longs, "k-buffer state");

@@ -49,7 +49,7 @@ class RadixSorter final : public Sorter {
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return key_bits_ == 32; }
   // Its tables are measured and built on the device (ListPlan).
-  bool reads_list_sizes() const override { return false; }
+  bool reads_list_sizes(std::size_t) const override { return false; }
   void begin_frame() override { gpu_ = {}, seconds_ = 0.0; }
 
   void sort(Batch& batch) override {

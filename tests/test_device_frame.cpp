@@ -200,7 +200,8 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
 // window only where the frame's longest is) brings back only the rows' sums, 4 B a row, not a list's count
 // each: and yet it is the host-projected frame's image, statistics and batches, bit for bit, in one batch and
 // in many, in both memory modes. bucketed measuring its bounds on a frame's own lists reads them on the
-// host in that frame alone; the k-buffer reads them in every frame; the record says which a frame was.
+// host in that frame alone; chunked_bitonic lays out its network there in every frame; the record says
+// which a frame was.
 TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
   struct Config {
     std::vector<std::string> set;
@@ -217,7 +218,10 @@ TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
        false},
       // Its bounds measured on the warm-up frame's own lists, which that frame read on the host.
       {{"render.sorter.name=\"bucketed\"", "render.sorter.placement=\"device\"", "render.compositor.name=\"exact\""}, false},
-      {{"render.sorter.name=\"kbuffer\"", "render.compositor.name=\"exact\""}, true}};
+      // Every list within the k-buffer's window here; its k of 1 leaves lists out of order, the inversions
+      // counted as on the host.
+      {{"render.sorter.name=\"kbuffer\"", "render.sorter.k=1", "render.compositor.name=\"exact\""}, false},
+      {{"render.sorter.name=\"chunked_bitonic\"", "render.compositor.name=\"exact\""}, true}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const Config& config : configs)
       for (const std::string& scene : scenes()) {

@@ -174,8 +174,8 @@ std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection
   const DeviceFrameShape* shape = nullptr;
   clock.timed(phases.project, work.project, [&] {
     shape = &projection.count(mesh, camera, layout, sorter_->reads_arrival_order());
-    frame.list_sizes_read = list_sizes_wanted || sorter_->reads_list_sizes() ||
-                            compositor_->reads_list_sizes(shape->stats.longest_list);
+    const std::size_t longest = shape->stats.longest_list;
+    frame.list_sizes_read = list_sizes_wanted || sorter_->reads_list_sizes(longest) || compositor_->reads_list_sizes(longest);
     if (frame.list_sizes_read) {
       SegmentLists fresh;
       fresh.allocate_offsets(layout, projection.list_sizes(), std::move(lists), 0);
