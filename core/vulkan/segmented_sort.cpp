@@ -142,14 +142,15 @@ void SegmentedSort::sort(const Batch& batch, GpuSortStats& stats) {
     timer_.write(cmd, 0);
     vkCmdFillBuffer(cmd, load_.handle(), 0, kLoadFields * sizeof(uint32_t), 0);
     compute_barrier(cmd);
-    if (lists > 0)
+    if (lists > 0) {
       classes_->dispatch(cmd, {&dev.offsets(), &thread_runs_, &subgroup_runs_, &workgroup_runs_, &filled_, &load_}, &count, lists,
                          Traffic{(uint64_t{lists} + 1) * sizeof(uint32_t), kLoadFields * sizeof(uint32_t)});
+      ++stats.dispatches;
+    }
     compute_barrier(cmd);
     timer_.write(cmd, 1);
   });
   stats.device_seconds += timer_.seconds(0, 1);
-  ++stats.dispatches;
   uint32_t found[kLoadFields] = {};
   download(ctx_, load_, 0, found, sizeof found);
   ClassLoad load;
