@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <random>
 
@@ -82,7 +83,8 @@ TEST_P(SegmentedSortTest, EachClassAloneGivesStdSortsBits) {
   for (const Forced& f : {Forced{"thread", {sort.thread_capacity(), 0, 0}, kThreadClass},
                           Forced{"subgroup", {0, sort.subgroup_capacity(), 0}, kSubgroupClass},
                           Forced{"workgroup", {0, 0, SegmentedSort::kWorkgroupCapacity}, kWorkgroupClass},
-                          Forced{"small chunks", {0, 0, 64}, kWorkgroupClass}}) {
+                          Forced{"small chunks", {0, 0, 64}, kWorkgroupClass},
+                          Forced{"workgroup", {16, sort.subgroup_capacity(), 512}, kWorkgroupClass}}) {
     SCOPED_TRACE(f.name);
     if (f.expect == kSubgroupClass && sort.subgroup_capacity() == 0) continue;
     sort.set_bounds(f.bounds);
@@ -90,6 +92,11 @@ TEST_P(SegmentedSortTest, EachClassAloneGivesStdSortsBits) {
     run(sort, ctx, lists);
     expect_sorted_like_std(lists, input);
     const auto per = sort.report()["lists_per_class"];
+    // The lists the device counted in each class (sort_classes.comp) are those the host's class_of puts there.
+    std::array<uint64_t, kClassCount> want{};
+    for (const uint32_t n : lengths) ++want[sort.class_of(n)];
+    const char* names[kClassCount] = {"thread", "subgroup", "workgroup", "global"};
+    for (int c = 0; c < kClassCount; ++c) EXPECT_EQ(per[names[c]].get<uint64_t>(), want[c]) << names[c];
     EXPECT_GT(per[std::string(f.name) == "small chunks" ? "workgroup" : f.name].get<uint64_t>(), 0u);
     EXPECT_GT(per["global"].get<uint64_t>(), 0u) << "some lists are past every class and must be chunked and merged";
     if (f.expect == kThreadClass) {
