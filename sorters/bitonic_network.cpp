@@ -127,19 +127,34 @@ void BitonicNetwork::sort_chunk(std::vector<BitonicEntry> chunk, const DeviceLis
 
 void BitonicNetwork::sort_windows(const Batch& batch, uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats) {
   const uint32_t log_chunk = static_cast<uint32_t>(std::countr_zero(chunk));
-  const SegmentLists& lists = *batch.lists;
   const uint32_t count = static_cast<uint32_t>(batch.list_count());
   const Room room = this->room(plan_bytes(count, log_chunk + 1));
+  // A batch whose list sizes stayed on the device: its whole layout counted there, which one submission
+  // holds as a rule (the batch planner left room for a sorter's two copies); else its offsets come to the
+  // host for the walk below.
+  std::vector<uint32_t> device_offsets;
+  if (!batch.lists) {
+    const Layout whole = count_layout(count, log_chunk, dev, stats);
+    if (room.fits(whole.elements, whole.rows)) {
+      if (whole.rows > 0) sort_planned(0, count, log_chunk, whole, dev, stats, true);
+      return;
+    }
+    device_offsets.resize(count + 1);
+    download(ctx_, dev.offsets(), 0, device_offsets.data(), device_offsets.size() * sizeof(uint32_t));
+  }
+  auto size = [&](uint32_t i) {
+    return batch.lists ? static_cast<uint32_t>(batch.lists->list_size(batch.list_begin + i)) : device_offsets[i + 1] - device_offsets[i];
+  };
   std::vector<BitonicEntry> alone;
   Layout part;
   uint32_t lo = 0;
   auto flush = [&](uint32_t hi) {
-    if (part.rows > 0) sort_planned(lo, hi, log_chunk, part, dev, stats);
+    if (part.rows > 0) sort_planned(lo, hi, log_chunk, part, dev, stats, false);
     part = {};
     lo = hi;
   };
   for (uint32_t i = 0; i < count; ++i) {
-    const uint32_t n = static_cast<uint32_t>(lists.list_size(batch.list_begin + i));
+    const uint32_t n = size(i);
     const Windows w = windows_of(n, log_chunk);
     const uint64_t elements = (uint64_t{w.whole} << log_chunk) + (w.last > 0 ? uint64_t{1} << w.last : 0);
     const uint32_t rows = (w.whole > 0) + (w.last > 0);
@@ -158,12 +173,57 @@ void BitonicNetwork::sort_windows(const Batch& batch, uint32_t chunk, const Devi
   if (!alone.empty()) sort(std::move(alone), dev, false, stats);
 }
 
-void BitonicNetwork::sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
-                                  GpuSortStats& stats) {
-  const uint32_t fields = log_chunk + 1, blocks = (list_hi - list_lo + kPlanBlock - 1) / kPlanBlock;
-  ensure_capacity(ctx_, rows_, uint64_t{layout.rows} * sizeof(SortRow), "bitonic row table");
+BitonicNetwork::Layout BitonicNetwork::count_layout(uint32_t count, uint32_t log_chunk, const DeviceLists& dev, GpuSortStats& stats) {
+  const uint32_t fields = log_chunk + 1, blocks = (count + kPlanBlock - 1) / kPlanBlock;
+  ensure_plan_buffers(blocks, fields);
+  ctx_.run([&](VkCommandBuffer cmd) {
+    timer_.reset(cmd);
+    timer_.write(cmd, 0);
+    record_plan_count(cmd, 0, count, blocks, log_chunk, dev, stats);
+    timer_.write(cmd, 1);
+  });
+  stats.device_seconds += timer_.seconds(0, 1);
+  std::vector<uint32_t> found(fields);
+  download(ctx_, plan_totals_, 0, found.data(), fields * sizeof(uint32_t));
+  // Field L - 1: rows of class L (a row of a list's whole-chunk windows is of class log_chunk); field
+  // log_chunk: the whole-chunk windows, the elements of that class's rows.
+  Layout layout;
+  for (uint32_t cls = log_chunk; cls >= 1; --cls) {
+    const uint32_t rows = found[cls - 1];
+    if (rows == 0) continue;
+    const uint64_t elements = cls == log_chunk ? uint64_t{found[log_chunk]} << log_chunk : uint64_t{rows} << cls;
+    if (layout.by_log.size() <= cls) layout.by_log.resize(cls + 1, 0), layout.rows_by_log.resize(cls + 1, 0);
+    layout.by_log[cls] = elements, layout.rows_by_log[cls] = rows;
+    layout.elements += elements, layout.rows += rows;
+  }
+  return layout;
+}
+
+void BitonicNetwork::ensure_plan_buffers(uint32_t blocks, uint32_t fields) {
   ensure_capacity(ctx_, plan_blocks_, std::max<uint64_t>(1, blocks) * fields * sizeof(uint32_t), "bitonic row plan block sums");
   ensure_capacity(ctx_, plan_totals_, 3 * fields * sizeof(uint32_t), "bitonic row plan totals");
+  ensure_capacity(ctx_, rows_, sizeof(SortRow), "bitonic row table");
+}
+
+void BitonicNetwork::record_plan_count(VkCommandBuffer cmd, uint32_t list_lo, uint32_t list_hi, uint32_t blocks, uint32_t log_chunk,
+                                       const DeviceLists& dev, GpuSortStats& stats) {
+  const uint32_t fields = log_chunk + 1;
+  const uint64_t offsets = (uint64_t{list_hi - list_lo} + 1) * sizeof(uint32_t), sums = uint64_t{blocks} * fields * sizeof(uint32_t);
+  PlanPush p{list_lo, list_hi, blocks, kCount, log_chunk, 0};
+  plan_.dispatch(cmd, {&dev.offsets(), &plan_blocks_, &plan_totals_, &rows_}, &p, blocks, {offsets, sums});
+  compute_barrier(cmd);
+  p.mode = kScan;
+  plan_.dispatch(cmd, {&dev.offsets(), &plan_blocks_, &plan_totals_, &rows_}, &p, ComputeKernel::kLocalSize,
+                 {sums, sums + 3 * fields * sizeof(uint32_t)});
+  compute_barrier(cmd);
+  stats.dispatches += 2;
+}
+
+void BitonicNetwork::sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
+                                  GpuSortStats& stats, bool counted) {
+  const uint32_t fields = log_chunk + 1, blocks = (list_hi - list_lo + kPlanBlock - 1) / kPlanBlock;
+  ensure_plan_buffers(blocks, fields);
+  ensure_capacity(ctx_, rows_, uint64_t{layout.rows} * sizeof(SortRow), "bitonic row table");
   rows_built_ += layout.rows;
   run(
       layout,
@@ -172,17 +232,14 @@ void BitonicNetwork::sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t l
         // device did not write is zeros, never an earlier batch's row.
         vkCmdFillBuffer(cmd, rows_.handle(), 0, uint64_t{layout.rows} * sizeof(SortRow), 0);
         compute_barrier(cmd);
-        PlanPush p{list_lo, list_hi, blocks, kCount, log_chunk, layout.rows};
+        // Counted already (count_layout()): the block prefixes and totals are still in their buffers.
+        if (!counted) record_plan_count(cmd, list_lo, list_hi, blocks, log_chunk, dev, stats);
         const uint64_t offsets = (uint64_t{list_hi - list_lo} + 1) * sizeof(uint32_t), sums = uint64_t{blocks} * fields * sizeof(uint32_t);
-        auto dispatch = [&](PlanMode mode, uint64_t invocations, Traffic traffic) {
-          p.mode = mode;
-          plan_.dispatch(cmd, {&dev.offsets(), &plan_blocks_, &plan_totals_, &rows_}, &p, invocations, traffic);
-          compute_barrier(cmd);
-          ++stats.dispatches;
-        };
-        dispatch(kCount, blocks, {offsets, sums});
-        dispatch(kScan, ComputeKernel::kLocalSize, {sums, sums + 3 * fields * sizeof(uint32_t)});
-        dispatch(kWrite, blocks, {offsets + sums + 3 * fields * sizeof(uint32_t), uint64_t{layout.rows} * sizeof(SortRow)});
+        const PlanPush p{list_lo, list_hi, blocks, kWrite, log_chunk, layout.rows};
+        plan_.dispatch(cmd, {&dev.offsets(), &plan_blocks_, &plan_totals_, &rows_}, &p, blocks,
+                       {offsets + sums + 3 * fields * sizeof(uint32_t), uint64_t{layout.rows} * sizeof(SortRow)});
+        compute_barrier(cmd);
+        ++stats.dispatches;
       },
       dev, false, stats);
   std::vector<uint32_t> found(fields);

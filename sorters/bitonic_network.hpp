@@ -2,6 +2,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <vulkan/vulkan.h>
+
 #include "core/vulkan/compute_kernel.hpp"
 #include "core/vulkan/timestamp_queries.hpp"
 #include "core/vulkan/vulkan_buffer.hpp"
@@ -33,7 +35,8 @@ class BitonicNetwork {
   // chunked_bitonic's entries: every list of the batch cut into windows of `chunk` (a power of two), each
   // padded to its own power of two, the row table built on the device from the offsets
   // (bitonic_plan.comp); only a list that fills a submission on its own has its windows sent up as
-  // entries. A run of lists sorted there is then a run of sorted `chunk`s.
+  // entries. A run of lists sorted there is then a run of sorted `chunk`s. A batch without host lists
+  // (their sizes left on the device) is laid out from the device's count.
   void sort_windows(const Batch& batch, uint32_t chunk, const DeviceLists& dev, GpuSortStats& stats);
   uint64_t largest_sort() const { return largest_; }
   // Since construction: submissions of the network, rows sent up from the host, rows built on the device.
@@ -56,8 +59,15 @@ class BitonicNetwork {
   template <class RecordRows>
   void run(const Layout& layout, RecordRows&& record_rows, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
   void sort_chunk(std::vector<BitonicEntry> chunk, const DeviceLists& dev, bool drop_tail, GpuSortStats& stats);
+  // Lists [list_lo, list_hi) of the batch in one submission of `layout`, their rows built on the device;
+  // `counted`: count_layout() has just counted these lists, so its block prefixes are used as they stand.
   void sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t log_chunk, const Layout& layout, const DeviceLists& dev,
-                    GpuSortStats& stats);
+                    GpuSortStats& stats, bool counted);
+  // The layout of the batch's first `count` lists in windows of 2^log_chunk, counted on the device.
+  Layout count_layout(uint32_t count, uint32_t log_chunk, const DeviceLists& dev, GpuSortStats& stats);
+  void ensure_plan_buffers(uint32_t blocks, uint32_t fields);
+  void record_plan_count(VkCommandBuffer cmd, uint32_t list_lo, uint32_t list_hi, uint32_t blocks, uint32_t log_chunk,
+                         const DeviceLists& dev, GpuSortStats& stats);
   struct Room {
     uint64_t elements_max, bytes;
     bool fits(uint64_t elements, uint64_t rows) const;

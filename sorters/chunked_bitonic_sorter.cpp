@@ -26,6 +26,8 @@ class ChunkedBitonicSorter final : public Sorter {
 
   Residence residence() const override { return Residence::device; }
   bool exact() const override { return true; }
+  // Its windows are laid out from a count on the device where the host has no list sizes.
+  bool reads_list_sizes(std::size_t) const override { return false; }
   void begin_frame() override {
     gpu_ = {}, seconds_ = 0.0, long_lists_ = 0;
     rows_built_at_frame_ = network_.rows_built(), rows_sent_at_frame_ = network_.rows_sent();

@@ -200,8 +200,8 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
 // window only where the frame's longest is) brings back only the rows' sums, 4 B a row, not a list's count
 // each: and yet it is the host-projected frame's image, statistics and batches, bit for bit, in one batch and
 // in many, in both memory modes. bucketed measuring its bounds on a frame's own lists reads them on the
-// host in that frame alone; chunked_bitonic lays out its network there in every frame; the record says
-// which a frame was.
+// host in that frame alone; bitonic lays out its network there in every frame; the record says which a
+// frame was.
 TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
   struct Config {
     std::vector<std::string> set;
@@ -221,7 +221,12 @@ TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
       // Every list within the k-buffer's window here; its k of 1 leaves lists out of order, the inversions
       // counted as on the host.
       {{"render.sorter.name=\"kbuffer\"", "render.sorter.k=1", "render.compositor.name=\"exact\""}, false},
-      {{"render.sorter.name=\"chunked_bitonic\"", "render.compositor.name=\"exact\""}, true}};
+      {{"render.sorter.name=\"chunked_bitonic\"", "render.compositor.name=\"exact\""}, false},
+      {{"render.sorter.name=\"chunked_bitonic\"", "render.sorter.chunk=8", "render.compositor.name=\"sampled\"",
+        "render.batch_segments=3000"},
+       false},
+      // The paper's network takes each scanline's longest list from the host.
+      {{"render.sorter.name=\"bitonic\"", "render.compositor.name=\"exact\""}, true}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const Config& config : configs)
       for (const std::string& scene : scenes()) {
@@ -257,6 +262,10 @@ TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
         const uint64_t shape_bytes = (rows + 3) * sizeof(uint32_t) + 2 * sizeof(uint32_t) +
                                      projection["batches_binned"].get<uint64_t>() * sizeof(uint32_t);
         const uint64_t counts = config.sizes_read ? pixels * sizeof(uint32_t) : 0;
+        // Nor do the sorts bring back a word a list: only their tables' totals and hand-backs.
+        if (!config.sizes_read) {
+          EXPECT_LT(device.record["work"]["phases"]["sort"]["device_to_host_bytes"].get<uint64_t>(), pixels * sizeof(uint32_t) / 4);
+        }
         if (projection["batches_in_visiting_order"].get<uint64_t>() == 0) {
           EXPECT_EQ(back, shape_bytes + counts);
         } else {
