@@ -26,6 +26,8 @@ struct Batch {
   const ListGather* gather = nullptr;
   // At least the batch's longest list (the frame's, where the device counted it); SIZE_MAX where unknown.
   std::size_t longest_list = SIZE_MAX;
+  // Each of `rows`' longest list, where the device counted them and the host has no lists; else empty.
+  std::span<const uint32_t> row_longest;
 
   std::size_t list_count() const { return list_end - list_begin; }
   uint64_t segment_count() const { return segment_end - segment_begin; }

@@ -12,9 +12,11 @@ struct Batch;
 class DeviceLists;
 
 // What the device counted of a frame, without its lists' sizes: each of the layout's rows' first segment
-// (rows() order, then the total), which batches are planned from, and the run record's statistics.
+// (rows() order, then the total), which batches are planned from, each row's longest list, and the run
+// record's statistics.
 struct DeviceFrameShape {
   std::vector<uint64_t> row_starts;
+  std::vector<uint32_t> row_longest;
   ListStats stats;
 };
 

@@ -10,8 +10,9 @@
 //     chunk i (sums holding the chunks' exclusive prefix by now), and out[count] = the total.
 //   mode 3 (rows): the frame's shape (DeviceFrameShape) from its counts in[0, count): sums holds the first
 //     list of each of the layout's `first` rows, in list order; each invocation adds its chunk's counts to
-//     out[row] for the rows the chunk meets, the covered lists to out[first] and their longest into
-//     out[first + 1] (out zeroed before), and sets out[first + 2] where a row's sum wrapped.
+//     out[row] and their longest into out[first + row] for the rows the chunk meets, the covered lists to
+//     out[2·first] and the longest into out[2·first + 1] (out zeroed before), and sets out[2·first + 2]
+//     where a row's sum wrapped.
 // The counts of a batch total less than 2³² segments (the batch planner's bound), so uint sums do not wrap.
 #include "core/vulkan/segment.glsl"
 
@@ -49,25 +50,29 @@ void main() {
       const uint mid = (lo + hi) / 2u;
       if (sums[mid] <= begin) lo = mid; else hi = mid;
     }
-    uint row = lo, next = row + 1u < rows ? sums[row + 1u] : count, sum = 0u, covered = 0u, longest = 0u;
+    uint row = lo, next = row + 1u < rows ? sums[row + 1u] : count, sum = 0u, row_longest = 0u, covered = 0u, longest = 0u;
     bool wrapped = false;
     for (uint k = begin; k < end; ++k) {
       if (k == next) {
         wrapped = wrapped || atomicAdd(out_values[row], sum) > 0xffffffffu - sum;
+        atomicMax(out_values[rows + row], row_longest);
         sum = 0u;
+        row_longest = 0u;
         ++row;
         next = row + 1u < rows ? sums[row + 1u] : count;
       }
       const uint n = values[k];
       wrapped = wrapped || sum > 0xffffffffu - n;
       sum += n;
+      row_longest = max(row_longest, n);
       covered += n > 0u ? 1u : 0u;
       longest = max(longest, n);
     }
     wrapped = wrapped || atomicAdd(out_values[row], sum) > 0xffffffffu - sum;
-    atomicAdd(out_values[rows], covered);
-    atomicMax(out_values[rows + 1u], longest);
-    if (wrapped) atomicOr(out_values[rows + 2u], 1u);
+    atomicMax(out_values[rows + row], row_longest);
+    atomicAdd(out_values[2u * rows], covered);
+    atomicMax(out_values[2u * rows + 1u], longest);
+    if (wrapped) atomicOr(out_values[2u * rows + 2u], 1u);
     return;
   }
   if (mode == 0u) {

@@ -379,7 +379,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
   }
 
   // The frame's shape from its counts on the device (project_offsets.comp's rows mode): each row's
-  // segments, the covered lists and the longest, 4 B a row back rather than 4 B a list.
+  // segments and longest list, the covered lists and the longest, 8 B a row back rather than 4 B a list.
   void shape_pass() {
     const TileLayout& layout = frame_.layout;
     const auto& rows = layout.rows();
@@ -390,7 +390,7 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       upload_array<uint32_t>(ctx_, row_table_, row_firsts_, "layout row table");
       row_firsts_on_device_ = row_firsts_;
     }
-    const uint64_t out_bytes = (uint64_t{row_count} + 3) * sizeof(uint32_t);
+    const uint64_t out_bytes = (2 * uint64_t{row_count} + 3) * sizeof(uint32_t);
     ensure_capacity(ctx_, row_sums_, out_bytes, "per-row segment sums");
     ctx_.run([&](VkCommandBuffer cmd) {
       timer_.reset(cmd);
@@ -406,16 +406,18 @@ class VulkanProjector final : public Projector, public DeviceProjection {
       timer_.write(cmd, 1);
     });
     pass_seconds_.count += timer_.seconds(0, 1);
-    row_sums_host_.resize(row_count + 3);
+    row_sums_host_.resize(2 * std::size_t{row_count} + 3);
     download(ctx_, row_sums_, 0, row_sums_host_.data(), out_bytes);
-    if (row_sums_host_[row_count + 2] != 0)
+    const uint32_t* totals = row_sums_host_.data() + 2 * std::size_t{row_count};
+    if (totals[2] != 0)
       throw Error("render.projector (vulkan): a row of a tile of " + frame_name(frame_.camera.width, frame_.camera.height) +
                   " holds 2^32 segments or more, more than a batch can; use more tiles (render.tiles)");
     shape_.row_starts.resize(rows.size() + 1);
     uint64_t at = 0;
     for (std::size_t r = 0; r < rows.size(); ++r) shape_.row_starts[r] = at, at += row_sums_host_[r];
     shape_.row_starts[rows.size()] = at;
-    shape_.stats = {at, row_sums_host_[row_count], row_sums_host_[row_count + 1]};
+    shape_.row_longest.assign(row_sums_host_.begin() + row_count, row_sums_host_.begin() + 2 * std::size_t{row_count});
+    shape_.stats = {at, totals[0], totals[1]};
   }
 
   // The batch's offsets into `out`: the exclusive scan of its lists' counts, level by level (a level's

@@ -32,29 +32,37 @@ class BitonicSorter final : public Sorter {
   // A truncated list keeps its first max_list segments as they arrived.
   bool reads_arrival_order() const override { return truncate_; }
   std::size_t max_list() const override { return max_list_; }
+  // A frame with no list past max_list needs only each scanline's longest, which the device counts.
+  bool reads_list_sizes(std::size_t longest) const override { return longest > max_list_; }
   void begin_frame() override { stats_ = {}, gpu_ = {}; }
 
   void sort(Batch& batch) override {
     const auto start = std::chrono::steady_clock::now();
-    const SegmentLists& lists = *batch.lists;
-    // Each scanline's S'max, and the overflow check, on the host, where list lengths are known before
-    // anything is dispatched.
+    if (!batch.lists && batch.row_longest.size() != batch.rows.size())
+      throw Error("internal: bitonic given a batch with neither its lists nor its scanlines' longest");
+    // Each scanline's S'max, and the overflow check, on the host, where list lengths (or, left on the
+    // device, each scanline's longest) are known before anything is dispatched.
     std::vector<BitonicEntry> entries;
-    for (const TileRow& row : batch.rows) {
-      std::size_t longest = 0;
-      for (int i = 0; i < row.width; ++i) {
-        const std::size_t n = lists.list_size(row.list_begin + i);
-        longest = std::max(longest, n);
-        if (n <= max_list_) continue;
-        ++stats_.overflow_lists;
-        stats_.dropped_segments += n - max_list_;
-        if (!truncate_) {
-          const auto [x, y] = lists.layout.pixel_of(row.list_begin + i);
-          throw Error("bitonic: the list of pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") in tile " +
-                      std::to_string(row.tile) + " holds " + std::to_string(n) + " segments, more than max_list = " +
-                      std::to_string(max_list_) +
-                      " (the paper's D); set render.sorter.on_overflow = \"truncate\" to drop the excess, raise "
-                      "max_list, or use chunked_bitonic");
+    for (std::size_t r = 0; r < batch.rows.size(); ++r) {
+      const TileRow& row = batch.rows[r];
+      std::size_t longest = batch.lists ? 0 : batch.row_longest[r];
+      if (longest > max_list_) throw Error("internal: bitonic's scanline longest past max_list without the lists to check them");
+      if (batch.lists) {
+        const SegmentLists& lists = *batch.lists;
+        for (int i = 0; i < row.width; ++i) {
+          const std::size_t n = lists.list_size(row.list_begin + i);
+          longest = std::max(longest, n);
+          if (n <= max_list_) continue;
+          ++stats_.overflow_lists;
+          stats_.dropped_segments += n - max_list_;
+          if (!truncate_) {
+            const auto [x, y] = lists.layout.pixel_of(row.list_begin + i);
+            throw Error("bitonic: the list of pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") in tile " +
+                        std::to_string(row.tile) + " holds " + std::to_string(n) + " segments, more than max_list = " +
+                        std::to_string(max_list_) +
+                        " (the paper's D); set render.sorter.on_overflow = \"truncate\" to drop the excess, raise "
+                        "max_list, or use chunked_bitonic");
+          }
         }
       }
       stats_.longest_list = std::max(stats_.longest_list, longest);

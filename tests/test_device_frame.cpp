@@ -200,8 +200,7 @@ TEST_F(DeviceFrame, OnlyOffsetsAndColoursCrossAfterTheFirstFrame) {
 // window only where the frame's longest is) brings back only the rows' sums, 4 B a row, not a list's count
 // each: and yet it is the host-projected frame's image, statistics and batches, bit for bit, in one batch and
 // in many, in both memory modes. bucketed measuring its bounds on a frame's own lists reads them on the
-// host in that frame alone; bitonic lays out its network there in every frame; the record says which a
-// frame was.
+// host in that frame alone, and bitonic where lists pass its D; the record says which a frame was.
 TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
   struct Config {
     std::vector<std::string> set;
@@ -225,8 +224,13 @@ TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
       {{"render.sorter.name=\"chunked_bitonic\"", "render.sorter.chunk=8", "render.compositor.name=\"sampled\"",
         "render.batch_segments=3000"},
        false},
-      // The paper's network takes each scanline's longest list from the host.
-      {{"render.sorter.name=\"bitonic\"", "render.compositor.name=\"exact\""}, true}};
+      // The paper's network: each scanline's longest counted on the device, in one batch and many; lists
+      // past its D (max_list), truncated, are found on the host.
+      {{"render.sorter.name=\"bitonic\"", "render.compositor.name=\"exact\""}, false},
+      {{"render.sorter.name=\"bitonic\"", "render.compositor.name=\"sampled\"", "render.batch_segments=3000"}, false},
+      {{"render.sorter.name=\"bitonic\"", "render.sorter.max_list=8", "render.sorter.on_overflow=\"truncate\"",
+        "render.compositor.name=\"exact\""},
+       true}};
   for (const MemoryMode mode : {MemoryMode::mapped, MemoryMode::staged})
     for (const Config& config : configs)
       for (const std::string& scene : scenes()) {
@@ -254,12 +258,12 @@ TEST_F(DeviceFrame, ListSizesStayOnTheDeviceWhereNoModuleReadsThem) {
         if (name.find("batch_segments") != std::string::npos) {
           EXPECT_GT(device.frame.batches, 2u);
         }
-        // Back in the projection: the rows' sums and three words (the image's rows, two tiles a row), the
-        // large-cell blocks' header, a word a binned batch, the rank sort's loads and totals where lists are
-        // put in visiting order; where read on the host, every list's count besides.
+        // Back in the projection: the rows' sums and longest lists and three words (the image's rows, two
+        // tiles a row), the large-cell blocks' header, a word a binned batch, the rank sort's loads and totals
+        // where lists are put in visiting order; where read on the host, every list's count besides.
         const uint64_t pixels = 48 * 40, rows = 40 * 2;
         const uint64_t back = device.record["work"]["phases"]["project"]["device_to_host_bytes"].get<uint64_t>();
-        const uint64_t shape_bytes = (rows + 3) * sizeof(uint32_t) + 2 * sizeof(uint32_t) +
+        const uint64_t shape_bytes = (2 * rows + 3) * sizeof(uint32_t) + 2 * sizeof(uint32_t) +
                                      projection["batches_binned"].get<uint64_t>() * sizeof(uint32_t);
         const uint64_t counts = config.sizes_read ? pixels * sizeof(uint32_t) : 0;
         // Nor do the sorts bring back a word a list: only their tables' totals and hand-backs.

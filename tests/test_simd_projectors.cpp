@@ -118,7 +118,7 @@ TEST(VulkanProjector, SubnormalScalarsHaveTheReferencesBits) {
 }
 
 // What the vulkan projector counts of a frame on the device (DeviceProjection::count), against `scalar`'s
-// lists: each row's first segment, the segments, covered pixels and longest list; and the list sizes it
+// lists: each row's first segment and longest list, the segments, covered pixels and longest list; and the list sizes it
 // brings back on demand are the reference's.
 TEST(VulkanProjector, FrameShapeCountedOnTheDeviceIsTheReferencesLists) {
   for (const MemoryMode mode : projector_memory_modes("vulkan"))
@@ -136,6 +136,12 @@ TEST(VulkanProjector, FrameShapeCountedOnTheDeviceIsTheReferencesLists) {
       ASSERT_EQ(shape.row_starts.size(), rows.size() + 1);
       for (std::size_t r = 0; r < rows.size(); ++r) ASSERT_EQ(shape.row_starts[r], ref.lists.offsets[rows[r].list_begin]) << "row " << r;
       EXPECT_EQ(shape.row_starts.back(), ref.lists.segment_total());
+      ASSERT_EQ(shape.row_longest.size(), rows.size());
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        std::size_t longest = 0;
+        for (int x = 0; x < rows[r].width; ++x) longest = std::max(longest, ref.lists.list_size(rows[r].list_begin + std::size_t(x)));
+        ASSERT_EQ(shape.row_longest[r], longest) << "row " << r;
+      }
       const ListStats want = list_stats(ref.lists);
       EXPECT_EQ(shape.stats.segments, want.segments);
       EXPECT_EQ(shape.stats.covered_pixels, want.covered_pixels);

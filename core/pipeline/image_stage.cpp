@@ -198,6 +198,9 @@ std::vector<glm::vec4> ImageStage::render_on_device(DeviceProjection& projection
   for (Batch& batch : batches) {
     batch.device = device_lists_.get();
     batch.longest_list = shape->stats.longest_list;
+    if (!batch.lists)
+      batch.row_longest = std::span(shape->row_longest).subspan(static_cast<std::size_t>(batch.rows.data() - layout.rows().data()),
+                                                               batch.rows.size());
     clock.timed(phases.project, work.project, [&] {
       device_lists_->reserve(batch);
       projection.fill(batch, *device_lists_);
