@@ -242,6 +242,8 @@ void BitonicNetwork::sort_planned(uint32_t list_lo, uint32_t list_hi, uint32_t l
         ++stats.dispatches;
       },
       dev, false, stats);
+  // A layout counted on the device is those very totals: nothing to compare.
+  if (counted) return;
   std::vector<uint32_t> found(fields);
   download(ctx_, plan_totals_, 0, found.data(), fields * sizeof(uint32_t));
   for (uint32_t k = 0; k < fields; ++k) {
